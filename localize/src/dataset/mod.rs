@@ -1,0 +1,4 @@
+//! Dataset formats: what a robot records (survey.toml and WAVs), what the front-end writes
+//! (echoes.json), and the simulator's ground truth (truth.json).
+
+pub mod truth;

@@ -1,0 +1,10 @@
+//! Plane-wave acoustics of pipe networks: scattering models, losses, paths and rendering.
+
+pub mod attenuation;
+pub mod graph;
+pub mod impulse_response;
+pub mod medium;
+pub mod paths;
+pub mod reflection_table;
+pub mod scattering;
+pub mod synthesizer;

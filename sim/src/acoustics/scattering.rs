@@ -1,0 +1,384 @@
+//! Scattering matrices of the elements of a pipe network, in the plane-wave limit.
+//!
+//! Every node and every feature along a pipe is a scatterer with one port per pipe segment
+//! that meets it. A pressure wave arriving on port i leaves on port j with the factor S_ij(f):
+//! S_ii is the reflection coefficient seen from port i, S_ij (j ≠ i) a transmission. Waves are
+//! pressure waves with e^{jωt} time convention (physics brief §2).
+//!
+//! Each entry also has a *nominal* real gain used to label arrivals and to prune weak paths,
+//! and an optional *bulk delay* (an end correction) that is added to the path's delay so that
+//! the remaining response is close to real.
+
+use super::reflection_table::ReflectionTable;
+use rustfft::num_complex::Complex64;
+use std::sync::Arc;
+
+/// A user override of a reflection coefficient.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Reflection {
+    /// Frequency independent, in [−1, 1].
+    Constant(f64),
+    /// From a table file.
+    Table(Arc<ReflectionTable>),
+}
+
+impl Reflection {
+    fn eval(&self, frequency_hz: f64) -> Complex64 {
+        match self {
+            Reflection::Constant(r) => Complex64::new(*r, 0.0),
+            Reflection::Table(t) => t.eval(frequency_hz),
+        }
+    }
+}
+
+/// End correction of an unflanged open pipe end, δ = 0.6133·a (Levine & Schwinger 1948).
+pub const UNFLANGED_END_CORRECTION: f64 = 0.6133;
+/// End correction of a flanged open end, δ = 0.8216·a, also used for a pipe entering a manhole.
+pub const FLANGED_END_CORRECTION: f64 = 0.8216;
+
+/// |R| of an unflanged open end as a function of ka: the rational fit of Silva et al.,
+/// JSV 322:255 (2009), |R| = (1 + 0.2ka − 0.084(ka)²)/(1 + 0.2ka + 0.416(ka)²), clamped at 0.
+/// Its low-frequency limit 1 − (ka)²/2 is the Levine–Schwinger result (tested).
+pub fn unflanged_open_end_magnitude(ka: f64) -> f64 {
+    let num = 1.0 + 0.2 * ka - 0.084 * ka * ka;
+    let den = 1.0 + 0.2 * ka + 0.416 * ka * ka;
+    (num / den).max(0.0)
+}
+
+/// |R| of a flanged open end: the long-wave form e^{−(ka)²} (Levine 1953: A = exp(−2k²σ/Ω),
+/// σ = πa², Ω = 2π). An approximation valid for ka ≲ 1, i.e. in the plane-wave band.
+pub fn flanged_open_end_magnitude(ka: f64) -> f64 {
+    (-(ka * ka)).exp()
+}
+
+/// The physical model of one scatterer.
+#[derive(Debug, Clone)]
+pub enum Scatter {
+    /// Parallel junction of pipes with areas `areas_m2`, plus an optional shunt branch of area
+    /// `shunt_area_m2` (a manhole shaft; 0 for a plain junction). Pressure continuity and
+    /// conservation of volume velocity give S_ij = 2S_j/S_Σ − δ_ij with
+    /// S_Σ = ΣS_i + S_shunt (J. O. Smith, PASP, "Loaded junctions"). Frequency independent.
+    /// `reflection_delay_s` is an end correction added to reflections (manholes only).
+    Junction {
+        /// Cross-section area of each port's pipe.
+        areas_m2: Vec<f64>,
+        /// Area of the shunt branch.
+        shunt_area_m2: f64,
+        /// Bulk delay of each port's reflection.
+        reflection_delay_s: Vec<f64>,
+    },
+    /// A rigid closed end, R = +1.
+    ClosedEnd,
+    /// An open end of radius `radius_m`: R = −|R(ka)|·e^{−2jkδ}; the e^{−2jkδ} is a bulk delay.
+    OpenEnd {
+        /// Pipe radius.
+        radius_m: f64,
+        /// Flanged or unflanged.
+        flanged: bool,
+    },
+    /// A short segment of reduced area (blockage, or a joint's lip) of axial length `length_m`
+    /// and area ratio m = S/S_b, as a closed-form two-port referenced at its centre
+    /// (physics brief §2, checked there against the network solver):
+    /// D = 2cos(kl) + j(m + 1/m)sin(kl), R = j(m − 1/m)sin(kl)/D·e^{jkl}, T = 2/D·e^{jkl}.
+    /// The e^{jkl} moves the reference planes from the faces to the centre.
+    Segment {
+        /// m = S/S_b ≥ 1.
+        area_ratio: f64,
+        /// Axial length in m.
+        length_m: f64,
+    },
+    /// A series inertance of effective length `effective_length_m` between two equal pipes (a
+    /// bend): Z_s/Z_c = jkl, R = jkl/(2 + jkl), T = 2/(2 + jkl). Lossless: |R|² + |T|² = 1.
+    /// Below the first cut-on a bend is nearly transparent (Miles 1947; Cummings 1974).
+    Inertance {
+        /// l_eff in m.
+        effective_length_m: f64,
+    },
+    /// A user override: S_ii = R(f) on every port, S_ij = (1 − |R(f)|)·2S_j/Σ_{k≠i}S_k. For a
+    /// two-port this is the lumped-element relation T = 1 − |R| (a shunt or series element);
+    /// it is passive, though it only conserves energy exactly where the default model would.
+    Override {
+        /// The coefficient.
+        reflection: Reflection,
+        /// Port areas.
+        areas_m2: Vec<f64>,
+    },
+}
+
+impl Scatter {
+    /// Number of ports.
+    pub fn ports(&self) -> usize {
+        match self {
+            Scatter::Junction { areas_m2, .. } | Scatter::Override { areas_m2, .. } => {
+                areas_m2.len()
+            }
+            Scatter::ClosedEnd | Scatter::OpenEnd { .. } => 1,
+            Scatter::Segment { .. } | Scatter::Inertance { .. } => 2,
+        }
+    }
+
+    /// True when no entry depends on frequency (it is then [`Scatter::constant`]).
+    pub fn is_constant(&self) -> bool {
+        matches!(
+            self,
+            Scatter::Junction { .. }
+                | Scatter::ClosedEnd
+                | Scatter::Override {
+                    reflection: Reflection::Constant(_),
+                    ..
+                }
+        )
+    }
+
+    /// The value of a frequency-independent entry.
+    pub fn constant(&self, i: usize, j: usize) -> f64 {
+        self.response(i, j, 0.0, 1.0).re
+    }
+
+    /// S_ij at `frequency_hz` (bulk delay excluded), for speed of sound `c`.
+    pub fn response(&self, i: usize, j: usize, frequency_hz: f64, c: f64) -> Complex64 {
+        let k = 2.0 * std::f64::consts::PI * frequency_hz / c;
+        match self {
+            Scatter::Junction {
+                areas_m2,
+                shunt_area_m2,
+                ..
+            } => {
+                let total: f64 = areas_m2.iter().sum::<f64>() + shunt_area_m2;
+                let s = 2.0 * areas_m2[j] / total - if i == j { 1.0 } else { 0.0 };
+                Complex64::new(s, 0.0)
+            }
+            Scatter::ClosedEnd => Complex64::new(1.0, 0.0),
+            Scatter::OpenEnd { radius_m, flanged } => {
+                let ka = k * radius_m;
+                let mag = if *flanged {
+                    flanged_open_end_magnitude(ka)
+                } else {
+                    unflanged_open_end_magnitude(ka)
+                };
+                Complex64::new(-mag, 0.0)
+            }
+            Scatter::Segment {
+                area_ratio: m,
+                length_m,
+            } => {
+                let kl = k * length_m;
+                let d = Complex64::new(2.0 * kl.cos(), (m + 1.0 / m) * kl.sin());
+                let centre = Complex64::from_polar(1.0, kl);
+                if i == j {
+                    Complex64::new(0.0, (m - 1.0 / m) * kl.sin()) / d * centre
+                } else {
+                    Complex64::new(2.0, 0.0) / d * centre
+                }
+            }
+            Scatter::Inertance { effective_length_m } => {
+                let z = Complex64::new(0.0, k * effective_length_m);
+                if i == j {
+                    z / (z + 2.0)
+                } else {
+                    Complex64::new(2.0, 0.0) / (z + 2.0)
+                }
+            }
+            Scatter::Override {
+                reflection,
+                areas_m2,
+            } => {
+                let r = reflection.eval(frequency_hz);
+                if i == j {
+                    r
+                } else {
+                    let others: f64 = areas_m2
+                        .iter()
+                        .enumerate()
+                        .filter(|&(n, _)| n != i)
+                        .map(|(_, a)| a)
+                        .sum();
+                    Complex64::new((1.0 - r.norm()) * 2.0 * areas_m2[j] / others, 0.0)
+                }
+            }
+        }
+    }
+
+    /// Bulk delay in s added to a path for the entry (i, j): the end correction 2δ/c of open
+    /// ends and of pipes entering a manhole.
+    pub fn bulk_delay_s(&self, i: usize, j: usize, c: f64) -> f64 {
+        match self {
+            Scatter::OpenEnd { radius_m, flanged } => {
+                let delta = if *flanged {
+                    FLANGED_END_CORRECTION
+                } else {
+                    UNFLANGED_END_CORRECTION
+                } * radius_m;
+                2.0 * delta / c
+            }
+            Scatter::Junction {
+                reflection_delay_s, ..
+            } if i == j => reflection_delay_s[i],
+            _ => 0.0,
+        }
+    }
+
+    /// The real gain used to label an arrival and to prune weak paths: the entry at the
+    /// reference frequency where it is (nearly) real, else its magnitude with the sign of the
+    /// time-domain first echo (a blockage's first echo is (S − S_b)/(S + S_b) > 0).
+    pub fn nominal(&self, i: usize, j: usize, reference_hz: f64, c: f64) -> f64 {
+        match self {
+            Scatter::Segment { area_ratio: m, .. } if i == j => (m - 1.0) / (m + 1.0),
+            Scatter::Segment { .. } | Scatter::Inertance { .. } => {
+                self.response(i, j, reference_hz, c).norm()
+            }
+            _ => {
+                let r = self.response(i, j, reference_hz, c);
+                if r.re < 0.0 { -r.norm() } else { r.norm() }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn area(d: f64) -> f64 {
+        std::f64::consts::PI * d * d / 4.0
+    }
+
+    /// |R_i|² + Σ_j (S_j/S_i)|S_ij|² = 1 for every port of a lossless element (physics brief §6.3).
+    fn assert_energy_conserved(s: &Scatter, areas: &[f64], f: f64) {
+        for i in 0..s.ports() {
+            let mut energy = 0.0;
+            for j in 0..s.ports() {
+                energy += areas[j] / areas[i] * s.response(i, j, f, 343.0).norm_sqr();
+            }
+            assert!(
+                (energy - 1.0).abs() < 1e-12,
+                "{s:?} port {i} at {f} Hz: {energy}"
+            );
+        }
+    }
+
+    #[test]
+    fn equal_area_tee_reflects_minus_one_third_and_transmits_two_thirds() {
+        let a = area(0.15);
+        let s = Scatter::Junction {
+            areas_m2: vec![a, a, a],
+            shunt_area_m2: 0.0,
+            reflection_delay_s: vec![0.0; 3],
+        };
+        assert!((s.constant(0, 0) + 1.0 / 3.0).abs() < 1e-15);
+        assert!((s.constant(0, 1) - 2.0 / 3.0).abs() < 1e-15);
+        // Pressure continuity: 1 + S_ii = S_ji.
+        assert!((1.0 + s.constant(1, 1) - s.constant(1, 0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn energy_is_conserved_at_every_lossless_element() {
+        let (a, b, c) = (area(0.15), area(0.1), area(0.3));
+        let elements = [
+            (
+                Scatter::Junction {
+                    areas_m2: vec![a, a, a],
+                    shunt_area_m2: 0.0,
+                    reflection_delay_s: vec![0.0; 3],
+                },
+                vec![a, a, a],
+            ),
+            (
+                Scatter::Junction {
+                    areas_m2: vec![a, b, c, b],
+                    shunt_area_m2: 0.0,
+                    reflection_delay_s: vec![0.0; 4],
+                },
+                vec![a, b, c, b],
+            ),
+            (
+                Scatter::Junction {
+                    areas_m2: vec![c, a],
+                    shunt_area_m2: 0.0,
+                    reflection_delay_s: vec![0.0; 2],
+                },
+                vec![c, a],
+            ),
+            (
+                Scatter::Segment {
+                    area_ratio: 4.0,
+                    length_m: 0.2,
+                },
+                vec![a, a],
+            ),
+            (
+                Scatter::Segment {
+                    area_ratio: 1.05,
+                    length_m: 0.02,
+                },
+                vec![a, a],
+            ),
+            (
+                Scatter::Inertance {
+                    effective_length_m: 0.01,
+                },
+                vec![a, a],
+            ),
+        ];
+        for (s, areas) in &elements {
+            for f in [50.0, 400.0, 800.0, 1200.0, 3000.0] {
+                assert_energy_conserved(s, areas, f);
+            }
+        }
+    }
+
+    #[test]
+    fn manhole_reflects_strongly_and_tends_to_minus_one() {
+        let a = area(0.15);
+        let mh = Scatter::Junction {
+            areas_m2: vec![a, a],
+            shunt_area_m2: area(1.2),
+            reflection_delay_s: vec![0.0; 2],
+        };
+        // Physics brief §2: 150 mm through a 1.2 m shaft: R = −0.970, T = 0.030.
+        assert!((mh.constant(0, 0) + 0.970).abs() < 1e-3);
+        assert!((mh.constant(0, 1) - 0.030).abs() < 1e-3);
+        let huge = Scatter::Junction {
+            areas_m2: vec![a, a],
+            shunt_area_m2: area(100.0),
+            reflection_delay_s: vec![0.0; 2],
+        };
+        assert!(huge.constant(0, 0) < -0.9999);
+    }
+
+    #[test]
+    fn open_end_magnitude_falls_with_ka_and_matches_the_low_frequency_limit() {
+        for ka in [0.01, 0.02, 0.05] {
+            let lf = 1.0 - ka * ka / 2.0;
+            assert!(
+                (unflanged_open_end_magnitude(ka) - lf).abs() < 0.05 * ka * ka,
+                "ka={ka}"
+            );
+        }
+        let mut prev = 1.0;
+        for n in 1..100 {
+            let m = unflanged_open_end_magnitude(n as f64 * 0.03);
+            assert!(m <= prev);
+            prev = m;
+        }
+        // Values quoted for a 150 mm pipe at 500 / 1000 / 2000 Hz.
+        let c = 343.0;
+        for (f, expected) in [(500.0, 0.82), (1000.0, 0.54), (2000.0, 0.20)] {
+            let ka = 2.0 * std::f64::consts::PI * f / c * 0.075;
+            assert!(
+                (unflanged_open_end_magnitude(ka) - expected).abs() < 0.015,
+                "{f} Hz"
+            );
+        }
+    }
+
+    #[test]
+    fn blockage_tends_to_transparent_as_area_ratio_tends_to_one() {
+        let s = Scatter::Segment {
+            area_ratio: 1.0 + 1e-9,
+            length_m: 0.3,
+        };
+        assert!(s.response(0, 0, 800.0, 343.0).norm() < 1e-8);
+        assert!((s.response(0, 1, 800.0, 343.0).norm() - 1.0).abs() < 1e-8);
+    }
+}

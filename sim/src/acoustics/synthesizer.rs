@@ -1,0 +1,123 @@
+//! The impulse response a robot's co-located loudspeaker and microphone measure at a point
+//! of a route: paths enumerated, labelled and rendered.
+
+use super::graph::AcousticGraph;
+use super::impulse_response::{DEFAULT_KERNEL_LEN, Renderer};
+use super::paths::{Path, SearchLimits, enumerate};
+use crate::error::Result;
+use crate::network::{Network, Route, SynthesisSettings};
+use localize::dataset::truth::{Arrival, ArrivalKind};
+
+/// A rendered impulse response with its labelled arrivals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImpulseResponse {
+    /// Position along the route in m.
+    pub position_m: f64,
+    /// Samples at the synthesizer's sample rate. The direct sound (a unit pulse at t = 0) is
+    /// not included: a survey adds it as the speaker-to-microphone coupling.
+    pub samples: Vec<f64>,
+    /// Arrivals sorted by delay.
+    pub arrivals: Vec<Arrival>,
+}
+
+/// Synthesizes impulse responses along one route of one network.
+#[derive(Debug)]
+pub struct Synthesizer<'a> {
+    net: &'a Network,
+    route: Route,
+    graph: AcousticGraph,
+    renderer: Renderer,
+    on_route: Vec<bool>,
+    limits: SearchLimits,
+    settings: SynthesisSettings,
+}
+
+impl<'a> Synthesizer<'a> {
+    /// Prepares synthesis along `route` with `settings`.
+    pub fn new(net: &'a Network, route: Route, settings: SynthesisSettings) -> Self {
+        let graph = AcousticGraph::new(net);
+        let renderer = Renderer::new(&graph, settings.sample_rate_hz as f64, DEFAULT_KERNEL_LEN);
+        let on_route = graph
+            .segments
+            .iter()
+            .map(|s| route.contains(s.pipe))
+            .collect();
+        let limits = SearchLimits {
+            max_order: settings.max_order,
+            amplitude_floor: settings.amplitude_floor,
+            max_length_m: settings.duration_s * net.speed_of_sound_mps,
+            reference_hz: settings.reference_frequency_hz,
+        };
+        Self {
+            net,
+            route,
+            graph,
+            renderer,
+            on_route,
+            limits,
+            settings,
+        }
+    }
+
+    /// The route.
+    pub fn route(&self) -> &Route {
+        &self.route
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &SynthesisSettings {
+        &self.settings
+    }
+
+    /// Number of samples of a rendered impulse response.
+    pub fn n_samples(&self) -> usize {
+        (self.settings.duration_s * self.settings.sample_rate_hz as f64).round() as usize
+    }
+
+    /// The paths at route position `x_m`.
+    pub fn paths(&self, x_m: f64) -> Result<Vec<Path>> {
+        let site = self.graph.robot_site(self.net, &self.route, x_m)?;
+        Ok(enumerate(&self.graph, site, &self.on_route, self.limits))
+    }
+
+    /// Labels paths as arrivals.
+    pub fn arrivals(&self, paths: &[Path]) -> Vec<Arrival> {
+        let c = self.net.speed_of_sound_mps;
+        let k = super::attenuation::loss_per_unit_length(self.settings.reference_frequency_hz, c);
+        paths
+            .iter()
+            .map(|p| {
+                let delay_s = self.renderer.delay_s(p);
+                let kind = match p.order {
+                    1 if p.off_route => ArrivalKind::LateralEnd,
+                    1 => ArrivalKind::FirstOrder,
+                    2 => ArrivalKind::SecondOrder,
+                    _ => ArrivalKind::HigherOrder,
+                };
+                Arrival {
+                    delay_s,
+                    distance_m: c * delay_s / 2.0,
+                    amplitude: p.nominal_gain * (-p.loss_length * k).exp(),
+                    order: p.order,
+                    kind,
+                    path: p
+                        .visited
+                        .iter()
+                        .map(|&v| self.graph.vertices[v as usize].label.clone())
+                        .collect(),
+                    is_static: p.order == 2 && p.passes == 1,
+                }
+            })
+            .collect()
+    }
+
+    /// The impulse response at route position `x_m`.
+    pub fn impulse_response(&self, x_m: f64) -> Result<ImpulseResponse> {
+        let paths = self.paths(x_m)?;
+        Ok(ImpulseResponse {
+            position_m: x_m,
+            samples: self.renderer.render(&paths, self.n_samples()),
+            arrivals: self.arrivals(&paths),
+        })
+    }
+}

@@ -1,0 +1,42 @@
+//! # echopipe-sim
+//!
+//! Simulates how sound travels through buried pipe networks, for a robot with a co-located
+//! loudspeaker and microphone (Worley et al., "Acoustic Echo Sensing for Robot Localization in
+//! Buried Pipe Networks").
+//!
+//! * [`network`]: layouts (TOML) → a validated petgraph network, routes and route maps.
+//! * [`acoustics`]: scattering models of every feature kind, wall losses, path enumeration
+//!   and band-limited rendering of impulse responses.
+//!
+//! ```
+//! use sim::network::Network;
+//! use sim::acoustics::synthesizer::Synthesizer;
+//! let layout = r#"
+//!     [[nodes]]
+//!     id = "A"
+//!     kind = "closed_end"
+//!     [[nodes]]
+//!     id = "B"
+//!     kind = "closed_end"
+//!     [[pipes]]
+//!     id = "p"
+//!     from = "A"
+//!     to = "B"
+//!     length_m = 10.0
+//! "#;
+//! let net = Network::from_toml(layout, "<doc>", std::path::Path::new(".")).unwrap();
+//! let route = net.default_route().unwrap();
+//! let synth = Synthesizer::new(&net, route, net.synthesis.clone());
+//! let ir = synth.impulse_response(4.0).unwrap();
+//! // The nearest echo is from A, 4 m away.
+//! assert!((ir.arrivals[0].distance_m - 4.0).abs() < 1e-9);
+//! ```
+//!
+//! Determinism: every function here is deterministic; randomness lives in `robot` and takes
+//! an explicit seed.
+
+pub mod acoustics;
+pub mod error;
+pub mod network;
+
+pub use error::{ConfigError, Result, SimError};

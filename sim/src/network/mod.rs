@@ -1,0 +1,644 @@
+//! Pipe networks: the validated model of a layout, as a petgraph graph.
+//!
+//! Nodes of the graph are manholes, junctions, pipe ends and corners; edges are pipes, each
+//! carrying its features (joints, blockages, bends) sorted along it. A layout is parsed into
+//! [`layout::Layout`] and checked once by [`Network::from_layout`]; after that every field is
+//! known to be valid.
+
+pub mod layout;
+pub mod route;
+
+use crate::acoustics::medium::{DEFAULT_SPEED_OF_SOUND_MPS, speed_of_sound_from_temperature};
+use crate::acoustics::reflection_table::ReflectionTable;
+use crate::acoustics::scattering::Reflection;
+use crate::error::{ConfigError, Result, SimError};
+use layout::{FeatureKind, Layout, NodeKind, ReflectionSpec};
+use petgraph::graph::{EdgeIndex, NodeIndex, UnGraph};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+pub use route::{MapFeature, Route, RouteMap};
+
+/// Default internal pipe diameter in m (150 mm, the paper's lab pipe).
+pub const DEFAULT_PIPE_DIAMETER_M: f64 = 0.15;
+/// Default manhole shaft diameter in m.
+pub const DEFAULT_MANHOLE_DIAMETER_M: f64 = 1.2;
+/// Default open-area ratio of a joint: a lip that narrows the bore by 5 % of its area.
+pub const DEFAULT_JOINT_OPEN_AREA: f64 = 0.95;
+/// Default axial length of a joint's lip in m.
+pub const DEFAULT_JOINT_LENGTH_M: f64 = 0.02;
+/// Default open-area ratio of a blockage.
+pub const DEFAULT_BLOCKAGE_OPEN_AREA: f64 = 0.5;
+/// Default axial length of a blockage in m.
+pub const DEFAULT_BLOCKAGE_LENGTH_M: f64 = 0.1;
+/// Effective length of a bend's inertance as a share of the pipe diameter.
+pub const BEND_EFFECTIVE_LENGTH_PER_DIAMETER: f64 = 0.05;
+
+/// Synthesizer settings from the `[synthesis]` table, with defaults filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthesisSettings {
+    /// Most reflections on one path (default 4).
+    pub max_order: u32,
+    /// Relative amplitude below which a path is dropped (default 1e-3, −60 dB).
+    pub amplitude_floor: f64,
+    /// Sample rate in Hz (default 16000).
+    pub sample_rate_hz: u32,
+    /// Impulse-response length in s (default 0.5).
+    pub duration_s: f64,
+    /// Frequency in Hz at which arrival amplitudes are labelled (default 800).
+    pub reference_frequency_hz: f64,
+}
+
+impl Default for SynthesisSettings {
+    fn default() -> Self {
+        Self {
+            max_order: 4,
+            amplitude_floor: 1e-3,
+            sample_rate_hz: 16_000,
+            duration_s: 0.5,
+            reference_frequency_hz: 800.0,
+        }
+    }
+}
+
+/// A network node.
+#[derive(Debug, Clone)]
+pub struct Node {
+    /// Unique id.
+    pub id: String,
+    /// Kind.
+    pub kind: NodeKind,
+    /// Plan coordinates in m, if given.
+    pub position: Option<[f64; 2]>,
+    /// Shaft diameter in m (manholes).
+    pub diameter_m: f64,
+    /// Open ends: flanged or not.
+    pub flanged: bool,
+    /// Junction shape label ("T" or "Y").
+    pub shape: Option<String>,
+    /// User override of the reflection coefficient.
+    pub reflection: Option<Reflection>,
+}
+
+/// A feature along a pipe.
+#[derive(Debug, Clone)]
+pub struct Feature {
+    /// Unique id.
+    pub id: String,
+    /// Kind.
+    pub kind: FeatureKind,
+    /// Position of the feature's centre, in m from the pipe's `from` node.
+    pub at_m: f64,
+    /// Open area share (joints and blockages).
+    pub open_area_ratio: f64,
+    /// Axial length in m (joints and blockages).
+    pub length_m: f64,
+    /// User override.
+    pub reflection: Option<Reflection>,
+}
+
+/// A pipe (graph edge).
+#[derive(Debug, Clone)]
+pub struct Pipe {
+    /// Unique id.
+    pub id: String,
+    /// Start node (positions along the pipe count from here).
+    pub from: NodeIndex,
+    /// End node.
+    pub to: NodeIndex,
+    /// Length in m.
+    pub length_m: f64,
+    /// Internal diameter in m.
+    pub diameter_m: f64,
+    /// Attenuation multiplier (≥ 0).
+    pub loss_multiplier: f64,
+    /// Features sorted by position.
+    pub features: Vec<Feature>,
+}
+
+impl Pipe {
+    /// Cross-section area in m².
+    pub fn area_m2(&self) -> f64 {
+        std::f64::consts::PI * self.diameter_m * self.diameter_m / 4.0
+    }
+}
+
+/// A validated pipe network.
+#[derive(Debug, Clone)]
+pub struct Network {
+    /// Name from the layout.
+    pub name: String,
+    /// Description from the layout.
+    pub description: String,
+    /// The file it was read from (`<string>` when parsed from text).
+    pub source: String,
+    /// Speed of sound in m/s.
+    pub speed_of_sound_mps: f64,
+    /// The graph.
+    pub graph: UnGraph<Node, Pipe>,
+    /// Synthesizer settings.
+    pub synthesis: SynthesisSettings,
+    /// The layout's `[survey]` table, if any (read by `robot::survey`).
+    pub survey: Option<toml::Table>,
+    route_spec: Option<layout::RouteSpec>,
+    nodes_by_id: HashMap<String, NodeIndex>,
+    pipes_by_id: HashMap<String, EdgeIndex>,
+}
+
+impl Network {
+    /// Reads and validates a layout file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::from_toml(&text, &path.display().to_string(), &base)
+    }
+
+    /// Parses and validates layout text; `source` names it in errors and `base_dir` resolves
+    /// table files.
+    pub fn from_toml(text: &str, source: &str, base_dir: &Path) -> Result<Self> {
+        let layout: Layout = toml::from_str(text).map_err(|e| SimError::Parse {
+            file: source.to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_layout(layout, source, base_dir)
+    }
+
+    /// Validates a parsed layout.
+    pub fn from_layout(layout: Layout, source: &str, base_dir: &Path) -> Result<Self> {
+        let err = |table: String, field: &str, msg: String| {
+            SimError::from(ConfigError::new(source, table, field, msg))
+        };
+        let speed = match (
+            layout.medium.speed_of_sound_mps,
+            layout.medium.temperature_c,
+        ) {
+            (Some(c), _) => {
+                if !(c.is_finite() && c > 0.0) {
+                    return Err(err(
+                        "medium".into(),
+                        "speed_of_sound_mps",
+                        format!("must be a positive number of m/s, got {c}"),
+                    ));
+                }
+                c
+            }
+            (None, Some(t)) => {
+                if !(t.is_finite() && t > -273.15) {
+                    return Err(err(
+                        "medium".into(),
+                        "temperature_c",
+                        format!("must be a temperature above −273.15 °C, got {t}"),
+                    ));
+                }
+                speed_of_sound_from_temperature(t)
+            }
+            (None, None) => DEFAULT_SPEED_OF_SOUND_MPS,
+        };
+        let synthesis = check_synthesis(&layout.synthesis, source)?;
+        let mut graph = UnGraph::<Node, Pipe>::new_undirected();
+        let mut nodes_by_id = HashMap::new();
+        let mut ids_seen: HashMap<String, String> = HashMap::new();
+        let mut claim = |id: &str, table: String| -> Result<()> {
+            if id.trim().is_empty() {
+                return Err(err(table, "id", "must not be empty".into()));
+            }
+            if let Some(first) = ids_seen.insert(id.to_string(), table.clone()) {
+                return Err(err(
+                    table,
+                    "id",
+                    format!("duplicate id `{id}` (already used in [{first}])"),
+                ));
+            }
+            Ok(())
+        };
+        for n in &layout.nodes {
+            let table = format!("nodes.\"{}\"", n.id);
+            claim(&n.id, table.clone())?;
+            if let Some(p) = n.position {
+                if !p.iter().all(|v| v.is_finite()) {
+                    return Err(err(
+                        table,
+                        "position",
+                        "must be two finite numbers [x_m, y_m]".into(),
+                    ));
+                }
+            }
+            let diameter_m = match (n.kind, n.diameter_m) {
+                (NodeKind::Manhole, None) => DEFAULT_MANHOLE_DIAMETER_M,
+                (NodeKind::Manhole, Some(d)) => positive(d, &table, "diameter_m", source)?,
+                (_, Some(_)) => {
+                    return Err(err(
+                        table,
+                        "diameter_m",
+                        "only manholes take a diameter (a pipe's diameter belongs to the pipe)"
+                            .into(),
+                    ));
+                }
+                (_, None) => 0.0,
+            };
+            if n.flanged.is_some() && n.kind != NodeKind::OpenEnd {
+                return Err(err(
+                    table,
+                    "flanged",
+                    "only open ends can be flanged".into(),
+                ));
+            }
+            if let Some(s) = &n.shape {
+                if n.kind != NodeKind::Junction || !(s == "T" || s == "Y") {
+                    return Err(err(
+                        table,
+                        "shape",
+                        format!(
+                            "a junction's shape is \"T\" or \"Y\", got \"{s}\" on a {:?}",
+                            n.kind
+                        ),
+                    ));
+                }
+            }
+            let reflection = n
+                .reflection
+                .as_ref()
+                .map(|r| reflection(r, &table, source, base_dir))
+                .transpose()?;
+            let idx = graph.add_node(Node {
+                id: n.id.clone(),
+                kind: n.kind,
+                position: n.position,
+                diameter_m,
+                flanged: n.flanged.unwrap_or(false),
+                shape: n.shape.clone(),
+                reflection,
+            });
+            nodes_by_id.insert(n.id.clone(), idx);
+        }
+        let mut pipes_by_id = HashMap::new();
+        for p in &layout.pipes {
+            let table = format!("pipes.\"{}\"", p.id);
+            claim(&p.id, table.clone())?;
+            let node = |field: &str, id: &str| {
+                nodes_by_id.get(id).copied().ok_or_else(|| {
+                    err(
+                        table.clone(),
+                        field,
+                        format!(
+                            "unknown node `{id}`; the [[nodes]] ids are: {}",
+                            sorted_keys(&nodes_by_id)
+                        ),
+                    )
+                })
+            };
+            let (from, to) = (node("from", &p.from)?, node("to", &p.to)?);
+            if from == to {
+                return Err(err(
+                    table,
+                    "to",
+                    format!(
+                        "a pipe must join two different nodes, both ends are `{}`",
+                        p.from
+                    ),
+                ));
+            }
+            let length_m = positive(p.length_m, &table, "length_m", source)?;
+            let diameter_m = positive(
+                p.diameter_m.unwrap_or(DEFAULT_PIPE_DIAMETER_M),
+                &table,
+                "diameter_m",
+                source,
+            )?;
+            let loss_multiplier = p.loss_multiplier.unwrap_or(1.0);
+            if !(loss_multiplier.is_finite() && loss_multiplier >= 0.0) {
+                return Err(err(
+                    table,
+                    "loss_multiplier",
+                    format!("must be a number ≥ 0, got {loss_multiplier}"),
+                ));
+            }
+            let mut features = Vec::new();
+            for (n, f) in p.features.iter().enumerate() {
+                let ftable = format!("{table}.features[{n}]");
+                let id =
+                    f.id.clone()
+                        .unwrap_or_else(|| format!("{}.{}{}", p.id, kind_name(f.kind), n + 1));
+                claim(&id, ftable.clone())?;
+                features.push(feature(
+                    f.kind,
+                    id,
+                    f.at_m,
+                    f.open_area_ratio,
+                    f.length_m,
+                    f.reflection.as_ref(),
+                    length_m,
+                    &ftable,
+                    source,
+                    base_dir,
+                )?);
+            }
+            if let Some(s) = p.joint_spacing_m {
+                let s = positive(s, &table, "joint_spacing_m", source)?;
+                let mut k = 1;
+                while (k as f64) * s < length_m - 1e-9 {
+                    let id = format!("{}.joint@{:.2}", p.id, k as f64 * s);
+                    claim(&id, table.clone())?;
+                    features.push(feature(
+                        FeatureKind::Joint,
+                        id,
+                        k as f64 * s,
+                        None,
+                        None,
+                        None,
+                        length_m,
+                        &table,
+                        source,
+                        base_dir,
+                    )?);
+                    k += 1;
+                }
+            }
+            features.sort_by(|a, b| a.at_m.total_cmp(&b.at_m));
+            for w in features.windows(2) {
+                if w[1].at_m - w[1].length_m / 2.0 < w[0].at_m + w[0].length_m / 2.0 {
+                    return Err(err(
+                        table,
+                        "features",
+                        format!("features `{}` and `{}` overlap", w[0].id, w[1].id),
+                    ));
+                }
+            }
+            let e = graph.add_edge(
+                from,
+                to,
+                Pipe {
+                    id: p.id.clone(),
+                    from,
+                    to,
+                    length_m,
+                    diameter_m,
+                    loss_multiplier,
+                    features,
+                },
+            );
+            pipes_by_id.insert(p.id.clone(), e);
+        }
+        for idx in graph.node_indices() {
+            check_degree(&graph, idx, source)?;
+        }
+        let net = Network {
+            name: layout.name,
+            description: layout.description,
+            source: source.to_string(),
+            speed_of_sound_mps: speed,
+            graph,
+            synthesis,
+            survey: layout.survey,
+            route_spec: layout.route,
+            nodes_by_id,
+            pipes_by_id,
+        };
+        net.default_route()?;
+        Ok(net)
+    }
+
+    /// The node with this id.
+    pub fn node(&self, id: &str) -> Option<NodeIndex> {
+        self.nodes_by_id.get(id).copied()
+    }
+
+    /// The pipe with this id.
+    pub fn pipe(&self, id: &str) -> Option<EdgeIndex> {
+        self.pipes_by_id.get(id).copied()
+    }
+
+    /// Node ids, sorted, for messages.
+    pub fn node_ids(&self) -> String {
+        sorted_keys(&self.nodes_by_id)
+    }
+
+    /// The route named in the layout, or else the longest manhole-to-manhole route.
+    pub fn default_route(&self) -> Result<Route> {
+        match &self.route_spec {
+            Some(spec) => Route::from_spec(self, spec, &format!("{}: [route]", self.source)),
+            None => Route::longest_between_manholes(self),
+        }
+    }
+
+    /// Whether the layout named its route.
+    pub fn has_route_spec(&self) -> bool {
+        self.route_spec.is_some()
+    }
+}
+
+fn sorted_keys<V>(m: &HashMap<String, V>) -> String {
+    let mut k: Vec<&str> = m.keys().map(String::as_str).collect();
+    k.sort_unstable();
+    k.join(", ")
+}
+
+fn kind_name(k: FeatureKind) -> &'static str {
+    match k {
+        FeatureKind::Joint => "joint",
+        FeatureKind::Blockage => "blockage",
+        FeatureKind::Bend => "bend",
+    }
+}
+
+fn positive(v: f64, table: &str, field: &str, source: &str) -> Result<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(ConfigError::new(
+            source,
+            table,
+            field,
+            format!("must be a positive number, got {v}"),
+        )
+        .into())
+    }
+}
+
+fn check_synthesis(s: &layout::SynthesisSpec, source: &str) -> Result<SynthesisSettings> {
+    let d = SynthesisSettings::default();
+    let out = SynthesisSettings {
+        max_order: s.max_order.unwrap_or(d.max_order),
+        amplitude_floor: s.amplitude_floor.unwrap_or(d.amplitude_floor),
+        sample_rate_hz: s.sample_rate_hz.unwrap_or(d.sample_rate_hz),
+        duration_s: s.duration_s.unwrap_or(d.duration_s),
+        reference_frequency_hz: s.reference_frequency_hz.unwrap_or(d.reference_frequency_hz),
+    };
+    let e = |f: &str, m: String| -> SimError { ConfigError::new(source, "synthesis", f, m).into() };
+    if out.max_order == 0 {
+        return Err(e("max_order", "must be at least 1".into()));
+    }
+    if !(out.amplitude_floor.is_finite() && out.amplitude_floor > 0.0 && out.amplitude_floor < 1.0)
+    {
+        return Err(e(
+            "amplitude_floor",
+            format!("must lie in (0, 1), got {}", out.amplitude_floor),
+        ));
+    }
+    if !(1000..=384_000).contains(&out.sample_rate_hz) {
+        return Err(e(
+            "sample_rate_hz",
+            format!("must lie in 1000..=384000 Hz, got {}", out.sample_rate_hz),
+        ));
+    }
+    if !(out.duration_s.is_finite() && out.duration_s > 0.0 && out.duration_s <= 60.0) {
+        return Err(e(
+            "duration_s",
+            format!("must lie in (0, 60] s, got {}", out.duration_s),
+        ));
+    }
+    let nyquist = out.sample_rate_hz as f64 / 2.0;
+    if !(out.reference_frequency_hz > 0.0 && out.reference_frequency_hz < nyquist) {
+        return Err(e(
+            "reference_frequency_hz",
+            format!(
+                "must lie in (0, {nyquist}) Hz, got {}",
+                out.reference_frequency_hz
+            ),
+        ));
+    }
+    Ok(out)
+}
+
+fn reflection(
+    r: &ReflectionSpec,
+    table: &str,
+    source: &str,
+    base_dir: &Path,
+) -> Result<Reflection> {
+    match r {
+        ReflectionSpec::Value(v) => {
+            if v.is_finite() && v.abs() <= 1.0 {
+                Ok(Reflection::Constant(*v))
+            } else {
+                Err(ConfigError::new(
+                    source,
+                    table,
+                    "reflection",
+                    format!("a reflection coefficient must lie in [−1, 1], got {v}"),
+                )
+                .into())
+            }
+        }
+        ReflectionSpec::Table(file) => {
+            let path: PathBuf = base_dir.join(file);
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                ConfigError::new(
+                    source,
+                    table,
+                    "reflection",
+                    format!("cannot read table {}: {e}", path.display()),
+                )
+            })?;
+            Ok(Reflection::Table(Arc::new(ReflectionTable::parse(
+                &text,
+                &path.display().to_string(),
+                table,
+                "reflection",
+            )?)))
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn feature(
+    kind: FeatureKind,
+    id: String,
+    at_m: f64,
+    open_area_ratio: Option<f64>,
+    length: Option<f64>,
+    refl: Option<&ReflectionSpec>,
+    pipe_length_m: f64,
+    table: &str,
+    source: &str,
+    base_dir: &Path,
+) -> Result<Feature> {
+    let err =
+        |field: &str, m: String| -> SimError { ConfigError::new(source, table, field, m).into() };
+    let (default_open, default_len) = match kind {
+        FeatureKind::Joint => (DEFAULT_JOINT_OPEN_AREA, DEFAULT_JOINT_LENGTH_M),
+        FeatureKind::Blockage => (DEFAULT_BLOCKAGE_OPEN_AREA, DEFAULT_BLOCKAGE_LENGTH_M),
+        FeatureKind::Bend => {
+            if open_area_ratio.is_some() || length.is_some() {
+                return Err(err(
+                    "open_area_ratio",
+                    "a bend has no open_area_ratio or length_m".into(),
+                ));
+            }
+            (1.0, 0.0)
+        }
+    };
+    let open = open_area_ratio.unwrap_or(default_open);
+    if !(open.is_finite() && open > 0.0 && open <= 1.0) {
+        return Err(err(
+            "open_area_ratio",
+            format!("must lie in (0, 1], got {open}"),
+        ));
+    }
+    let length_m = length.unwrap_or(default_len);
+    if !(length_m.is_finite() && length_m >= 0.0) || (kind != FeatureKind::Bend && length_m == 0.0)
+    {
+        return Err(err(
+            "length_m",
+            format!("must be a positive number of m, got {length_m}"),
+        ));
+    }
+    if !(at_m.is_finite() && at_m - length_m / 2.0 > 0.0 && at_m + length_m / 2.0 < pipe_length_m) {
+        return Err(err(
+            "at_m",
+            format!(
+                "the feature `{id}` (centre {at_m} m, length {length_m} m) must lie inside its pipe, which is {pipe_length_m} m long"
+            ),
+        ));
+    }
+    let reflection = refl
+        .map(|r| reflection(r, table, source, base_dir))
+        .transpose()?;
+    Ok(Feature {
+        id,
+        kind,
+        at_m,
+        open_area_ratio: open,
+        length_m,
+        reflection,
+    })
+}
+
+fn check_degree(graph: &UnGraph<Node, Pipe>, idx: NodeIndex, source: &str) -> Result<()> {
+    let node = &graph[idx];
+    let table = format!("nodes.\"{}\"", node.id);
+    let degree = graph.edges(idx).count();
+    let ok = match node.kind {
+        NodeKind::ClosedEnd | NodeKind::OpenEnd => degree == 1,
+        NodeKind::Bend => degree == 2,
+        NodeKind::Junction => degree >= 2,
+        NodeKind::Manhole => degree >= 1,
+    };
+    if !ok {
+        let expected = match node.kind {
+            NodeKind::ClosedEnd | NodeKind::OpenEnd => "exactly one pipe",
+            NodeKind::Bend => "exactly two pipes",
+            NodeKind::Junction => "two or more pipes",
+            NodeKind::Manhole => "at least one pipe",
+        };
+        return Err(ConfigError::new(
+            source,
+            table,
+            "kind",
+            format!(
+                "a {:?} node takes {expected}, but {degree} pipe(s) meet `{}`",
+                node.kind, node.id
+            ),
+        )
+        .into());
+    }
+    if node.kind == NodeKind::Bend {
+        let d: Vec<f64> = graph.edges(idx).map(|e| e.weight().diameter_m).collect();
+        if (d[0] - d[1]).abs() > 1e-9 {
+            return Err(ConfigError::new(source, table, "kind", format!("a bend joins two pipes of equal diameter, got {} m and {} m (use a junction for a change of diameter)", d[0], d[1])).into());
+        }
+    }
+    Ok(())
+}

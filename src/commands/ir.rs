@@ -1,0 +1,95 @@
+//! `echopipe ir`: impulse response and labelled arrivals at one position.
+
+use localize::dataset::truth::Arrival;
+use localize::files::{write_json_atomic, write_wav_f32};
+use serde::Serialize;
+use sim::acoustics::synthesizer::Synthesizer;
+use std::path::PathBuf;
+
+/// Arguments of `echopipe ir`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Layout file (TOML).
+    pub network: PathBuf,
+    /// Robot position along the route, in m from its start.
+    #[arg(long)]
+    pub at: f64,
+    /// Route as FROM..TO node ids (default: the layout's route, else its longest manhole-to-manhole route).
+    #[arg(long)]
+    pub route: Option<String>,
+    /// Most reflections per path (default: the layout's [synthesis] max_order, else 4).
+    #[arg(long)]
+    pub max_order: Option<u32>,
+    /// Output folder for ir.wav, arrivals.json and ir.svg.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// The `arrivals.json` document.
+#[derive(Serialize)]
+pub struct ArrivalsFile<'a> {
+    /// Robot position in m.
+    pub position_m: f64,
+    /// Speed of sound in m/s.
+    pub speed_of_sound_mps: f64,
+    /// Sample rate of ir.wav in Hz.
+    pub sample_rate_hz: u32,
+    /// Route length in m.
+    pub route_length_m: f64,
+    /// The arrivals, sorted by delay.
+    pub arrivals: &'a [Arrival],
+}
+
+/// Runs the command.
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let net = super::load_network(&a.network)?;
+    let route = super::pick_route(&net, a.route.as_deref())?;
+    let mut settings = net.synthesis.clone();
+    if let Some(k) = a.max_order {
+        anyhow::ensure!(k >= 1, "--max-order must be at least 1");
+        settings.max_order = k;
+    }
+    super::ensure_dir(&a.out)?;
+    let route_length_m = route.length_m;
+    let synth = Synthesizer::new(&net, route, settings.clone());
+    let ir = synth.impulse_response(a.at)?;
+    let samples: Vec<f32> = ir.samples.iter().map(|&v| v as f32).collect();
+    write_wav_f32(&a.out.join("ir.wav"), &samples, settings.sample_rate_hz)?;
+    let doc = ArrivalsFile {
+        position_m: a.at,
+        speed_of_sound_mps: net.speed_of_sound_mps,
+        sample_rate_hz: settings.sample_rate_hz,
+        route_length_m,
+        arrivals: &ir.arrivals,
+    };
+    write_json_atomic(&a.out.join("arrivals.json"), &doc)?;
+    crate::plot::ir::draw_single(
+        &ir.samples,
+        settings.sample_rate_hz,
+        net.speed_of_sound_mps,
+        &ir.arrivals,
+        &a.out.join("ir.svg"),
+    )?;
+    println!(
+        "{} arrivals at x = {} m; wrote {}/ir.wav, arrivals.json, ir.svg",
+        ir.arrivals.len(),
+        a.at,
+        a.out.display()
+    );
+    for arr in ir
+        .arrivals
+        .iter()
+        .filter(|x| x.amplitude.abs() > 0.02)
+        .take(12)
+    {
+        println!(
+            "  ξ = {:>7.3} m  A = {:>+7.4}  order {}  {:?}{}",
+            arr.distance_m,
+            arr.amplitude,
+            arr.order,
+            arr.kind,
+            if arr.is_static { " (static)" } else { "" }
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,48 @@
+//! `echopipe`: the command-line program of EchoPipe.
+//!
+//! Simulate acoustic echoes in buried pipe networks, turn recordings into echo distances, and
+//! localize a robot from them. Run `echopipe --help` for the commands.
+//!
+//! Crates chosen for the front end (the libraries stay free of them): clap for argument
+//! parsing and help, indicatif for progress bars, plotters (pure Rust backends, a font shipped
+//! in `assets/`) for SVG and PNG pictures, anyhow for error context.
+
+mod commands;
+mod plot;
+mod progress;
+
+use clap::{Parser, Subcommand};
+
+/// Acoustic echo simulation and localization for robots in buried pipe networks.
+#[derive(Parser)]
+#[command(name = "echopipe", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the whole system on the shipped lab network and print a summary.
+    Demo(commands::demo::Args),
+    /// Print a summary of a network layout, or draw it.
+    Network(commands::network::Args),
+    /// Write the impulse response and labelled arrivals at one position of a route.
+    Ir(commands::ir::Args),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Demo(a) => commands::demo::run(a),
+        Command::Network(a) => commands::network::run(a),
+        Command::Ir(a) => commands::ir::run(a),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
