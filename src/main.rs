@@ -29,6 +29,8 @@ enum Command {
     Network(commands::network::Args),
     /// Write the impulse response and labelled arrivals at one position of a route.
     Ir(commands::ir::Args),
+    /// Simulate a robot survey: recordings, survey.toml and truth.json.
+    Simulate(commands::simulate::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -37,6 +39,7 @@ fn main() -> std::process::ExitCode {
         Command::Demo(a) => commands::demo::run(a),
         Command::Network(a) => commands::network::run(a),
         Command::Ir(a) => commands::ir::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -38,5 +38,6 @@
 pub mod acoustics;
 pub mod error;
 pub mod network;
+pub mod robot;
 
 pub use error::{ConfigError, Result, SimError};

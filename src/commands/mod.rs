@@ -3,6 +3,7 @@
 pub mod demo;
 pub mod ir;
 pub mod network;
+pub mod simulate;
 
 use anyhow::Context;
 use sim::network::layout::RouteSpec;

@@ -56,8 +56,9 @@ pub fn flanged_open_end_magnitude(ka: f64) -> f64 {
 pub enum Scatter {
     /// Parallel junction of pipes with areas `areas_m2`, plus an optional shunt branch of area
     /// `shunt_area_m2` (a manhole shaft; 0 for a plain junction). Pressure continuity and
-    /// conservation of volume velocity give S_ij = 2S_j/S_Σ − δ_ij with
-    /// S_Σ = ΣS_i + S_shunt (J. O. Smith, PASP, "Loaded junctions"). Frequency independent.
+    /// conservation of volume velocity give a common junction pressure, so a wave arriving on
+    /// port i leaves on port j with 2S_i/S_Σ − δ_ij, S_Σ = ΣS_k + S_shunt (J. O. Smith, PASP,
+    /// "Loaded junctions"; R₀ = (S₀ − ΣS_k)/(S₀ + ΣS_k), T₀ = 2S₀/ΣS). Frequency independent.
     /// `reflection_delay_s` is an end correction added to reflections (manholes only).
     Junction {
         /// Cross-section area of each port's pipe.
@@ -94,9 +95,11 @@ pub enum Scatter {
         /// l_eff in m.
         effective_length_m: f64,
     },
-    /// A user override: S_ii = R(f) on every port, S_ij = (1 − |R(f)|)·2S_j/Σ_{k≠i}S_k. For a
-    /// two-port this is the lumped-element relation T = 1 − |R| (a shunt or series element);
-    /// it is passive, though it only conserves energy exactly where the default model would.
+    /// A user override: S_ii = R(f) on every port; every other port gets the same transmission
+    /// T = min(1 − |R|, √((1 − |R|²)/Σ_{k≠i}(S_k/S_i))). For a two-port of equal areas this is
+    /// the lumped-element relation T = 1 − |R| (a shunt or series element); for an equal T
+    /// with R = −1/3 it gives the junction's 2/3. The minimum keeps the element passive
+    /// (|R|² + Σ(S_k/S_i)T² ≤ 1) whatever R the user gives.
     Override {
         /// The coefficient.
         reflection: Reflection,
@@ -145,7 +148,7 @@ impl Scatter {
                 ..
             } => {
                 let total: f64 = areas_m2.iter().sum::<f64>() + shunt_area_m2;
-                let s = 2.0 * areas_m2[j] / total - if i == j { 1.0 } else { 0.0 };
+                let s = 2.0 * areas_m2[i] / total - if i == j { 1.0 } else { 0.0 };
                 Complex64::new(s, 0.0)
             }
             Scatter::ClosedEnd => Complex64::new(1.0, 0.0),
@@ -191,9 +194,10 @@ impl Scatter {
                         .iter()
                         .enumerate()
                         .filter(|&(n, _)| n != i)
-                        .map(|(_, a)| a)
+                        .map(|(_, a)| a / areas_m2[i])
                         .sum();
-                    Complex64::new((1.0 - r.norm()) * 2.0 * areas_m2[j] / others, 0.0)
+                    let passive = ((1.0 - r.norm_sqr()) / others).sqrt();
+                    Complex64::new((1.0 - r.norm()).min(passive), 0.0)
                 }
             }
         }

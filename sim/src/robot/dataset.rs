@@ -1,0 +1,274 @@
+//! Writing a simulated survey: survey.toml (what the robot knows), chirp.wav, rec_NNNN.wav,
+//! truth.json (ground truth), and optionally the clean impulse responses ir_NNNN.wav.
+//!
+//! Recordings are synthesized in parallel; each depends only on (seed, index), so the bytes
+//! are the same whatever the thread count. All recordings share one recorder gain, chosen so
+//! the loudest sample of the survey sits at 0.9 of full scale, as a real recorder's fixed
+//! gain would. Files are written to temporary names and renamed; survey.toml, written last,
+//! marks a complete dataset.
+
+use super::chirp::chirp;
+use super::measurements::MeasurementRun;
+use super::recording::{Convolver, record};
+use super::settings::SurveySettings;
+use super::trajectory::{Trajectory, drive};
+use crate::acoustics::synthesizer::Synthesizer;
+use crate::error::{Result, SimError};
+use crate::network::{Network, Route, SynthesisSettings};
+use localize::dataset::echoes::{Echoes, RecordingEchoes};
+use localize::dataset::survey::{ChirpInfo, RecordingEntry, Survey};
+use localize::dataset::truth::{Truth, TruthMap, TruthPose};
+use localize::files::{write_bytes_atomic, write_json_atomic, write_wav_f32};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// What to write besides the dataset itself.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct WriteOptions {
+    /// Also write the clean impulse responses.
+    pub write_ir: bool,
+    /// Overwrite an existing dataset in the folder.
+    pub force: bool,
+}
+
+/// Summary of a written dataset.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DatasetSummary {
+    /// Number of recordings.
+    pub recordings: usize,
+    /// Mean SNR actually realised, in dB.
+    pub mean_snr_db: f64,
+    /// The recorder gain applied to every recording.
+    pub recorder_gain: f64,
+}
+
+fn rec_name(i: usize) -> String {
+    format!("rec_{i:04}.wav")
+}
+
+/// Refuses a path that is a file, or a folder that already holds a dataset (unless `force`).
+pub fn prepare_output(dir: &Path, force: bool) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(SimError::Request(format!(
+            "{}: the output folder is a file; give a folder",
+            dir.display()
+        )));
+    }
+    for marker in ["survey.toml", "truth.json", "echoes.json"] {
+        if dir.join(marker).exists() && !force {
+            return Err(SimError::Request(format!(
+                "{}: already holds a dataset ({marker}); refusing to mix datasets — choose another folder or pass --force",
+                dir.display()
+            )));
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))
+}
+
+fn io(e: localize::LocalizeError) -> SimError {
+    SimError::Request(e.to_string())
+}
+
+fn survey_manifest(s: &SurveySettings, c: f64, route: &Route, traj: &Trajectory) -> Survey {
+    let mut recordings = vec![RecordingEntry {
+        file: rec_name(0),
+        odometry_m: 0.0,
+    }];
+    recordings.extend(
+        traj.odometry_m
+            .iter()
+            .enumerate()
+            .map(|(i, &u)| RecordingEntry {
+                file: rec_name(i + 1),
+                odometry_m: u,
+            }),
+    );
+    Survey {
+        sample_rate_hz: s.sample_rate_hz,
+        speed_of_sound_mps: c,
+        chirp_file: "chirp.wav".into(),
+        sigma_u_m: s.sigma_u_m,
+        sigma_z_m: s.sigma_z_m,
+        start_position_m: traj.positions_m[0],
+        end_position_m: Some(traj.positions_m[traj.positions_m.len() - 1]),
+        route_length_m: route.length_m,
+        seed: Some(s.seed),
+        chirp: Some(ChirpInfo {
+            kind: format!("{:?}", s.chirp.kind).to_lowercase(),
+            start_hz: s.chirp.start_hz,
+            end_hz: s.chirp.end_hz,
+            duration_s: s.chirp.duration_s,
+        }),
+        recordings,
+    }
+}
+
+/// Simulates a survey of `route` and writes it to `dir`. `progress(done)` is called as
+/// recordings complete (from worker threads).
+pub fn write_dataset(
+    net: &Network,
+    route: Route,
+    synthesis: SynthesisSettings,
+    s: &SurveySettings,
+    dir: &Path,
+    opts: WriteOptions,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<DatasetSummary> {
+    s.check(route.length_m, &net.source)?;
+    prepare_output(dir, opts.force)?;
+    let traj = drive(s, route.length_m);
+    let manifest = survey_manifest(s, net.speed_of_sound_mps, &route, &traj);
+    let map = route.map(net);
+    let mut synthesis = synthesis;
+    synthesis.sample_rate_hz = s.sample_rate_hz;
+    synthesis.duration_s = s.recording_s - s.chirp.duration_s;
+    let synth = Synthesizer::new(net, route.clone(), synthesis);
+    let emitted = chirp(&s.chirp, s.sample_rate_hz);
+    let conv = Convolver::new(&emitted, synth.n_samples() + 1);
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<_> = traj
+        .positions_m
+        .par_iter()
+        .enumerate()
+        .map(|(i, &x)| {
+            let ir = synth.impulse_response(x)?;
+            let rec = record(&conv, &ir.samples, s, i);
+            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+            Ok((ir, rec))
+        })
+        .collect::<Result<_>>()?;
+    let peak = results
+        .iter()
+        .flat_map(|(_, r)| r.samples.iter())
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    let gain = if peak > 0.0 { 0.9 / peak } else { 1.0 };
+    let fs = s.sample_rate_hz;
+    write_wav_f32(
+        &dir.join("chirp.wav"),
+        &emitted.iter().map(|&v| v as f32).collect::<Vec<_>>(),
+        fs,
+    )
+    .map_err(io)?;
+    results
+        .par_iter()
+        .enumerate()
+        .map(|(i, (ir, rec))| {
+            let samples: Vec<f32> = rec.samples.iter().map(|&v| (v * gain) as f32).collect();
+            write_wav_f32(&dir.join(rec_name(i)), &samples, fs).map_err(io)?;
+            if opts.write_ir {
+                let h: Vec<f32> = ir.samples.iter().map(|&v| v as f32).collect();
+                write_wav_f32(&dir.join(format!("ir_{i:04}.wav")), &h, fs).map_err(io)?;
+            }
+            Ok(())
+        })
+        .collect::<Result<Vec<()>>>()?;
+    remove_stale(dir, results.len())?;
+    let truth = Truth {
+        route_length_m: map.route_length_m,
+        map: TruthMap {
+            positions_m: map.positions_m(),
+            lateral_lengths_m: map.lateral_lengths_m(),
+        },
+        poses: results
+            .iter()
+            .enumerate()
+            .map(|(i, (ir, _))| TruthPose {
+                recording: rec_name(i),
+                x_m: ir.position_m,
+                arrivals: ir.arrivals.clone(),
+            })
+            .collect(),
+        seed: s.seed,
+    };
+    write_json_atomic(&dir.join("truth.json"), &truth).map_err(io)?;
+    write_bytes_atomic(&dir.join("survey.toml"), manifest.to_toml().as_bytes()).map_err(io)?;
+    let mean_snr_db = results
+        .iter()
+        .map(|(_, r)| 10.0 * (r.signal_power / r.noise_power.max(1e-300)).log10())
+        .sum::<f64>()
+        / results.len() as f64;
+    Ok(DatasetSummary {
+        recordings: results.len(),
+        mean_snr_db,
+        recorder_gain: gain,
+    })
+}
+
+/// Removes recordings and impulse responses left from an earlier, longer dataset (`--force`).
+fn remove_stale(dir: &Path, count: usize) -> Result<()> {
+    let entries = std::fs::read_dir(dir).map_err(|e| SimError::io(dir, e))?;
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let index = name
+            .strip_prefix("rec_")
+            .or_else(|| name.strip_prefix("ir_"))
+            .and_then(|r| r.strip_suffix(".wav"))
+            .and_then(|n| n.parse::<usize>().ok());
+        if index.is_some_and(|i| i >= count) {
+            std::fs::remove_file(e.path()).map_err(|err| SimError::io(e.path(), err))?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes a measurement-level dataset: survey.toml (no WAVs), echoes.json and truth.json
+/// (its arrivals are empty: there is no acoustics at this level).
+pub fn write_measurements(
+    run: &MeasurementRun,
+    route_length_m: f64,
+    c: f64,
+    sigma_z_m: f64,
+    seed: u64,
+    dir: &Path,
+    force: bool,
+) -> Result<()> {
+    prepare_output(dir, force)?;
+    let s = SurveySettings {
+        sigma_u_m: 0.0,
+        sigma_z_m,
+        seed,
+        ..SurveySettings::default()
+    };
+    let route_stub = Route {
+        legs: Vec::new(),
+        nodes: Vec::new(),
+        length_m: route_length_m,
+    };
+    let mut manifest = survey_manifest(&s, c, &route_stub, &run.trajectory);
+    manifest.chirp = None;
+    let echoes = Echoes {
+        speed_of_sound_mps: c,
+        recordings: run
+            .echoes
+            .iter()
+            .enumerate()
+            .map(|(i, z)| RecordingEchoes {
+                file: rec_name(i),
+                distances_m: z.clone(),
+                amplitudes: vec![1.0; z.len()],
+            })
+            .collect(),
+    };
+    let truth = Truth {
+        route_length_m,
+        map: TruthMap {
+            positions_m: run.map.positions_m.clone(),
+            lateral_lengths_m: run.map.lateral_lengths_m.clone(),
+        },
+        poses: run
+            .trajectory
+            .positions_m
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| TruthPose {
+                recording: rec_name(i),
+                x_m: x,
+                arrivals: Vec::new(),
+            })
+            .collect(),
+        seed,
+    };
+    write_json_atomic(&dir.join("echoes.json"), &echoes).map_err(io)?;
+    write_json_atomic(&dir.join("truth.json"), &truth).map_err(io)?;
+    write_bytes_atomic(&dir.join("survey.toml"), manifest.to_toml().as_bytes()).map_err(io)
+}

@@ -1,0 +1,277 @@
+//! Survey settings: how the virtual robot drives and records. A `[survey]` table in a layout,
+//! or a separate TOML file (`echopipe simulate --survey FILE`) whose `[survey]` table takes
+//! precedence. Every field is optional; defaults below.
+
+use crate::error::{ConfigError, Result, SimError};
+use serde::Deserialize;
+
+/// Chirp sweep law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SweepKind {
+    /// Linear frequency sweep (flat spectrum, plain matched filter).
+    Linear,
+    /// Exponential sweep (Farina): −3 dB/octave, harmonics separable.
+    Exponential,
+}
+
+/// Background noise colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoiseColour {
+    /// Flat spectrum.
+    White,
+    /// Power ∝ 1/f.
+    Pink,
+    /// Power ∝ 1/f².
+    Brown,
+}
+
+/// The chirp.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ChirpSettings {
+    /// Sweep law (default linear).
+    pub kind: SweepKind,
+    /// Start frequency in Hz (default 100).
+    pub start_hz: f64,
+    /// End frequency in Hz (default 2000).
+    pub end_hz: f64,
+    /// Duration in s (default 1.0, as in the paper's experiments).
+    pub duration_s: f64,
+    /// Peak amplitude, full scale 1 (default 0.5).
+    pub amplitude: f64,
+    /// Raised-cosine fade in and out in s (default 0.01).
+    pub fade_s: f64,
+}
+
+impl Default for ChirpSettings {
+    fn default() -> Self {
+        Self {
+            kind: SweepKind::Linear,
+            start_hz: 100.0,
+            end_hz: 2000.0,
+            duration_s: 1.0,
+            amplitude: 0.5,
+            fade_s: 0.01,
+        }
+    }
+}
+
+/// All survey settings.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SurveySettings {
+    /// Nominal distance between recordings in m (default 2.0, the paper's lab survey).
+    pub step_m: f64,
+    /// Standard deviation of the true step around `step_m`, in m (default 0.2).
+    pub step_jitter_m: f64,
+    /// First recording this far from the route's start, in m (default 0.5).
+    pub start_offset_m: f64,
+    /// Last recording at most this far from the route's end, in m (default 0.5).
+    pub end_offset_m: f64,
+    /// Odometry noise σu per step in m: u_t = true step + N(0, σu²) (default 0.1).
+    pub sigma_u_m: f64,
+    /// Echo-distance uncertainty σz written for the localizer, in m (default 0.1, the paper's).
+    pub sigma_z_m: f64,
+    /// Sample rate in Hz (default 16000).
+    pub sample_rate_hz: u32,
+    /// Recording length in s (default 1.5: a 1 s chirp and 0.5 s of echoes).
+    pub recording_s: f64,
+    /// Background-noise SNR in dB, 10·log10(P_signal/P_noise) over the recording (default 20).
+    pub snr_db: f64,
+    /// Background-noise colour (default white).
+    pub noise: NoiseColour,
+    /// Robot self-noise (motor hum) fundamental in Hz (default 120).
+    pub hum_hz: f64,
+    /// Number of hum harmonics including the fundamental (default 3; 0 turns it off).
+    pub hum_harmonics: u32,
+    /// Hum power relative to the signal power, in dB (default −30).
+    pub hum_db: f64,
+    /// Gain of the direct speaker-to-microphone sound (default 1: the free-field unit pulse).
+    pub direct_coupling: f64,
+    /// Seed of every random draw (default 1).
+    pub seed: u64,
+    /// The chirp.
+    pub chirp: ChirpSettings,
+}
+
+impl Default for SurveySettings {
+    fn default() -> Self {
+        Self {
+            step_m: 2.0,
+            step_jitter_m: 0.2,
+            start_offset_m: 0.5,
+            end_offset_m: 0.5,
+            sigma_u_m: 0.1,
+            sigma_z_m: 0.1,
+            sample_rate_hz: 16_000,
+            recording_s: 1.5,
+            snr_db: 20.0,
+            noise: NoiseColour::White,
+            hum_hz: 120.0,
+            hum_harmonics: 3,
+            hum_db: -30.0,
+            direct_coupling: 1.0,
+            seed: 1,
+            chirp: ChirpSettings::default(),
+        }
+    }
+}
+
+impl SurveySettings {
+    /// Reads the settings from a `[survey]` table (`file` names it in errors).
+    pub fn from_table(table: Option<&toml::Table>, file: &str) -> Result<Self> {
+        let s: SurveySettings = match table {
+            None => SurveySettings::default(),
+            Some(t) => t
+                .clone()
+                .try_into()
+                .map_err(|e: toml::de::Error| SimError::Parse {
+                    file: file.to_string(),
+                    message: format!("[survey]: {e}"),
+                })?,
+        };
+        Ok(s)
+    }
+
+    /// Reads a separate survey file (a `[survey]` table, or the fields at top level).
+    pub fn from_file(path: &std::path::Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+        let file = path.display().to_string();
+        let mut t: toml::Table = toml::from_str(&text).map_err(|e| SimError::Parse {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        let table = match t.remove("survey") {
+            Some(toml::Value::Table(s)) => s,
+            _ => t,
+        };
+        Self::from_table(Some(&table), &file)
+    }
+
+    /// Checks every field against the route length; errors name the field.
+    pub fn check(&self, route_length_m: f64, file: &str) -> Result<()> {
+        let e = |f: &str, m: String| -> SimError { ConfigError::new(file, "survey", f, m).into() };
+        let finite_nonneg = |v: f64, f: &str| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(e(f, format!("must be a number ≥ 0, got {v}")))
+            }
+        };
+        if !(self.step_m.is_finite() && self.step_m > 0.0) {
+            return Err(e(
+                "step_m",
+                format!("must be a positive number of m, got {}", self.step_m),
+            ));
+        }
+        finite_nonneg(self.step_jitter_m, "step_jitter_m")?;
+        finite_nonneg(self.start_offset_m, "start_offset_m")?;
+        finite_nonneg(self.end_offset_m, "end_offset_m")?;
+        finite_nonneg(self.sigma_u_m, "sigma_u_m")?;
+        if !(self.sigma_z_m.is_finite() && self.sigma_z_m > 0.0) {
+            return Err(e(
+                "sigma_z_m",
+                format!("must be a positive number of m, got {}", self.sigma_z_m),
+            ));
+        }
+        let span = route_length_m - self.start_offset_m - self.end_offset_m;
+        if span <= 0.0 {
+            return Err(e(
+                "start_offset_m",
+                format!(
+                    "the offsets ({} m + {} m) leave nothing of the {route_length_m} m route",
+                    self.start_offset_m, self.end_offset_m
+                ),
+            ));
+        }
+        if self.step_m > span {
+            return Err(e(
+                "step_m",
+                format!(
+                    "a step of {} m is longer than the {span:.2} m the robot can drive on this route",
+                    self.step_m
+                ),
+            ));
+        }
+        if !(1000..=384_000).contains(&self.sample_rate_hz) {
+            return Err(e(
+                "sample_rate_hz",
+                format!("must lie in 1000..=384000 Hz, got {}", self.sample_rate_hz),
+            ));
+        }
+        let nyq = self.sample_rate_hz as f64 / 2.0;
+        let c = &self.chirp;
+        if !(c.start_hz.is_finite() && c.start_hz > 0.0 && c.start_hz < nyq) {
+            return Err(e(
+                "chirp.start_hz",
+                format!(
+                    "must lie in (0, {nyq}) Hz (below Nyquist), got {}",
+                    c.start_hz
+                ),
+            ));
+        }
+        if !(c.end_hz.is_finite() && c.end_hz > 0.0 && c.end_hz < nyq) {
+            return Err(e(
+                "chirp.end_hz",
+                format!(
+                    "must lie in (0, {nyq}) Hz (below Nyquist at {} Hz sampling), got {}",
+                    self.sample_rate_hz, c.end_hz
+                ),
+            ));
+        }
+        if c.kind == SweepKind::Exponential && c.start_hz == c.end_hz {
+            return Err(e(
+                "chirp.end_hz",
+                "an exponential sweep needs different start and end frequencies".into(),
+            ));
+        }
+        if !(c.duration_s.is_finite() && c.duration_s > 0.0) {
+            return Err(e(
+                "chirp.duration_s",
+                format!("must be a positive number of s, got {}", c.duration_s),
+            ));
+        }
+        if !(c.amplitude.is_finite() && c.amplitude > 0.0 && c.amplitude <= 1.0) {
+            return Err(e(
+                "chirp.amplitude",
+                format!("must lie in (0, 1], got {}", c.amplitude),
+            ));
+        }
+        if !(c.fade_s.is_finite() && c.fade_s >= 0.0 && 2.0 * c.fade_s <= c.duration_s) {
+            return Err(e(
+                "chirp.fade_s",
+                format!("must lie in [0, duration_s/2], got {}", c.fade_s),
+            ));
+        }
+        if !(self.recording_s.is_finite() && self.recording_s > c.duration_s) {
+            return Err(e(
+                "recording_s",
+                format!(
+                    "the recording ({} s) must be longer than the chirp ({} s)",
+                    self.recording_s, c.duration_s
+                ),
+            ));
+        }
+        if !self.snr_db.is_finite() {
+            return Err(e(
+                "snr_db",
+                format!("must be a number of dB, got {}", self.snr_db),
+            ));
+        }
+        if !(self.hum_hz.is_finite() && self.hum_hz > 0.0) || !self.hum_db.is_finite() {
+            return Err(e(
+                "hum_hz",
+                "hum_hz must be positive and hum_db a number".into(),
+            ));
+        }
+        if !(self.direct_coupling.is_finite() && self.direct_coupling >= 0.0) {
+            return Err(e(
+                "direct_coupling",
+                format!("must be a number ≥ 0, got {}", self.direct_coupling),
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,138 @@
+//! `echopipe simulate`: a virtual robot survey written as a dataset.
+
+use crate::progress;
+use localize::measurement_model::PipeMap;
+use sim::robot::dataset::{WriteOptions, write_dataset, write_measurements};
+use sim::robot::measurements::{MeasurementSettings, simulate};
+use sim::robot::settings::SurveySettings;
+use std::path::PathBuf;
+
+/// Arguments of `echopipe simulate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Layout file (TOML); its [survey] table gives the defaults.
+    pub network: PathBuf,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Survey settings file (a [survey] table) overriding the layout's.
+    #[arg(long)]
+    pub survey: Option<PathBuf>,
+    /// Seed of every random draw.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Background-noise SNR in dB.
+    #[arg(long, allow_hyphen_values = true)]
+    pub snr_db: Option<f64>,
+    /// Odometry noise σu per step in m.
+    #[arg(long, allow_hyphen_values = true)]
+    pub sigma_u: Option<f64>,
+    /// Also write the clean impulse responses ir_NNNN.wav.
+    #[arg(long)]
+    pub write_ir: bool,
+    /// Overwrite a dataset already in the folder.
+    #[arg(long)]
+    pub force: bool,
+    /// Skip acoustics: write echoes.json from the measurement model (paper Section IV-D).
+    #[arg(long)]
+    pub measurements_only: bool,
+    /// Measurement level: echo-distance noise σz in m.
+    #[arg(long, default_value_t = 0.1)]
+    pub sigma_z: f64,
+    /// Measurement level: most false positives per pose (θfp).
+    #[arg(long, default_value_t = 8)]
+    pub theta_fp: u32,
+    /// Measurement level: most false negatives per pose (θfn).
+    #[arg(long, default_value_t = 2)]
+    pub theta_fn: u32,
+    /// Measurement level: drop static (second-order) echoes.
+    #[arg(long)]
+    pub no_static: bool,
+}
+
+/// Runs the command.
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let net = super::load_network(&a.network)?;
+    let route = net.default_route()?;
+    let mut s = match &a.survey {
+        Some(p) => SurveySettings::from_file(p)?,
+        None => SurveySettings::from_table(net.survey.as_ref(), &net.source)?,
+    };
+    if let Some(v) = a.seed {
+        s.seed = v;
+    }
+    if let Some(v) = a.snr_db {
+        s.snr_db = v;
+    }
+    if let Some(v) = a.sigma_u {
+        s.sigma_u_m = v;
+    }
+    s.check(route.length_m, &net.source)?;
+    if a.measurements_only {
+        let map = route.map(&net);
+        let ms = MeasurementSettings {
+            sigma_z_m: a.sigma_z,
+            sigma_u_m: s.sigma_u_m,
+            theta_fp: a.theta_fp,
+            theta_fn: a.theta_fn,
+            with_static: !a.no_static,
+            step_m: s.step_m,
+            step_jitter_m: s.step_jitter_m,
+            start_offset_m: s.start_offset_m,
+            end_offset_m: s.end_offset_m,
+            ..MeasurementSettings::default()
+        };
+        anyhow::ensure!(
+            a.sigma_z.is_finite() && a.sigma_z > 0.0,
+            "--sigma-z must be a positive number of m, got {}",
+            a.sigma_z
+        );
+        let run = simulate(
+            &PipeMap::new(map.positions_m(), map.lateral_lengths_m()),
+            route.length_m,
+            &ms,
+            s.seed,
+            0,
+        );
+        write_measurements(
+            &run,
+            route.length_m,
+            net.speed_of_sound_mps,
+            a.sigma_z,
+            s.seed,
+            &a.out,
+            a.force,
+        )?;
+        println!(
+            "{} poses of echo sets written to {}/echoes.json (seed {})",
+            run.echoes.len(),
+            a.out.display(),
+            s.seed
+        );
+        return Ok(());
+    }
+    let n_est = ((route.length_m - s.start_offset_m - s.end_offset_m) / s.step_m).ceil() as u64 + 1;
+    let pb = progress::bar(n_est, "simulating");
+    let summary = write_dataset(
+        &net,
+        route,
+        net.synthesis.clone(),
+        &s,
+        &a.out,
+        WriteOptions {
+            write_ir: a.write_ir,
+            force: a.force,
+        },
+        &|_| pb.inc(1),
+    )?;
+    pb.finish_and_clear();
+    println!(
+        "{} recordings written to {} (seed {}, mean SNR {:.1} dB, recorder gain {:.3})",
+        summary.recordings,
+        a.out.display(),
+        s.seed,
+        summary.mean_snr_db,
+        summary.recorder_gain
+    );
+    Ok(())
+}
