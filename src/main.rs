@@ -31,6 +31,10 @@ enum Command {
     Ir(commands::ir::Args),
     /// Simulate a robot survey: recordings, survey.toml and truth.json.
     Simulate(commands::simulate::Args),
+    /// Turn a survey's recordings into echo distances (echoes.json).
+    Detect(commands::detect::Args),
+    /// Draw a survey's impulse-response envelopes with detected echoes.
+    PlotIr(commands::detect::PlotArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -40,6 +44,8 @@ fn main() -> std::process::ExitCode {
         Command::Network(a) => commands::network::run(a),
         Command::Ir(a) => commands::ir::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
+        Command::Detect(a) => commands::detect::run(a),
+        Command::PlotIr(a) => commands::detect::run_plot(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

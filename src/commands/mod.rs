@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod demo;
+pub mod detect;
 pub mod ir;
 pub mod network;
 pub mod simulate;

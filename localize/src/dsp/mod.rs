@@ -1,0 +1,6 @@
+//! Signal processing of the sensing front-end.
+
+pub mod bandpass;
+pub mod deconvolution;
+pub mod envelope;
+pub mod peaks;

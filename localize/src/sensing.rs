@@ -1,0 +1,388 @@
+//! The sensing front-end (paper Sections III-B, III-C): recording → echo distances.
+//!
+//! deconvolution and band-pass → suppression of the direct sound → envelope → peaks above a
+//! threshold relative to the strongest peak → ξ = c·κ/2 up to a maximum range.
+//!
+//! The direct speaker-to-microphone sound is suppressed by blanking echo distances below
+//! `blank_m` (default 0.6 m: the band-passed direct pulse lasts about ±2 ms, 0.34 m of ξ).
+
+use crate::dataset::echoes::{Echoes, RecordingEchoes};
+use crate::dataset::survey::Survey;
+use crate::dsp::deconvolution::Deconvolver;
+use crate::dsp::envelope::{hilbert_envelope, rms_envelope};
+use crate::dsp::peaks::find_peaks;
+use crate::error::{LocalizeError, Result};
+use crate::files::read_wav;
+use rayon::prelude::*;
+use std::path::Path;
+
+/// Envelope method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EnvelopeKind {
+    /// Square, centred moving average, square root (the paper's).
+    Rms,
+    /// |analytic signal|.
+    Hilbert,
+}
+
+/// Front-end settings (defaults: the paper's, Section IV-B).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrontEndSettings {
+    /// Band-pass edges in Hz (default 400–1200).
+    pub band_hz: (f64, f64),
+    /// Butterworth order (default 4).
+    pub band_order: u32,
+    /// Deconvolution regularisation λ, ε = λ·max|S|² (default 1e-3).
+    pub lambda: f64,
+    /// Envelope method (default RMS).
+    pub envelope: EnvelopeKind,
+    /// Envelope low-pass length in samples at 16 kHz (default 50; scaled with the sample rate).
+    pub envelope_len_16k: usize,
+    /// Peak threshold relative to the strongest peak (default 0.02).
+    pub threshold: f64,
+    /// Minimum separation of peaks in m of ξ (default 0.2, about the c/2B resolution).
+    pub min_separation_m: f64,
+    /// A peak must fall by this share of its height within one envelope length on each side
+    /// (default 0.2).
+    pub prominence: f64,
+    /// A peak must exceed this many times the median of the envelope, a robust estimate of
+    /// the noise floor (default 3; 0 turns it off). The relative threshold alone would let
+    /// noise through at low SNR.
+    pub noise_factor: f64,
+    /// Echo distances below this are the direct sound and are dropped, in m (default 0.6).
+    pub blank_m: f64,
+    /// Largest echo distance in m (default: route length + 5 m).
+    pub max_range_m: Option<f64>,
+}
+
+impl Default for FrontEndSettings {
+    fn default() -> Self {
+        Self {
+            band_hz: (400.0, 1200.0),
+            band_order: 4,
+            lambda: 1e-3,
+            envelope: EnvelopeKind::Rms,
+            envelope_len_16k: 50,
+            threshold: 0.02,
+            min_separation_m: 0.2,
+            prominence: 0.2,
+            noise_factor: 0.0,
+            blank_m: 0.6,
+            max_range_m: None,
+        }
+    }
+}
+
+/// One processed recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Processed {
+    /// The echoes.
+    pub echoes: RecordingEchoes,
+    /// The envelope (for pictures), up to the maximum range.
+    pub envelope: Vec<f64>,
+    /// Problems noticed (clipping, silence).
+    pub warnings: Vec<String>,
+}
+
+/// A planned front-end for one survey.
+#[derive(Debug)]
+pub struct FrontEnd {
+    settings: FrontEndSettings,
+    deconv: Deconvolver,
+    sample_rate_hz: f64,
+    c: f64,
+    max_range_m: f64,
+    recording_len: usize,
+}
+
+impl FrontEnd {
+    /// Plans for `chirp`, recordings of `recording_len` samples, `sample_rate_hz`, speed `c`.
+    pub fn new(
+        settings: FrontEndSettings,
+        chirp: &[f64],
+        recording_len: usize,
+        sample_rate_hz: f64,
+        c: f64,
+        route_length_m: f64,
+    ) -> Result<Self> {
+        let nyq = sample_rate_hz / 2.0;
+        let (lo, hi) = settings.band_hz;
+        if !(lo > 0.0 && hi > lo && hi < nyq) {
+            return Err(LocalizeError::Input(format!(
+                "band-pass {lo}–{hi} Hz must satisfy 0 < low < high < Nyquist ({nyq} Hz)"
+            )));
+        }
+        if chirp.len() > recording_len {
+            return Err(LocalizeError::Input(format!(
+                "the chirp ({} samples) is longer than the recordings ({recording_len} samples)",
+                chirp.len()
+            )));
+        }
+        let max_range_m = settings.max_range_m.unwrap_or(route_length_m + 5.0);
+        let deconv = Deconvolver::new(
+            chirp,
+            recording_len,
+            sample_rate_hz,
+            settings.lambda,
+            settings.band_hz,
+            settings.band_order,
+        );
+        Ok(Self {
+            settings,
+            deconv,
+            sample_rate_hz,
+            c,
+            max_range_m,
+            recording_len,
+        })
+    }
+
+    fn samples_of(&self, xi_m: f64) -> usize {
+        (2.0 * xi_m / self.c * self.sample_rate_hz).ceil() as usize
+    }
+
+    /// Processes one recording named `file`.
+    pub fn process(&self, file: &str, recording: &[f64]) -> Processed {
+        let mut warnings = Vec::new();
+        let clipped = recording.iter().filter(|v| v.abs() >= 0.999).count();
+        if clipped > recording.len() / 1000 {
+            warnings.push(format!("{file}: {clipped} samples at full scale — the recording is clipped; echoes may be distorted"));
+        }
+        if recording.len() < self.recording_len {
+            warnings.push(format!(
+                "{file}: shorter than the other recordings; zero-padded"
+            ));
+        }
+        let n_out = self.samples_of(self.max_range_m) + 2;
+        let h = self.deconv.impulse_response(recording, n_out);
+        let env_len = ((self.settings.envelope_len_16k as f64) * self.sample_rate_hz / 16000.0)
+            .round() as usize;
+        let env = match self.settings.envelope {
+            EnvelopeKind::Rms => rms_envelope(&h, env_len),
+            EnvelopeKind::Hilbert => hilbert_envelope(&h),
+        };
+        let start = self.samples_of(self.settings.blank_m);
+        let strongest = env.iter().skip(start).fold(0.0_f64, |m, &v| m.max(v));
+        let mut echoes = RecordingEchoes {
+            file: file.to_string(),
+            distances_m: Vec::new(),
+            amplitudes: Vec::new(),
+        };
+        if strongest <= 1e-12 {
+            warnings.push(format!("{file}: silent after deconvolution — no echoes"));
+            return Processed {
+                echoes,
+                envelope: env,
+                warnings,
+            };
+        }
+        let sep = 2.0 * self.settings.min_separation_m / self.c * self.sample_rate_hz;
+        let mut sorted: Vec<f64> = env[start.min(env.len())..].to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+        let threshold =
+            (self.settings.threshold * strongest).max(self.settings.noise_factor * median);
+        for p in find_peaks(
+            &env,
+            start,
+            env.len(),
+            threshold,
+            sep,
+            self.settings.prominence,
+            env_len,
+        ) {
+            let xi = self.c * p.position / self.sample_rate_hz / 2.0;
+            if xi <= self.max_range_m {
+                echoes.distances_m.push(xi);
+                echoes.amplitudes.push(p.height);
+            }
+        }
+        let top = echoes.amplitudes.iter().fold(0.0_f64, |m, &a| m.max(a));
+        for a in &mut echoes.amplitudes {
+            *a /= top;
+        }
+        Processed {
+            echoes,
+            envelope: env,
+            warnings,
+        }
+    }
+}
+
+/// A survey folder read into memory.
+#[derive(Debug, Clone)]
+pub struct LoadedSurvey {
+    /// The manifest.
+    pub survey: Survey,
+    /// The chirp samples.
+    pub chirp: Vec<f64>,
+    /// (file name, samples) per recording.
+    pub recordings: Vec<(String, Vec<f64>)>,
+}
+
+/// Reads survey.toml, the chirp and every recording, checking sample rates.
+pub fn load_survey(dir: &Path) -> Result<LoadedSurvey> {
+    let survey = Survey::from_file(&dir.join("survey.toml"))?;
+    let read = |name: &str| -> Result<Vec<f64>> {
+        let path = dir.join(name);
+        let w = read_wav(&path)?;
+        if w.sample_rate_hz != survey.sample_rate_hz {
+            return Err(LocalizeError::invalid(
+                &path,
+                format!(
+                    "sample rate is {} Hz, but survey.toml declares sample_rate_hz = {}",
+                    w.sample_rate_hz, survey.sample_rate_hz
+                ),
+            ));
+        }
+        Ok(w.samples)
+    };
+    let chirp = read(&survey.chirp_file)?;
+    let recordings = survey
+        .recordings
+        .par_iter()
+        .map(|r| Ok((r.file.clone(), read(&r.file)?)))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(LoadedSurvey {
+        survey,
+        chirp,
+        recordings,
+    })
+}
+
+/// Runs the front-end over a loaded survey, in parallel (results in survey order).
+pub fn detect(
+    loaded: &LoadedSurvey,
+    settings: FrontEndSettings,
+) -> Result<(Echoes, Vec<Processed>)> {
+    let s = &loaded.survey;
+    let len = loaded
+        .recordings
+        .iter()
+        .map(|r| r.1.len())
+        .max()
+        .unwrap_or(0);
+    if loaded.chirp.len() > len {
+        return Err(LocalizeError::invalid(
+            &s.chirp_file,
+            format!(
+                "the chirp ({} samples) is longer than the recordings ({len} samples)",
+                loaded.chirp.len()
+            ),
+        ));
+    }
+    let fe = FrontEnd::new(
+        settings,
+        &loaded.chirp,
+        len,
+        s.sample_rate_hz as f64,
+        s.speed_of_sound_mps,
+        s.route_length_m,
+    )?;
+    let processed: Vec<Processed> = loaded
+        .recordings
+        .par_iter()
+        .map(|(f, x)| fe.process(f, x))
+        .collect();
+    let echoes = Echoes {
+        speed_of_sound_mps: s.speed_of_sound_mps,
+        recordings: processed.iter().map(|p| p.echoes.clone()).collect(),
+    };
+    Ok((echoes, processed))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chirp(fs: f64) -> Vec<f64> {
+        (0..16000)
+            .map(|i| {
+                let t = i as f64 / fs;
+                0.5 * (2.0 * std::f64::consts::PI * (100.0 * t + 1900.0 * t * t / 2.0)).sin()
+            })
+            .collect()
+    }
+
+    fn convolve(x: &[f64], taps: &[(usize, f64)], n: usize) -> Vec<f64> {
+        let mut out = vec![0.0; n];
+        for &(d, a) in taps {
+            for (i, v) in x.iter().enumerate() {
+                if i + d < n {
+                    out[i + d] += a * v;
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn known_impulses_come_back_within_five_centimetres() {
+        let fs = 16000.0;
+        let c = 343.0;
+        let x = chirp(fs);
+        // Direct sound, and echoes at 3.2, 7.9 and 15.4 m (whole-sample delays).
+        let taps = [(0, 1.0), (299, -0.5), (737, 0.3), (1437, 0.2)];
+        let rec = convolve(&x, &taps, 24000);
+        let fe = FrontEnd::new(FrontEndSettings::default(), &x, rec.len(), fs, c, 20.0).unwrap();
+        let p = fe.process("synthetic", &rec);
+        assert!(p.warnings.is_empty(), "{:?}", p.warnings);
+        let truth: Vec<f64> = taps[1..]
+            .iter()
+            .map(|&(d, _)| c * d as f64 / fs / 2.0)
+            .collect();
+        assert_eq!(
+            p.echoes.distances_m.len(),
+            truth.len(),
+            "{:?}",
+            p.echoes.distances_m
+        );
+        for (d, t) in p.echoes.distances_m.iter().zip(&truth) {
+            assert!((d - t).abs() < 0.05, "{d} vs {t}");
+        }
+        // Amplitudes are relative to the strongest echo.
+        assert!((p.echoes.amplitudes[0] - 1.0).abs() < 1e-9);
+        assert!(
+            (p.echoes.amplitudes[1] - 0.6).abs() < 0.1,
+            "{:?}",
+            p.echoes.amplitudes
+        );
+    }
+
+    #[test]
+    fn silence_gives_no_echoes_and_a_warning_clipping_a_warning() {
+        let x = chirp(16000.0);
+        let fe =
+            FrontEnd::new(FrontEndSettings::default(), &x, 24000, 16000.0, 343.0, 20.0).unwrap();
+        let p = fe.process("quiet.wav", &vec![0.0; 24000]);
+        assert!(p.echoes.distances_m.is_empty());
+        assert!(
+            p.warnings
+                .iter()
+                .any(|w| w.contains("quiet.wav") && w.contains("silent")),
+            "{:?}",
+            p.warnings
+        );
+        let loud: Vec<f64> = convolve(&x, &[(0, 1.0), (500, 0.5)], 24000)
+            .iter()
+            .map(|v| (v * 10.0).clamp(-1.0, 1.0))
+            .collect();
+        let p = fe.process("loud.wav", &loud);
+        assert!(
+            p.warnings
+                .iter()
+                .any(|w| w.contains("loud.wav") && w.contains("clipped")),
+            "{:?}",
+            p.warnings
+        );
+    }
+
+    #[test]
+    fn a_chirp_longer_than_the_recording_is_an_error() {
+        let x = chirp(16000.0);
+        let e = FrontEnd::new(FrontEndSettings::default(), &x, 8000, 16000.0, 343.0, 20.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("longer than the recordings"), "{e}");
+    }
+}

@@ -1,0 +1,199 @@
+//! End to end: simulated lab survey → WAVs → front-end → precision and recall; bad inputs.
+
+use localize::dataset::truth::Truth;
+use localize::files::{read_json, write_wav_f32};
+use localize::scoring::{ScoreSettings, score_dataset};
+use localize::sensing::{FrontEndSettings, detect, load_survey};
+use sim::network::Network;
+use sim::robot::dataset::{WriteOptions, write_dataset};
+use sim::robot::settings::SurveySettings;
+use std::path::PathBuf;
+use std::process::Command;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("echopipe-e2e-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn lab() -> Network {
+    Network::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/networks/lab.toml")).unwrap()
+}
+
+fn lab_survey(dir: &PathBuf, seed: u64) {
+    let net = lab();
+    let s = SurveySettings {
+        seed,
+        ..SurveySettings::from_table(net.survey.as_ref(), "lab.toml").unwrap()
+    };
+    write_dataset(
+        &net,
+        net.default_route().unwrap(),
+        net.synthesis.clone(),
+        &s,
+        dir,
+        WriteOptions::default(),
+        &|_| {},
+    )
+    .unwrap();
+}
+
+#[test]
+fn lab_at_20_db_detects_first_and_second_order_echoes_with_precision_and_recall_above_0_95() {
+    for seed in [1, 2, 3] {
+        let dir = tmp(&format!("lab{seed}"));
+        lab_survey(&dir, seed);
+        let loaded = load_survey(&dir).unwrap();
+        let (echoes, _) = detect(&loaded, FrontEndSettings::default()).unwrap();
+        let truth: Truth = read_json(&dir.join("truth.json")).unwrap();
+        let s = score_dataset(
+            &truth,
+            &echoes,
+            ScoreSettings::default(),
+            &FrontEndSettings::default(),
+        )
+        .unwrap();
+        assert!(
+            s.precision() >= 0.95,
+            "seed {seed}: precision {} ({s:?})",
+            s.precision()
+        );
+        assert!(
+            s.recall() >= 0.95,
+            "seed {seed}: recall {} ({s:?})",
+            s.recall()
+        );
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}
+
+#[test]
+fn bad_recordings_are_named_in_the_error() {
+    let dir = tmp("bad");
+    lab_survey(&dir, 1);
+    // Wrong sample rate.
+    write_wav_f32(&dir.join("rec_0002.wav"), &vec![0.0; 24000], 8000).unwrap();
+    let e = load_survey(&dir).unwrap_err().to_string();
+    assert!(e.contains("rec_0002.wav") && e.contains("8000 Hz"), "{e}");
+    // NaN.
+    let mut x = vec![0.0f32; 24000];
+    x[10] = f32::NAN;
+    write_wav_f32(&dir.join("rec_0002.wav"), &x, 16000).unwrap();
+    let e = load_survey(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("rec_0002.wav") && e.contains("not a finite number"),
+        "{e}"
+    );
+    // Missing file.
+    std::fs::remove_file(dir.join("rec_0002.wav")).unwrap();
+    let e = load_survey(&dir).unwrap_err().to_string();
+    assert!(e.contains("rec_0002.wav"), "{e}");
+    // Chirp longer than the recordings.
+    write_wav_f32(&dir.join("rec_0002.wav"), &vec![0.0; 24000], 16000).unwrap();
+    write_wav_f32(&dir.join("chirp.wav"), &vec![0.1; 30000], 16000).unwrap();
+    let loaded = load_survey(&dir).unwrap();
+    let e = detect(&loaded, FrontEndSettings::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("longer than the recordings"), "{e}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn cli_ir_simulate_detect_round_trip_and_errors() {
+    let bin = env!("CARGO_BIN_EXE_echopipe");
+    let root = env!("CARGO_MANIFEST_DIR");
+    let out = tmp("cli");
+    let ir = Command::new(bin)
+        .current_dir(root)
+        .args(["ir", "networks/street.toml", "--at", "10", "--out"])
+        .arg(out.join("ir"))
+        .output()
+        .unwrap();
+    assert!(
+        ir.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ir.stderr)
+    );
+    let arrivals: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("ir/arrivals.json")).unwrap()).unwrap();
+    for key in [
+        "position_m",
+        "speed_of_sound_mps",
+        "sample_rate_hz",
+        "route_length_m",
+        "arrivals",
+    ] {
+        assert!(arrivals.get(key).is_some(), "arrivals.json lacks {key}");
+    }
+    let first = &arrivals["arrivals"][0];
+    for key in [
+        "delay_s",
+        "distance_m",
+        "amplitude",
+        "order",
+        "kind",
+        "path",
+    ] {
+        assert!(first.get(key).is_some(), "an arrival lacks {key}");
+    }
+    assert_eq!(
+        localize::files::read_wav(&out.join("ir/ir.wav"))
+            .unwrap()
+            .sample_rate_hz,
+        16000
+    );
+    let sim = Command::new(bin)
+        .current_dir(root)
+        .args(["simulate", "networks/lab.toml", "--seed", "4", "--out"])
+        .arg(out.join("ds"))
+        .output()
+        .unwrap();
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let det = Command::new(bin)
+        .current_dir(root)
+        .args(["detect", "--score"])
+        .arg(out.join("ds"))
+        .output()
+        .unwrap();
+    assert!(
+        det.status.success(),
+        "{}",
+        String::from_utf8_lossy(&det.stderr)
+    );
+    assert!(String::from_utf8_lossy(&det.stdout).contains("precision"));
+    let echoes: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("ds/echoes.json")).unwrap()).unwrap();
+    assert!(echoes["recordings"][0]["distances_m"].is_array());
+    // Rerunning into the same folder refuses; a position off the route and a bad file are errors.
+    let again = Command::new(bin)
+        .current_dir(root)
+        .args(["simulate", "networks/lab.toml", "--out"])
+        .arg(out.join("ds"))
+        .output()
+        .unwrap();
+    assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("--force"));
+    let off = Command::new(bin)
+        .current_dir(root)
+        .args(["ir", "networks/lab.toml", "--at", "99", "--out"])
+        .arg(out.join("x"))
+        .output()
+        .unwrap();
+    assert!(
+        !off.status.success() && String::from_utf8_lossy(&off.stderr).contains("off the route")
+    );
+    let missing = Command::new(bin)
+        .current_dir(root)
+        .args(["network", "networks/nope.toml"])
+        .output()
+        .unwrap();
+    assert!(
+        !missing.status.success()
+            && String::from_utf8_lossy(&missing.stderr).contains("networks/nope.toml")
+    );
+    std::fs::remove_dir_all(out).unwrap();
+}
