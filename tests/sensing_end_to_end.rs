@@ -197,3 +197,37 @@ fn cli_ir_simulate_detect_round_trip_and_errors() {
     );
     std::fs::remove_dir_all(out).unwrap();
 }
+
+#[test]
+fn demo_runs_end_to_end() {
+    let bin = env!("CARGO_BIN_EXE_echopipe");
+    let out = tmp("demo");
+    let run = Command::new(bin)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["demo", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let text = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        text.contains("detection precision") && text.contains("detection recall"),
+        "{text}"
+    );
+    for f in [
+        "network.svg",
+        "ir.svg",
+        "ir_stack.svg",
+        "ir_stack.png",
+        "survey/survey.toml",
+        "survey/truth.json",
+        "survey/echoes.json",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    std::fs::remove_dir_all(out).unwrap();
+}

@@ -191,3 +191,28 @@ fn shipped_layouts_are_valid_and_give_the_documented_maps() {
             >= 3
     );
 }
+
+#[test]
+fn shipped_reflection_table_loads_as_an_override() {
+    let text = BASE
+        .replacen(
+            "kind = \"manhole\"",
+            "kind = \"manhole\"\nreflection = \"../assets/reflection/flanged_open_end_150mm.csv\"",
+            1,
+        )
+        .replace("length_m = 10.0", "length_m = 10.0\nloss_multiplier = 0.0");
+    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks"));
+    let n = Network::from_toml(&text, "t.toml", dir).unwrap();
+    let synth = Synthesizer::new(&n, n.default_route().unwrap(), n.synthesis.clone());
+    let ir = synth.impulse_response(4.0).unwrap();
+    // The table's R at 800 Hz is −0.94 (|R| = e^{−(ka)²}, phase ≈ π − 2k·0.8216a).
+    let a = ir.arrivals.iter().find(|a| a.path == ["A"]).unwrap();
+    assert!(
+        (a.amplitude.abs()
+            - (-(2.0 * std::f64::consts::PI * 800.0 / 343.0 * 0.075f64).powi(2)).exp())
+        .abs()
+            < 0.02,
+        "{}",
+        a.amplitude
+    );
+}

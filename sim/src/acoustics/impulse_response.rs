@@ -8,7 +8,9 @@
 //! integer part of the delay. For a frequency-flat path this is the classic windowed-sinc
 //! fractional delay; for a frequency-dependent one, a windowed FIR of the element responses.
 //!
-//! Approximations (documented, and bounded by the tests): the kernel truncates responses
+//! Approximations (documented, and bounded by the tests): A_p is interpolated between every
+//! fourth grid bin (so element responses longer than kernel_len/4 samples alias); the kernel
+//! truncates responses
 //! longer than `kernel_len` samples (a blockage's internal ringing, the slow tail of the
 //! √f wall loss, which lies mostly below the 400 Hz band edge), and the window smooths A_p
 //! over about four grid bins. The exact frequency-domain solver is the reference.
@@ -23,6 +25,11 @@ use std::sync::Arc;
 
 /// Default kernel length in samples.
 pub const DEFAULT_KERNEL_LEN: usize = 256;
+
+/// The smooth part of a path's response (losses and element responses) is evaluated on every
+/// `COARSE`-th bin of the kernel grid and interpolated linearly between: it varies little
+/// over 4 × 62.5 Hz, and this divides the cost of rendering by about four.
+const COARSE: usize = 4;
 
 /// A renderer for one acoustic graph at one sample rate. Holds the FFT plan and every
 /// frequency-dependent scattering entry evaluated on the kernel grid, so rendering allocates
@@ -115,17 +122,28 @@ impl Renderer {
             }
             // e^{−j2π f_m (frac + half)/fs} by recurrence.
             let step = Complex64::from_polar(1.0, -2.0 * PI * (frac + half as f64) / m_len as f64);
-            let mut phase = Complex64::new(p.constant_gain, 0.0);
-            for (m, s) in spectrum.iter_mut().enumerate() {
+            let mut phase = Complex64::new(1.0, 0.0);
+            // The smooth part A_p(f) on every COARSE-th bin, linearly interpolated between.
+            let smooth = |m: usize| {
                 let a = p.loss_length * self.loss_k[m];
-                let mut v = phase * Complex64::from_polar((-a).exp(), -a);
+                let mut v = Complex64::from_polar(p.constant_gain * (-a).exp(), -a);
                 for &(vx, i, j) in &p.factors {
                     if let Some((n, r)) = &self.responses[vx as usize] {
                         v *= r[i as usize * n + j as usize][m];
                     }
                 }
-                *s = v;
-                phase *= step;
+                v
+            };
+            let mut lo = smooth(0);
+            for m0 in (0..bins - 1).step_by(COARSE) {
+                let m1 = (m0 + COARSE).min(bins - 1);
+                let hi = smooth(m1);
+                for m in m0..m1 {
+                    let t = (m - m0) as f64 / (m1 - m0) as f64;
+                    spectrum[m] = (lo + (hi - lo) * t) * phase;
+                    phase *= step;
+                }
+                lo = hi;
             }
             spectrum[0].im = 0.0;
             spectrum[bins - 1] = Complex64::new(0.0, 0.0);

@@ -1,0 +1,68 @@
+//! Benches of the simulator's hot paths: impulse-response synthesis and recording synthesis.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use sim::acoustics::synthesizer::Synthesizer;
+use sim::network::Network;
+use sim::robot::chirp::chirp;
+use sim::robot::recording::{Convolver, record};
+use sim::robot::settings::SurveySettings;
+use std::hint::black_box;
+
+fn network(name: &str) -> Network {
+    Network::from_file(format!(
+        "{}/../networks/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .expect("shipped layout")
+}
+
+fn impulse_responses(c: &mut Criterion) {
+    let net = network("street");
+    let mut settings = net.synthesis.clone();
+    settings.max_order = 4;
+    let synth = Synthesizer::new(&net, net.default_route().expect("route"), settings);
+    let mut g = c.benchmark_group("impulse_response");
+    g.throughput(Throughput::Elements(1));
+    let mut x = 1.0;
+    g.bench_function("street_order4_one_core", |b| {
+        b.iter(|| {
+            x = if x > 40.0 { 1.0 } else { x + 0.37 };
+            black_box(synth.impulse_response(x).expect("on route"))
+        })
+    });
+    g.finish();
+}
+
+fn recordings(c: &mut Criterion) {
+    let net = network("lab");
+    let s = SurveySettings::from_table(net.survey.as_ref(), "lab").expect("survey");
+    let mut synthesis = net.synthesis.clone();
+    synthesis.duration_s = s.recording_s - s.chirp.duration_s;
+    let synth = Synthesizer::new(&net, net.default_route().expect("route"), synthesis);
+    let conv = Convolver::new(&chirp(&s.chirp, s.sample_rate_hz), synth.n_samples() + 1);
+    let positions: Vec<f64> = (0..64).map(|i| 0.5 + i as f64 * 0.41).collect();
+    let mut g = c.benchmark_group("recording");
+    g.throughput(Throughput::Elements(positions.len() as u64));
+    g.bench_function("lab_64_recordings_all_cores", |b| {
+        b.iter(|| {
+            use rayon::prelude::*;
+            let v: Vec<_> = positions
+                .par_iter()
+                .enumerate()
+                .map(|(i, &x)| {
+                    record(
+                        &conv,
+                        &synth.impulse_response(x).expect("on route").samples,
+                        &s,
+                        i,
+                    )
+                })
+                .collect();
+            black_box(v)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, impulse_responses, recordings);
+criterion_main!(benches);
