@@ -35,6 +35,8 @@ enum Command {
     Detect(commands::detect::Args),
     /// Draw a survey's impulse-response envelopes with detected echoes.
     PlotIr(commands::detect::PlotArgs),
+    /// Studies: `sensing` (precision and recall against chirp duration and SNR).
+    Study(commands::study::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -46,6 +48,7 @@ fn main() -> std::process::ExitCode {
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Detect(a) => commands::detect::run(a),
         Command::PlotIr(a) => commands::detect::run_plot(a),
+        Command::Study(a) => commands::study::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

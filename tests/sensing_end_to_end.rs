@@ -231,3 +231,42 @@ fn demo_runs_end_to_end() {
     }
     std::fs::remove_dir_all(out).unwrap();
 }
+
+#[test]
+fn sensing_study_reproduces_the_trends_of_fig_4() {
+    let bin = env!("CARGO_BIN_EXE_echopipe");
+    let out = tmp("study");
+    let run = Command::new(bin)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["study", "sensing", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("sensing.csv")).unwrap();
+    let rows: Vec<Vec<String>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 18);
+    let get = |study: &str, value: &str, col: usize| -> f64 {
+        rows.iter()
+            .find(|r| r[0] == study && r[1] == value)
+            .unwrap()[col]
+            .parse()
+            .unwrap()
+    };
+    // Fig. 4(b): precision falls for short chirps while recall holds up.
+    assert!(get("duration_s", "20", 3) > get("duration_s", "0.01", 3) + 0.2);
+    assert!(get("duration_s", "0.5", 4) > 0.9);
+    // Fig. 4(f): both fall with noise.
+    assert!(get("snr_db", "60", 3) > get("snr_db", "-26", 3) + 0.3);
+    assert!(get("snr_db", "60", 4) > get("snr_db", "-26", 4) + 0.2);
+    assert!(out.join("sensing.svg").exists());
+    std::fs::remove_dir_all(out).unwrap();
+}

@@ -5,6 +5,7 @@ pub mod detect;
 pub mod ir;
 pub mod network;
 pub mod simulate;
+pub mod study;
 
 use anyhow::Context;
 use sim::network::layout::RouteSpec;

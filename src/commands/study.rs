@@ -1,0 +1,213 @@
+//! `echopipe study sensing`: detection precision and recall against sensing duration and SNR
+//! on a layout (default the lab network), the trends of the paper's Fig. 4(b) and 4(f).
+//!
+//! Duration study: the background noise has a fixed power (set so that a 1 s chirp in a 1.5 s
+//! recording has `--snr-db`, default 0 dB); a shorter chirp carries less energy, so its
+//! recording's SNR falls as 10·log10 of its share of signal power. SNR study: a 1 s chirp at
+//! SNRs from clean (60 dB) down to −26 dB. Every setting scores all recordings of one survey.
+
+use localize::dataset::truth::Arrival;
+use localize::files::write_bytes_atomic;
+use localize::scoring::{Score, ScoreSettings, score};
+use localize::sensing::{FrontEnd, FrontEndSettings};
+use plotters::prelude::*;
+use rayon::prelude::*;
+use sim::acoustics::synthesizer::Synthesizer;
+use sim::robot::chirp::chirp;
+use sim::robot::recording::{Convolver, record};
+use sim::robot::settings::SurveySettings;
+use sim::robot::trajectory::drive;
+use std::path::PathBuf;
+
+/// Arguments of `echopipe study`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Which study (only `sensing` for now).
+    pub which: String,
+    /// Output folder for sensing.csv and sensing.svg.
+    #[arg(long, default_value = "out/study")]
+    pub out: PathBuf,
+    /// Layout.
+    #[arg(long, default_value = "networks/lab.toml")]
+    pub network: PathBuf,
+    /// SNR of the 1 s reference chirp in the duration study, dB.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub snr_db: f64,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+fn score_setting(net: &sim::network::Network, s: &SurveySettings) -> anyhow::Result<Score> {
+    let route = net.default_route()?;
+    s.check(route.length_m, &net.source)?;
+    let traj = drive(s, route.length_m);
+    let mut synthesis = net.synthesis.clone();
+    synthesis.duration_s = s.recording_s - s.chirp.duration_s;
+    let synth = Synthesizer::new(net, route.clone(), synthesis);
+    let x = chirp(&s.chirp, s.sample_rate_hz);
+    let conv = Convolver::new(&x, synth.n_samples() + 1);
+    let n = (s.recording_s * s.sample_rate_hz as f64).round() as usize;
+    let fe_settings = FrontEndSettings::default();
+    let fe = FrontEnd::new(
+        fe_settings.clone(),
+        &x,
+        n,
+        s.sample_rate_hz as f64,
+        net.speed_of_sound_mps,
+        route.length_m,
+    )?;
+    let per_pose: Vec<anyhow::Result<(Vec<f64>, Vec<Arrival>)>> = traj
+        .positions_m
+        .par_iter()
+        .enumerate()
+        .map(|(i, &pos)| {
+            let ir = synth.impulse_response(pos)?;
+            let rec = record(&conv, &ir.samples, s, i);
+            Ok((
+                fe.process("r", &rec.samples).echoes.distances_m,
+                ir.arrivals,
+            ))
+        })
+        .collect();
+    let mut total = Score::default();
+    for r in per_pose {
+        let (det, arr) = r?;
+        total.add(score(
+            &det,
+            &arr,
+            ScoreSettings::default(),
+            fe_settings.blank_m + 0.1,
+            route.length_m + 5.0,
+        ));
+    }
+    Ok(total)
+}
+
+/// Runs the study.
+pub fn run(a: Args) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        a.which == "sensing",
+        "unknown study `{}`; the studies are: sensing",
+        a.which
+    );
+    anyhow::ensure!(a.snr_db.is_finite(), "--snr-db must be a number of dB");
+    let net = super::load_network(&a.network)?;
+    super::ensure_dir(&a.out)?;
+    let base = SurveySettings {
+        seed: a.seed,
+        ..SurveySettings::from_table(net.survey.as_ref(), &net.source)?
+    };
+    let echo_s: f64 = 0.5;
+    let durations: [f64; 10] = [0.01, 0.03, 0.1, 0.3, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0];
+    let snrs = [60.0, 20.0, 10.0, 0.0, -6.0, -12.0, -18.0, -26.0];
+    let pb = crate::progress::bar((durations.len() + snrs.len()) as u64, "study");
+    let mut rows: Vec<(&str, f64, f64, Score)> = Vec::new();
+    for &d in &durations {
+        let share = (d / (d + echo_s)) / (1.0 / (1.0 + echo_s));
+        let snr = a.snr_db + 10.0 * share.log10();
+        let s = SurveySettings {
+            recording_s: d + echo_s,
+            snr_db: snr,
+            chirp: sim::robot::settings::ChirpSettings {
+                duration_s: d,
+                fade_s: (0.01f64).min(d / 4.0),
+                ..base.chirp.clone()
+            },
+            ..base.clone()
+        };
+        rows.push(("duration_s", d, snr, score_setting(&net, &s)?));
+        pb.inc(1);
+    }
+    for &snr in &snrs {
+        let s = SurveySettings {
+            snr_db: snr,
+            ..base.clone()
+        };
+        rows.push(("snr_db", snr, snr, score_setting(&net, &s)?));
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    let mut csv = String::from("study,value,snr_db,precision,recall\n");
+    println!("| study | value | SNR (dB) | precision | recall |\n|---|---|---|---|---|");
+    for (k, v, snr, sc) in &rows {
+        csv.push_str(&format!(
+            "{k},{v},{snr:.2},{:.4},{:.4}\n",
+            sc.precision(),
+            sc.recall()
+        ));
+        println!(
+            "| {k} | {v} | {snr:.1} | {:.3} | {:.3} |",
+            sc.precision(),
+            sc.recall()
+        );
+    }
+    write_bytes_atomic(&a.out.join("sensing.csv"), csv.as_bytes())?;
+    let path = a.out.join("sensing.svg");
+    let panel = |k: &str| {
+        rows.iter()
+            .filter(|r| r.0 == k)
+            .map(|r| (r.1, r.3.precision(), r.3.recall()))
+            .collect::<Vec<_>>()
+    };
+    let (dur, snr) = (panel("duration_s"), panel("snr_db"));
+    crate::draw_to!(&path, (1100, 450), |root| {
+        root.fill(&WHITE).map_err(crate::plot::pe)?;
+        let (left, right) = root.split_horizontally(550);
+        let mut c1 = ChartBuilder::on(&left)
+            .caption("Sensing duration", ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d((0.01f64..20.0).log_scale(), 0.0..1.05)
+            .map_err(crate::plot::pe)?;
+        c1.configure_mesh()
+            .x_desc("chirp duration (s)")
+            .y_desc("precision / recall")
+            .draw()
+            .map_err(crate::plot::pe)?;
+        c1.draw_series(LineSeries::new(
+            dur.iter().map(|p| (p.0, p.1)),
+            crate::plot::colour(1).stroke_width(2),
+        ))
+        .map_err(crate::plot::pe)?
+        .label("precision")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], crate::plot::colour(1)));
+        c1.draw_series(LineSeries::new(
+            dur.iter().map(|p| (p.0, p.2)),
+            crate::plot::colour(0).stroke_width(2),
+        ))
+        .map_err(crate::plot::pe)?
+        .label("recall")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], crate::plot::colour(0)));
+        c1.configure_series_labels()
+            .background_style(WHITE)
+            .border_style(BLACK)
+            .draw()
+            .map_err(crate::plot::pe)?;
+        let mut c2 = ChartBuilder::on(&right)
+            .caption("Background noise", ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(-28.0f64..62.0, 0.0..1.05)
+            .map_err(crate::plot::pe)?;
+        c2.configure_mesh()
+            .x_desc("SNR (dB)")
+            .y_desc("precision / recall")
+            .draw()
+            .map_err(crate::plot::pe)?;
+        c2.draw_series(LineSeries::new(
+            snr.iter().map(|p| (p.0, p.1)),
+            crate::plot::colour(1).stroke_width(2),
+        ))
+        .map_err(crate::plot::pe)?;
+        c2.draw_series(LineSeries::new(
+            snr.iter().map(|p| (p.0, p.2)),
+            crate::plot::colour(0).stroke_width(2),
+        ))
+        .map_err(crate::plot::pe)?;
+    })?;
+    println!("wrote {}/sensing.csv and sensing.svg", a.out.display());
+    Ok(())
+}
