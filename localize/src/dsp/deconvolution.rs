@@ -9,9 +9,7 @@
 //! costs one forward and one inverse real FFT.
 
 use super::bandpass::butterworth_bandpass_power;
-use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
-use rustfft::num_complex::Complex64;
-use std::sync::Arc;
+use super::spectral_filter::SpectralFilter;
 
 /// The smallest 2^a·3^b·5^c ≥ n.
 pub fn fast_len(n: usize) -> usize {
@@ -33,20 +31,9 @@ pub fn fast_len(n: usize) -> usize {
 }
 
 /// A planned deconvolution + band-pass for recordings of one length.
+#[derive(Debug)]
 pub struct Deconvolver {
-    n_fft: usize,
-    recording_len: usize,
-    filter: Vec<Complex64>,
-    fwd: Arc<dyn RealToComplex<f64>>,
-    inv: Arc<dyn ComplexToReal<f64>>,
-}
-
-impl std::fmt::Debug for Deconvolver {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Deconvolver")
-            .field("n_fft", &self.n_fft)
-            .finish()
-    }
+    filter: SpectralFilter,
 }
 
 impl Deconvolver {
@@ -61,56 +48,27 @@ impl Deconvolver {
         order: u32,
     ) -> Self {
         let n_fft = fast_len(recording_len + chirp.len());
-        let mut planner = RealFftPlanner::<f64>::new();
-        let fwd = planner.plan_fft_forward(n_fft);
-        let inv = planner.plan_fft_inverse(n_fft);
-        let mut buf = vec![0.0; n_fft];
-        buf[..chirp.len()].copy_from_slice(chirp);
-        let mut s = fwd.make_output_vec();
-        fwd.process(&mut buf, &mut s)
-            .expect("sizes come from the plan");
-        let max_power = s.iter().map(|c| c.norm_sqr()).fold(0.0, f64::max);
-        let eps = (lambda * max_power).max(f64::MIN_POSITIVE);
-        let filter = s
-            .iter()
-            .enumerate()
-            .map(|(k, sk)| {
-                let f = k as f64 * sample_rate_hz / n_fft as f64;
-                sk.conj() / (sk.norm_sqr() + eps)
-                    * butterworth_bandpass_power(f, band_hz.0, band_hz.1, order)
-                    / n_fft as f64
-            })
-            .collect();
-        Self {
-            n_fft,
-            recording_len,
-            filter,
-            fwd,
-            inv,
-        }
+        let filter = SpectralFilter::new(n_fft, recording_len, chirp, |s| {
+            let max_power = s.iter().map(|c| c.norm_sqr()).fold(0.0, f64::max);
+            let eps = (lambda * max_power).max(f64::MIN_POSITIVE);
+            s.iter()
+                .enumerate()
+                .map(|(k, sk)| {
+                    let f = k as f64 * sample_rate_hz / n_fft as f64;
+                    sk.conj() / (sk.norm_sqr() + eps)
+                        * butterworth_bandpass_power(f, band_hz.0, band_hz.1, order)
+                })
+                .collect()
+        });
+        Self { filter }
     }
 
-    /// The band-passed impulse response (first `out_len` samples, lags 0, 1, …).
+    /// The band-passed impulse response (first `out_len` samples, lags 0, 1, …; the output is
+    /// not longer than the FFT).
     pub fn impulse_response(&self, recording: &[f64], out_len: usize) -> Vec<f64> {
-        let mut buf = vec![0.0; self.n_fft];
-        let n = recording.len().min(self.recording_len).min(self.n_fft);
-        buf[..n].copy_from_slice(&recording[..n]);
-        let mut spec = self.fwd.make_output_vec();
-        self.fwd
-            .process(&mut buf, &mut spec)
-            .expect("sizes come from the plan");
-        for (a, g) in spec.iter_mut().zip(&self.filter) {
-            *a *= g;
-        }
-        spec[0].im = 0.0;
-        if let Some(last) = spec.last_mut() {
-            last.im = 0.0;
-        }
-        self.inv
-            .process(&mut spec, &mut buf)
-            .expect("sizes come from the plan");
-        buf.truncate(out_len.min(self.n_fft));
-        buf
+        let mut h = self.filter.apply(recording, out_len);
+        h.truncate(out_len.min(self.filter.n_fft()));
+        h
     }
 }
 

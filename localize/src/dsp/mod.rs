@@ -4,3 +4,4 @@ pub mod bandpass;
 pub mod deconvolution;
 pub mod envelope;
 pub mod peaks;
+pub mod spectral_filter;

@@ -2,69 +2,29 @@
 
 use super::noise::{coloured_noise, hum, power};
 use super::settings::SurveySettings;
+use localize::dsp::spectral_filter::SpectralFilter;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
-use rustfft::num_complex::Complex64;
-use std::sync::Arc;
 
-/// Convolves impulse responses with one fixed signal (the chirp). The chirp's spectrum and
-/// both FFT plans are computed once; `convolve` allocates only its buffers.
+/// Convolves impulse responses with one fixed signal (the chirp): a spectral filter whose
+/// kernel is the signal, with a power-of-two FFT long enough for linear convolution.
+#[derive(Debug)]
 pub struct Convolver {
-    n_fft: usize,
-    signal_len: usize,
-    signal_spectrum: Vec<Complex64>,
-    fwd: Arc<dyn RealToComplex<f64>>,
-    inv: Arc<dyn ComplexToReal<f64>>,
-}
-
-impl std::fmt::Debug for Convolver {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Convolver")
-            .field("n_fft", &self.n_fft)
-            .finish()
-    }
+    filter: SpectralFilter,
 }
 
 impl Convolver {
     /// Prepares linear convolution of `signal` with responses up to `max_ir_len` samples.
     pub fn new(signal: &[f64], max_ir_len: usize) -> Self {
         let n_fft = (signal.len() + max_ir_len).next_power_of_two();
-        let mut planner = RealFftPlanner::<f64>::new();
-        let fwd = planner.plan_fft_forward(n_fft);
-        let inv = planner.plan_fft_inverse(n_fft);
-        let mut buf = vec![0.0; n_fft];
-        buf[..signal.len()].copy_from_slice(signal);
-        let mut signal_spectrum = fwd.make_output_vec();
-        fwd.process(&mut buf, &mut signal_spectrum)
-            .expect("buffer sizes come from the plan");
         Self {
-            n_fft,
-            signal_len: signal.len(),
-            signal_spectrum,
-            fwd,
-            inv,
+            filter: SpectralFilter::new(n_fft, n_fft - signal.len(), signal, <[_]>::to_vec),
         }
     }
 
     /// The first `out_len` samples of signal ∗ ir (linear, not circular: the FFT is long enough).
     pub fn convolve(&self, ir: &[f64], out_len: usize) -> Vec<f64> {
-        let mut buf = vec![0.0; self.n_fft];
-        let n = ir.len().min(self.n_fft - self.signal_len);
-        buf[..n].copy_from_slice(&ir[..n]);
-        let mut spec = self.fwd.make_output_vec();
-        self.fwd
-            .process(&mut buf, &mut spec)
-            .expect("buffer sizes come from the plan");
-        for (a, b) in spec.iter_mut().zip(&self.signal_spectrum) {
-            *a *= b / self.n_fft as f64;
-        }
-        self.inv
-            .process(&mut spec, &mut buf)
-            .expect("buffer sizes come from the plan");
-        buf.truncate(out_len.min(self.n_fft));
-        buf.resize(out_len, 0.0);
-        buf
+        self.filter.apply(ir, out_len)
     }
 }
 
