@@ -7,13 +7,23 @@ use localize::sensing::{FrontEndSettings, detect, load_survey};
 use sim::network::Network;
 use sim::robot::dataset::{WriteOptions, write_dataset};
 use sim::robot::settings::SurveySettings;
-use std::path::PathBuf;
-use std::process::Command;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("echopipe-e2e-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
+}
+
+/// Runs the `echopipe` binary from the workspace root with `args` and then `last`.
+fn echopipe(args: &[&str], last: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_echopipe"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .arg(last)
+        .output()
+        .unwrap()
 }
 
 fn lab() -> Network {
@@ -101,15 +111,11 @@ fn bad_recordings_are_named_in_the_error() {
 
 #[test]
 fn cli_ir_simulate_detect_round_trip_and_errors() {
-    let bin = env!("CARGO_BIN_EXE_echopipe");
-    let root = env!("CARGO_MANIFEST_DIR");
     let out = tmp("cli");
-    let ir = Command::new(bin)
-        .current_dir(root)
-        .args(["ir", "networks/street.toml", "--at", "10", "--out"])
-        .arg(out.join("ir"))
-        .output()
-        .unwrap();
+    let ir = echopipe(
+        &["ir", "networks/street.toml", "--at", "10", "--out"],
+        &out.join("ir"),
+    );
     assert!(
         ir.status.success(),
         "{}",
@@ -143,23 +149,16 @@ fn cli_ir_simulate_detect_round_trip_and_errors() {
             .sample_rate_hz,
         16000
     );
-    let sim = Command::new(bin)
-        .current_dir(root)
-        .args(["simulate", "networks/lab.toml", "--seed", "4", "--out"])
-        .arg(out.join("ds"))
-        .output()
-        .unwrap();
+    let sim = echopipe(
+        &["simulate", "networks/lab.toml", "--seed", "4", "--out"],
+        &out.join("ds"),
+    );
     assert!(
         sim.status.success(),
         "{}",
         String::from_utf8_lossy(&sim.stderr)
     );
-    let det = Command::new(bin)
-        .current_dir(root)
-        .args(["detect", "--score"])
-        .arg(out.join("ds"))
-        .output()
-        .unwrap();
+    let det = echopipe(&["detect", "--score"], &out.join("ds"));
     assert!(
         det.status.success(),
         "{}",
@@ -170,27 +169,16 @@ fn cli_ir_simulate_detect_round_trip_and_errors() {
         serde_json::from_slice(&std::fs::read(out.join("ds/echoes.json")).unwrap()).unwrap();
     assert!(echoes["recordings"][0]["distances_m"].is_array());
     // Rerunning into the same folder refuses; a position off the route and a bad file are errors.
-    let again = Command::new(bin)
-        .current_dir(root)
-        .args(["simulate", "networks/lab.toml", "--out"])
-        .arg(out.join("ds"))
-        .output()
-        .unwrap();
+    let again = echopipe(&["simulate", "networks/lab.toml", "--out"], &out.join("ds"));
     assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("--force"));
-    let off = Command::new(bin)
-        .current_dir(root)
-        .args(["ir", "networks/lab.toml", "--at", "99", "--out"])
-        .arg(out.join("x"))
-        .output()
-        .unwrap();
+    let off = echopipe(
+        &["ir", "networks/lab.toml", "--at", "99", "--out"],
+        &out.join("x"),
+    );
     assert!(
         !off.status.success() && String::from_utf8_lossy(&off.stderr).contains("off the route")
     );
-    let missing = Command::new(bin)
-        .current_dir(root)
-        .args(["network", "networks/nope.toml"])
-        .output()
-        .unwrap();
+    let missing = echopipe(&["network"], Path::new("networks/nope.toml"));
     assert!(
         !missing.status.success()
             && String::from_utf8_lossy(&missing.stderr).contains("networks/nope.toml")
@@ -200,14 +188,8 @@ fn cli_ir_simulate_detect_round_trip_and_errors() {
 
 #[test]
 fn demo_runs_end_to_end() {
-    let bin = env!("CARGO_BIN_EXE_echopipe");
     let out = tmp("demo");
-    let run = Command::new(bin)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["demo", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let run = echopipe(&["demo", "--out"], &out);
     assert!(
         run.status.success(),
         "{}",
@@ -234,14 +216,8 @@ fn demo_runs_end_to_end() {
 
 #[test]
 fn sensing_study_reproduces_the_trends_of_fig_4() {
-    let bin = env!("CARGO_BIN_EXE_echopipe");
     let out = tmp("study");
-    let run = Command::new(bin)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["study", "sensing", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let run = echopipe(&["study", "sensing", "--out"], &out);
     assert!(
         run.status.success(),
         "{}",
