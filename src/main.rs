@@ -8,6 +8,7 @@
 //! in `assets/`) for SVG and PNG pictures, anyhow for error context.
 
 mod commands;
+mod evaluation;
 mod plot;
 mod progress;
 
@@ -37,6 +38,8 @@ enum Command {
     PlotIr(commands::detect::PlotArgs),
     /// Studies: `sensing` (precision and recall against chirp duration and SNR).
     Study(commands::study::Args),
+    /// Reproduce the paper's Figures 7 and 8 and the journal's Table II (error rates).
+    Sweep(commands::sweep::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -49,6 +52,7 @@ fn main() -> std::process::ExitCode {
         Command::Detect(a) => commands::detect::run(a),
         Command::PlotIr(a) => commands::detect::run_plot(a),
         Command::Study(a) => commands::study::run(a),
+        Command::Sweep(a) => commands::sweep::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -17,7 +17,10 @@ pub mod dsp;
 pub mod error;
 pub mod files;
 pub mod measurement_model;
+pub mod pose_graph;
 pub mod scoring;
+pub mod sections;
 pub mod sensing;
+pub mod slam;
 
 pub use error::{LocalizeError, Result};

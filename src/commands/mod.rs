@@ -6,6 +6,7 @@ pub mod ir;
 pub mod network;
 pub mod simulate;
 pub mod study;
+pub mod sweep;
 
 use anyhow::Context;
 use sim::network::layout::RouteSpec;

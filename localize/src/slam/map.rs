@@ -1,0 +1,141 @@
+//! *estimate-map* (eq. 11): the (x, l) probability map.
+//!
+//! p(M | (x^ξ, l^ξ)) = Π_{τ} Σ_{t∈τ} Σ_n N((x^n_t, l^n_t), Σz·I): per section, the feature
+//! hypotheses of its poses (placed at x̂_t + r) summed as Gaussians; then the product over
+//! sections. A true feature is seen consistently from every section, while mirror images and
+//! chance pairings move between sections, so the product keeps the features. To keep the
+//! product in [0, 1] and let one section's blind spot not erase a feature, each section's sum
+//! is scaled to a maximum of 1 and floored at `floor` (default 0.05), and the product is
+//! replaced by the geometric mean. Mapped features are the local maxima above `min_probability`.
+
+use super::features::Hypothesis;
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
+
+/// A mapped feature.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MappedFeature {
+    /// Position along the pipe, m.
+    pub x_m: f64,
+    /// Lateral length, m.
+    pub l_m: f64,
+    /// Map value at the peak, in [0, 1].
+    pub probability: f64,
+    /// Whether it lies within 0.5 m (in x and l) of a true feature; absent without truth.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub matched: Option<bool>,
+}
+
+/// The map on a grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProbabilityMap {
+    /// x of column 0, m.
+    pub x0_m: f64,
+    /// Cell size, m.
+    pub cell_m: f64,
+    /// Columns (x).
+    pub nx: usize,
+    /// Rows (l).
+    pub nl: usize,
+    /// Values, row-major by l then x.
+    pub values: Vec<f64>,
+}
+
+impl ProbabilityMap {
+    /// Value at (ix, il).
+    pub fn at(&self, ix: usize, il: usize) -> f64 {
+        self.values[il * self.nx + ix]
+    }
+}
+
+/// Builds the map from poses `x`, per-pose hypotheses and sections, over x ∈ [x_lo, x_hi].
+pub fn estimate_map(
+    x: &[f64],
+    features: &[Vec<Hypothesis>],
+    sections: &[Range<usize>],
+    sigma_z_m: f64,
+    x_lo: f64,
+    x_hi: f64,
+    max_lateral_m: f64,
+) -> ProbabilityMap {
+    let cell = (sigma_z_m / 2.0).max(0.05);
+    let nx = ((x_hi - x_lo) / cell).ceil() as usize + 1;
+    let nl = (max_lateral_m / cell).ceil() as usize + 1;
+    let floor = 0.05;
+    let mut log_sum = vec![0.0; nx * nl];
+    let reach = (3.0 * sigma_z_m / cell).ceil() as i64;
+    for r in sections {
+        let mut m = vec![0.0; nx * nl];
+        for t in r.clone() {
+            for h in &features[t] {
+                let (fx, fl) = (x[t] + h.r, h.l);
+                let (cx, cl) = (
+                    ((fx - x_lo) / cell).round() as i64,
+                    (fl / cell).round() as i64,
+                );
+                for il in (cl - reach).max(0)..=(cl + reach).min(nl as i64 - 1) {
+                    for ix in (cx - reach).max(0)..=(cx + reach).min(nx as i64 - 1) {
+                        let dx = x_lo + ix as f64 * cell - fx;
+                        let dl = il as f64 * cell - fl;
+                        m[il as usize * nx + ix as usize] +=
+                            (-(dx * dx + dl * dl) / (2.0 * sigma_z_m * sigma_z_m)).exp();
+                    }
+                }
+            }
+        }
+        let top = m.iter().fold(0.0_f64, |a, &b| a.max(b));
+        for (acc, v) in log_sum.iter_mut().zip(&m) {
+            let p = if top > 0.0 { v / top } else { 0.0 };
+            *acc += p.max(floor).ln();
+        }
+    }
+    let j = sections.len().max(1) as f64;
+    ProbabilityMap {
+        x0_m: x_lo,
+        cell_m: cell,
+        nx,
+        nl,
+        values: log_sum.iter().map(|v| (v / j).exp()).collect(),
+    }
+}
+
+/// Local maxima (3×3) of the map above `min_probability`.
+pub fn map_features(map: &ProbabilityMap, min_probability: f64) -> Vec<MappedFeature> {
+    let mut out = Vec::new();
+    for il in 0..map.nl {
+        for ix in 0..map.nx {
+            let v = map.at(ix, il);
+            if v < min_probability {
+                continue;
+            }
+            let mut is_max = true;
+            for dl in -1i64..=1 {
+                for dx in -1i64..=1 {
+                    let (a, b) = (ix as i64 + dx, il as i64 + dl);
+                    if (dx, dl) != (0, 0)
+                        && a >= 0
+                        && b >= 0
+                        && (a as usize) < map.nx
+                        && (b as usize) < map.nl
+                    {
+                        let u = map.at(a as usize, b as usize);
+                        // Ties go to the first cell in scan order.
+                        if u > v || (u == v && (b, a) < (il as i64, ix as i64)) {
+                            is_max = false;
+                        }
+                    }
+                }
+            }
+            if is_max {
+                out.push(MappedFeature {
+                    x_m: map.x0_m + ix as f64 * map.cell_m,
+                    l_m: il as f64 * map.cell_m,
+                    probability: v,
+                    matched: None,
+                });
+            }
+        }
+    }
+    out.sort_by(|a, b| a.x_m.total_cmp(&b.x_m));
+    out
+}

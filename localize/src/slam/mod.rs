@@ -1,0 +1,416 @@
+//! Localization along a pipe from echoes and odometry (paper Section III-E).
+//!
+//! * **Advanced** (the journal's PGO2nd, Algorithm 1): sections ([`crate::sections`]) →
+//!   static-echo classification ([`classification`]) → (x, l) hypotheses ([`features`]) →
+//!   relative poses by correlation ([`relations`]) → robust pose-graph optimisation
+//!   ([`crate::pose_graph`]) → the (x, l) map ([`map`]).
+//! * **Simple** (PGO1st): relative poses from the 1-D correlation of mirrored echo sets
+//!   {−ξ, ξ}, the same robust optimisation; no sections, no static-echo handling.
+//! * Baselines: odometry only; odometry with the end priors; and an idealised loop-closure
+//!   method emulating perfect short-range vision (it needs the truth).
+//!
+//! Priors: the start position x₀ is always known (the robot enters at a manhole); the far end
+//! is optional (`end_m`): the preprint assumes both ends known, the journal only x₀.
+//!
+//! Beyond the paper, both echo algorithms run one refinement pass: with the first solution,
+//! relations are searched again in a narrow window around the estimated shift (± 3·0.3 m) and
+//! between poses up to twice as far apart, and the graph is solved again. This is iterated data
+//! association (as in ICP); it removes the wide odometry window's ambiguity once the trajectory
+//! is roughly right, and it can only use constraints that the echoes support.
+
+pub mod baselines;
+pub mod classification;
+pub mod features;
+pub mod map;
+pub mod metrics;
+pub mod relations;
+
+use crate::pose_graph::gnc::{GncSettings, solve_robust};
+use crate::pose_graph::{Edge, PoseGraph, Prior};
+use crate::sections::{SectionSettings, partition, section_graph};
+use crate::{LocalizeError, Result};
+use classification::{ClassSettings, classify};
+use features::{Hypothesis, hypotheses};
+use map::{MappedFeature, ProbabilityMap, estimate_map, map_features};
+use relations::{RelationSettings, View, relations};
+use std::ops::Range;
+
+/// What the localizer is given.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Input {
+    /// Echo distances ξ_t per pose, m.
+    pub echoes: Vec<Vec<f64>>,
+    /// Odometry u_1..u_{T}: one fewer than poses, m.
+    pub odometry: Vec<f64>,
+    /// Echo-distance standard deviation σz, m.
+    pub sigma_z_m: f64,
+    /// Odometry standard deviation per step σu, m.
+    pub sigma_u_m: f64,
+    /// Known position of the first pose, m.
+    pub start_m: f64,
+    /// Known position of the last pose, if known, m.
+    pub end_m: Option<f64>,
+    /// Sensing range (largest echo distance considered), m.
+    pub range_m: f64,
+}
+
+impl Input {
+    /// Checks lengths and values; the message names the field.
+    pub fn check(&self) -> Result<()> {
+        let bad = |m: String| Err(LocalizeError::Input(m));
+        if self.echoes.is_empty() {
+            return bad("no poses: the echo list is empty".into());
+        }
+        if self.odometry.len() + 1 != self.echoes.len() {
+            return bad(format!(
+                "odometry has {} steps but there are {} poses (expected {})",
+                self.odometry.len(),
+                self.echoes.len(),
+                self.echoes.len() - 1
+            ));
+        }
+        if let Some(t) = self.odometry.iter().position(|u| !u.is_finite()) {
+            return bad(format!("odometry step {} is not a finite number", t + 1));
+        }
+        for (t, z) in self.echoes.iter().enumerate() {
+            if let Some(v) = z.iter().find(|v| !v.is_finite()) {
+                return bad(format!(
+                    "pose {t}: echo distance {v} is not a finite number"
+                ));
+            }
+        }
+        for (name, v) in [("sigma_z_m", self.sigma_z_m), ("range_m", self.range_m)] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("{name} must be a positive number, got {v}"));
+            }
+        }
+        if !(self.sigma_u_m.is_finite() && self.sigma_u_m >= 0.0) {
+            return bad(format!(
+                "sigma_u_m must be a number ≥ 0, got {}",
+                self.sigma_u_m
+            ));
+        }
+        if !self.start_m.is_finite() || self.end_m.is_some_and(|e| !e.is_finite()) {
+            return bad("the start and end positions must be finite numbers".into());
+        }
+        Ok(())
+    }
+
+    /// Dead reckoning from the start.
+    pub fn dead_reckoning(&self) -> Vec<f64> {
+        let mut x = vec![self.start_m];
+        for u in &self.odometry {
+            x.push(x[x.len() - 1] + u);
+        }
+        x
+    }
+
+    fn sigma_u(&self) -> f64 {
+        self.sigma_u_m.max(1e-3)
+    }
+}
+
+/// The algorithms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Algorithm {
+    /// PGO2nd.
+    Advanced,
+    /// PGO1st.
+    Simple,
+    /// Odometry only.
+    Odometry,
+    /// Odometry with the start and end priors.
+    OdometryEnds,
+    /// Perfect loop closures near features, odometry and end priors.
+    LoopClosure,
+}
+
+impl Algorithm {
+    /// Every algorithm, in the order results are reported.
+    pub const ALL: [Algorithm; 5] = [
+        Algorithm::Advanced,
+        Algorithm::Simple,
+        Algorithm::Odometry,
+        Algorithm::OdometryEnds,
+        Algorithm::LoopClosure,
+    ];
+
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Advanced => "advanced",
+            Algorithm::Simple => "simple",
+            Algorithm::Odometry => "odometry",
+            Algorithm::OdometryEnds => "odometry-ends",
+            Algorithm::LoopClosure => "loop-closure",
+        }
+    }
+
+    /// Parses a name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|a| a.name() == s)
+    }
+}
+
+/// Settings of the echo algorithms.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Settings {
+    /// Sections (Algorithm 2).
+    pub sections: SectionSettings,
+    /// Static-echo classification.
+    pub class: ClassSettings,
+    /// Relations (eq. 10).
+    pub relations: RelationSettings,
+    /// Robust optimisation.
+    pub gnc: GncSettings,
+    /// Longest lateral considered by the (x, l) hypotheses, m (default 10).
+    pub max_lateral_m: Option<f64>,
+}
+
+/// An estimate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    /// Which algorithm made it.
+    pub algorithm: Algorithm,
+    /// Positions x̂_t, m.
+    pub x: Vec<f64>,
+    /// Marginal standard deviations, m.
+    pub sigma: Vec<f64>,
+    /// Pipe sections (Advanced only).
+    pub sections: Vec<Range<usize>>,
+    /// The probability map (Advanced only).
+    pub map: Option<ProbabilityMap>,
+    /// Mapped features (Advanced only).
+    pub features: Vec<MappedFeature>,
+    /// Relative constraints used and rejected by GNC.
+    pub constraints: (usize, usize),
+    /// Fallbacks taken.
+    pub warnings: Vec<String>,
+}
+
+const DEFAULT_MAX_LATERAL_M: f64 = 10.0;
+/// Standard deviation of a known position, m.
+const PRIOR_SIGMA_M: f64 = 1e-3;
+/// Echoes two poses share within this many σz are left out of their correlation (see
+/// [`relations::View::Lateral`]).
+const COMMON_GATE_SIGMAS: f64 = 3.0;
+/// Prediction uncertainty of the two relation-search rounds around the current estimate, m.
+const REFINE_SIGMAS_M: [f64; 2] = [1.0, 0.3];
+
+fn base_graph(input: &Input, with_end: bool) -> PoseGraph {
+    let n = input.echoes.len();
+    let mut g = PoseGraph {
+        n,
+        ..Default::default()
+    };
+    for (t, &u) in input.odometry.iter().enumerate() {
+        g.fixed.push(Edge {
+            i: t,
+            j: t + 1,
+            value: u,
+            sigma: input.sigma_u(),
+        });
+    }
+    g.priors.push(Prior {
+        t: 0,
+        value: input.start_m,
+        sigma: PRIOR_SIGMA_M,
+    });
+    if let (true, Some(e)) = (with_end, input.end_m) {
+        g.priors.push(Prior {
+            t: n - 1,
+            value: e,
+            sigma: PRIOR_SIGMA_M,
+        });
+    }
+    g
+}
+
+/// Robustly solves odometry plus echo relations: relations in the windows odometry allows,
+/// then rounds of relation search around the current estimate, each solved with GNC (see the
+/// module docs).
+fn echo_pose_graph(
+    input: &Input,
+    echoes: &[Vec<f64>],
+    view: View,
+    s: &Settings,
+    warnings: &mut Vec<String>,
+) -> (Vec<f64>, Vec<f64>, (usize, usize)) {
+    let su = input.sigma_u();
+    let mut x = input.dead_reckoning();
+    let mut current: Option<(Vec<f64>, Vec<f64>, (usize, usize))> = None;
+    let rounds = [
+        (None, s.relations.max_gap),
+        (Some(REFINE_SIGMAS_M[0]), s.relations.max_gap),
+        (Some(REFINE_SIGMAS_M[1]), 2 * s.relations.max_gap),
+    ];
+    for (pass, (sd, gap)) in rounds.into_iter().enumerate() {
+        let prior = x.clone();
+        // First round: the odometry's own uncertainty, σu·√(j − i); then a fixed σ around the estimate.
+        let pred = move |i: usize, j: usize| {
+            (
+                prior[j] - prior[i],
+                sd.unwrap_or(su * ((j - i) as f64).sqrt()),
+            )
+        };
+        let rel = relations(
+            echoes,
+            view,
+            input.sigma_z_m,
+            &pred,
+            &RelationSettings {
+                max_gap: gap,
+                ..s.relations
+            },
+        );
+        let mut g = base_graph(input, true);
+        g.robust = rel
+            .iter()
+            .map(|r| Edge {
+                i: r.i,
+                j: r.j,
+                value: r.shift_m,
+                sigma: r.sigma_m,
+            })
+            .collect();
+        match solve_robust(&g, s.gnc) {
+            Some(sol) => {
+                let rejected = sol.weights.iter().filter(|&&w| w == 0.0).count();
+                x = sol.solution.x.clone();
+                current = Some((
+                    sol.solution.x,
+                    sol.solution.sigma,
+                    (g.robust.len() - rejected, rejected),
+                ));
+            }
+            None => {
+                warnings.push(format!(
+                    "pass {}: the pose graph is singular; keeping the previous estimate",
+                    pass + 1
+                ));
+                break;
+            }
+        }
+    }
+    match current {
+        Some(c) if c.2.0 > 0 => c,
+        _ => {
+            warnings.push(
+                "no echo constraint passed the tests: falling back to odometry with the known ends"
+                    .into(),
+            );
+            let b = baselines::odometry_with_ends(input);
+            (b.0, b.1, (0, 0))
+        }
+    }
+}
+
+/// Runs `algorithm`. `truth` (true positions and feature positions) is needed only by the
+/// loop-closure baseline.
+pub fn localize(
+    input: &Input,
+    algorithm: Algorithm,
+    s: &Settings,
+    truth: Option<&baselines::LoopClosureTruth>,
+) -> Result<Estimate> {
+    input.check()?;
+    let n = input.echoes.len();
+    let mut warnings = Vec::new();
+    let mut est = Estimate {
+        algorithm,
+        x: Vec::new(),
+        sigma: Vec::new(),
+        sections: vec![0..n],
+        map: None,
+        features: Vec::new(),
+        constraints: (0, 0),
+        warnings: Vec::new(),
+    };
+    let max_lateral = s.max_lateral_m.unwrap_or(DEFAULT_MAX_LATERAL_M);
+    if n == 1 && matches!(algorithm, Algorithm::Advanced | Algorithm::Simple) {
+        warnings.push("a single pose: its position is the known start".into());
+        est.x = vec![input.start_m];
+        est.sigma = vec![PRIOR_SIGMA_M];
+        est.warnings = warnings;
+        return Ok(est);
+    }
+    match algorithm {
+        Algorithm::Odometry => {
+            est.x = input.dead_reckoning();
+            est.sigma = (0..n)
+                .map(|t| input.sigma_u_m * (t as f64).sqrt())
+                .collect();
+        }
+        Algorithm::OdometryEnds => {
+            if input.end_m.is_none() {
+                warnings.push("the far end is not known: odometry-ends equals odometry".into());
+            }
+            (est.x, est.sigma) = baselines::odometry_with_ends(input);
+        }
+        Algorithm::LoopClosure => {
+            let t = truth.ok_or_else(|| LocalizeError::Input("the loop-closure baseline emulates perfect recognition and needs the truth (truth.json)".into()))?;
+            (est.x, est.sigma) = baselines::loop_closure(input, t)?;
+        }
+        Algorithm::Simple => {
+            (est.x, est.sigma, est.constraints) =
+                echo_pose_graph(input, &input.echoes, View::Mirrored, s, &mut warnings);
+        }
+        Algorithm::Advanced => {
+            let graph = section_graph(
+                &input.echoes,
+                &input.odometry,
+                input.sigma_z_m,
+                input.range_m,
+                &s.sections,
+            );
+            let sections = partition(&graph, &s.sections);
+            let classified = classify(
+                &input.echoes,
+                &sections,
+                input.sigma_z_m,
+                input.range_m,
+                &s.class,
+            );
+            let view = View::Lateral {
+                max_lateral_m: max_lateral,
+                common_gate_m: COMMON_GATE_SIGMAS * input.sigma_z_m,
+            };
+            (est.x, est.sigma, est.constraints) =
+                echo_pose_graph(input, &classified.first_order, view, s, &mut warnings);
+            let feats: Vec<Vec<Hypothesis>> = classified
+                .first_order
+                .iter()
+                .map(|z| hypotheses(z, max_lateral))
+                .collect();
+            let (lo, hi) = (
+                input
+                    .start_m
+                    .min(est.x.iter().copied().fold(f64::INFINITY, f64::min))
+                    - 2.0,
+                est.x
+                    .iter()
+                    .copied()
+                    .fold(f64::NEG_INFINITY, f64::max)
+                    .max(input.end_m.unwrap_or(f64::MIN))
+                    + 2.0,
+            );
+            let lo = lo
+                .min(input.start_m - 2.0)
+                .max(input.start_m - input.range_m);
+            let map = estimate_map(
+                &est.x,
+                &feats,
+                &sections,
+                input.sigma_z_m,
+                lo,
+                (hi + input.range_m * 0.0).max(lo + 1.0),
+                max_lateral,
+            );
+            est.features = map_features(&map, 0.3);
+            est.map = Some(map);
+            est.sections = sections;
+        }
+    }
+    est.warnings = warnings;
+    Ok(est)
+}

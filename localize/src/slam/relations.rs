@@ -1,0 +1,249 @@
+//! *estimate-feature-relations* (eq. 10): the relative position of two poses from the maximum
+//! of the correlation of their feature sets over a shift,
+//! u^z_{t1,t2} = argmax_δ C((x_{t1}, l_{t1}), (x_{t2} + δ, l_{t2})).
+//!
+//! Hypotheses are relative to their pose (r = m − x), so the same feature seen from both poses
+//! satisfies r₁ − r₂ = x₂ − x₁ = δ. The correlation is a sum of Gaussian kernels of width
+//! σ_c = √2·σz over all hypothesis pairs with matching lateral length:
+//! C(δ) = Σ exp(−((r₁ − r₂ − δ)² + (l₁ − l₂)²)/(2σ_c²)).
+//! Its maximum is found among the candidate shifts r₁ − r₂ (the kernel sum peaks near them),
+//! then refined by one mean-shift step.
+//!
+//! The correlation is multimodal (features repeat, mirror images), so the search is restricted
+//! to shifts the odometry allows, predicted ± `window_sigmas`·σ_pred with
+//! σ_pred = σu·√(t₂ − t₁), and a constraint is kept only when its peak is strong (at least
+//! `min_score` matched features) and unambiguous (at least `min_ratio` times the best peak
+//! elsewhere). Its standard deviation is σ_c/√score: the mean of `score` matches.
+
+use super::features::{Hypothesis, hypotheses, mirrored};
+
+/// Settings of the relation search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RelationSettings {
+    /// Pose pairs at most this many steps apart are related (default 12).
+    pub max_gap: usize,
+    /// Half-width of the search window in σ_pred (default 3).
+    pub window_sigmas: f64,
+    /// Smallest half-width of the window in m (default 1).
+    pub min_window_m: f64,
+    /// Fewest matched features for a constraint (default 3).
+    pub min_score: f64,
+    /// Best peak over the best peak elsewhere in the window (default 1.5).
+    pub min_ratio: f64,
+}
+
+impl Default for RelationSettings {
+    fn default() -> Self {
+        Self {
+            max_gap: 12,
+            window_sigmas: 3.0,
+            min_window_m: 1.0,
+            min_score: 3.0,
+            min_ratio: 1.5,
+        }
+    }
+}
+
+/// The best shift in a window, with its score.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Match {
+    /// δ = x₂ − x₁ in m.
+    pub shift_m: f64,
+    /// Kernel sum at the peak (≈ matched features).
+    pub score: f64,
+    /// Best kernel sum farther than 4σ_c from the peak.
+    pub runner_up: f64,
+}
+
+/// Maximises C(δ) over δ ∈ [lo, hi].
+pub fn best_shift(
+    a: &[Hypothesis],
+    b: &[Hypothesis],
+    sigma_c: f64,
+    lo: f64,
+    hi: f64,
+) -> Option<Match> {
+    let reach = 3.0 * sigma_c;
+    let mut cands: Vec<(f64, f64)> = Vec::new();
+    let mut bs: Vec<&Hypothesis> = b.iter().collect();
+    bs.sort_by(|p, q| p.l.total_cmp(&q.l));
+    for p in a {
+        let start = bs.partition_point(|q| q.l < p.l - reach);
+        for q in &bs[start..] {
+            if q.l > p.l + reach {
+                break;
+            }
+            let d = p.r - q.r;
+            if d >= lo - reach && d <= hi + reach {
+                let dl = p.l - q.l;
+                cands.push((d, (-0.5 * dl * dl / (sigma_c * sigma_c)).exp()));
+            }
+        }
+    }
+    if cands.is_empty() {
+        return None;
+    }
+    cands.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let density = |delta: f64| -> f64 {
+        let s = cands.partition_point(|c| c.0 < delta - reach);
+        cands[s..]
+            .iter()
+            .take_while(|c| c.0 <= delta + reach)
+            .map(|c| c.1 * (-0.5 * (c.0 - delta).powi(2) / (sigma_c * sigma_c)).exp())
+            .sum()
+    };
+    let mut scored: Vec<(f64, f64)> = cands
+        .iter()
+        .filter(|c| c.0 >= lo && c.0 <= hi)
+        .map(|c| (c.0, density(c.0)))
+        .collect();
+    if scored.is_empty() {
+        return None;
+    }
+    scored.sort_by(|x, y| y.1.total_cmp(&x.1));
+    let (mut best, _) = scored[0];
+    // One mean-shift step.
+    let s = cands.partition_point(|c| c.0 < best - reach);
+    let (mut num, mut den) = (0.0, 0.0);
+    for c in cands[s..].iter().take_while(|c| c.0 <= best + reach) {
+        let k = c.1 * (-0.5 * (c.0 - best).powi(2) / (sigma_c * sigma_c)).exp();
+        num += k * c.0;
+        den += k;
+    }
+    if den > 0.0 {
+        best = num / den;
+    }
+    let score = density(best);
+    let runner_up = scored
+        .iter()
+        .find(|c| (c.0 - best).abs() > 4.0 * sigma_c)
+        .map(|c| c.1)
+        .unwrap_or(0.0);
+    Some(Match {
+        shift_m: best,
+        score,
+        runner_up,
+    })
+}
+
+/// A relative-pose measurement between poses i < j.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Relation {
+    /// Earlier pose.
+    pub i: usize,
+    /// Later pose.
+    pub j: usize,
+    /// Measured x_j − x_i.
+    pub shift_m: f64,
+    /// Standard deviation.
+    pub sigma_m: f64,
+}
+
+/// How a pose pair's echo sets become feature hypotheses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum View {
+    /// Simple algorithm: the mirrored sets {−ξ, ξ}.
+    Mirrored,
+    /// Advanced algorithm: (x, l) hypotheses, after removing the echoes the two poses share.
+    /// An echo at the same distance (within `common_gate_m`) in both sets says nothing about
+    /// their relative position: it is a static echo of a section both poses lie in (static
+    /// echoes mostly survive a lateral, since most feature pairs stay on either side of the
+    /// robot), or a chance coincidence. Left in, static echoes pile up at δ = 0 and outvote
+    /// the true shift.
+    Lateral {
+        /// Longest lateral considered, m.
+        max_lateral_m: f64,
+        /// Echoes of the two sets closer than this are removed from both, m.
+        common_gate_m: f64,
+    },
+}
+
+fn pair_features(view: View, a: &[f64], b: &[f64]) -> (Vec<Hypothesis>, Vec<Hypothesis>) {
+    match view {
+        View::Mirrored => (mirrored(a), mirrored(b)),
+        View::Lateral {
+            max_lateral_m,
+            common_gate_m,
+        } => {
+            let only = |x: &[f64], y: &[f64]| -> Vec<f64> {
+                x.iter()
+                    .copied()
+                    .filter(|&v| !y.iter().any(|&w| (v - w).abs() <= common_gate_m))
+                    .collect()
+            };
+            (
+                hypotheses(&only(a, b), max_lateral_m),
+                hypotheses(&only(b, a), max_lateral_m),
+            )
+        }
+    }
+}
+
+/// The relation of one pose pair, if its correlation peak in the window pred ± window passes
+/// the tests.
+pub fn relation(
+    a: &[f64],
+    b: &[f64],
+    view: View,
+    sigma_z_m: f64,
+    pred: f64,
+    sd: f64,
+    s: &RelationSettings,
+) -> Option<Match> {
+    let sigma_c = std::f64::consts::SQRT_2 * sigma_z_m;
+    let half = (s.window_sigmas * sd).max(s.min_window_m);
+    let (fa, fb) = pair_features(view, a, b);
+    let m = best_shift(&fa, &fb, sigma_c, pred - half, pred + half)?;
+    (m.score >= s.min_score && m.score >= s.min_ratio * m.runner_up).then_some(m)
+}
+
+/// Relations between all pose pairs at most `max_gap` apart whose correlation peak passes the
+/// tests. `predicted(i, j)` gives the predicted shift and its standard deviation.
+pub fn relations(
+    echoes: &[Vec<f64>],
+    view: View,
+    sigma_z_m: f64,
+    predicted: &(dyn Fn(usize, usize) -> (f64, f64) + Sync),
+    s: &RelationSettings,
+) -> Vec<Relation> {
+    use rayon::prelude::*;
+    let sigma_c = std::f64::consts::SQRT_2 * sigma_z_m;
+    let n = echoes.len();
+    (0..n)
+        .into_par_iter()
+        .flat_map_iter(|i| {
+            (i + 1..(i + 1 + s.max_gap).min(n)).filter_map(move |j| {
+                let (pred, sd) = predicted(i, j);
+                let m = relation(&echoes[i], &echoes[j], view, sigma_z_m, pred, sd, s)?;
+                Some(Relation {
+                    i,
+                    j,
+                    shift_m: m.shift_m,
+                    sigma_m: sigma_c / m.score.sqrt(),
+                })
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shift_between_two_views_of_one_map_is_found() {
+        // Features at 0, 7 (lateral 2), 15 (lateral 2), 25; poses at 3 and 5.5.
+        let feats = |x: f64| {
+            let mut z: Vec<f64> = [0.0, 7.0, 15.0, 25.0]
+                .iter()
+                .map(|m: &f64| (m - x).abs())
+                .collect();
+            z.push((7.0 - x).abs() + 2.0);
+            z.push((15.0 - x).abs() + 2.0);
+            super::super::features::hypotheses(&z, 10.0)
+        };
+        let m = best_shift(&feats(3.0), &feats(5.5), 0.14, 0.0, 6.0).unwrap();
+        assert!((m.shift_m - 2.5).abs() < 1e-6, "{m:?}");
+        assert!(m.score >= 3.0 && m.score > 1.5 * m.runner_up, "{m:?}");
+    }
+}
