@@ -2,32 +2,34 @@
 //! a section's poses, ξ^Λ_τ = find-peaks Σ_{t∈τ} p(Λ_t | ξ_t), removed from each pose's set.
 //!
 //! A first-order echo moves by about one step from pose to pose; a static one does not, so it
-//! piles up in the section's sum. The sum uses unit-height Gaussians of width √2·σz (two noisy
-//! copies of one distance differ by σz√2), so a peak's height counts (about) the poses that
-//! have the echo. A peak is static when it reaches `min_share` of the section's poses and at
-//! least `min_poses`; at each pose of the section the echoes within `gate`·σz of a static peak
-//! are classed static. False positives (uniform, independent between poses) rarely pile up.
+//! piles up in the sum. We evaluate the sum locally: for pose t of section τ, over its
+//! neighbours in τ at most `window` poses away, and class an echo static when at least
+//! `min_share` of those neighbours have an echo within `gate`·σz of it. The local sum keeps the
+//! test valid when a section estimate spans a lateral (then the statics differ between its
+//! ends) and its cost linear. The shares are set by chance: echo sets here are dense (forty
+//! echoes over 75 m), so one neighbour matches a moving echo by chance with probability about
+//! 0.2 at a 2σz gate, and three of four neighbours only with about 0.035, while a true static
+//! echo is matched by three of four with probability about 0.9.
 
-use crate::sections::density::{Grid, gaussian_sum};
 use std::ops::Range;
 
 /// Settings of the static-echo classification.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClassSettings {
-    /// Share of a section's poses an echo must appear in (default 0.5).
+    /// Neighbours on each side (default 2).
+    pub window: usize,
+    /// Share of the neighbours that must have the echo (default 0.75).
     pub min_share: f64,
-    /// Fewest poses (default 2).
-    pub min_poses: f64,
-    /// Echoes within gate·σz of a static peak are static (default 3).
+    /// Match gate in σz (default 2).
     pub gate: f64,
 }
 
 impl Default for ClassSettings {
     fn default() -> Self {
         Self {
-            min_share: 0.5,
-            min_poses: 2.0,
-            gate: 3.0,
+            window: 2,
+            min_share: 0.75,
+            gate: 2.0,
         }
     }
 }
@@ -46,37 +48,80 @@ pub fn classify(
     echoes: &[Vec<f64>],
     sections: &[Range<usize>],
     sigma_z_m: f64,
-    range_m: f64,
     s: &ClassSettings,
 ) -> Classified {
-    let grid = Grid::new(range_m, sigma_z_m, 20_000);
-    let width = std::f64::consts::SQRT_2 * sigma_z_m;
-    let mut first_order = echoes.to_vec();
+    let gate = s.gate * sigma_z_m;
+    let has = |t: usize, xi: f64| echoes[t].iter().any(|&v| (v - xi).abs() <= gate);
+    let mut first_order = Vec::with_capacity(echoes.len());
     let mut static_per_section = Vec::new();
     for r in sections {
-        let mut sum = vec![0.0; grid.len];
+        let mut statics: Vec<f64> = Vec::new();
         for t in r.clone() {
-            for (a, b) in sum.iter_mut().zip(gaussian_sum(&echoes[t], width, grid)) {
-                *a += b;
-            }
+            let neighbours: Vec<usize> = (t.saturating_sub(s.window).max(r.start)
+                ..(t + s.window + 1).min(r.end))
+                .filter(|&u| u != t)
+                .collect();
+            let need = (s.min_share * neighbours.len() as f64).ceil().max(1.0) as usize;
+            let (stat, moving): (Vec<f64>, Vec<f64>) = echoes[t].iter().partition(|&&xi| {
+                !neighbours.is_empty() && neighbours.iter().filter(|&&u| has(u, xi)).count() >= need
+            });
+            statics.extend(stat);
+            first_order.push(moving);
         }
-        // Expected height of a peak present at every pose: E[exp(−e²/(4σz²))], e ~ N(0, σz²).
-        let per_pose = (2.0f64 / 3.0).sqrt();
-        let need = (s.min_share * r.len() as f64).max(s.min_poses) * per_pose;
-        let mut peaks = Vec::new();
-        for g in 1..grid.len.saturating_sub(1) {
-            if sum[g] >= need && sum[g] >= sum[g - 1] && sum[g] > sum[g + 1] {
-                peaks.push(grid.at(g));
-            }
-        }
-        for t in r.clone() {
-            first_order[t]
-                .retain(|&xi| !peaks.iter().any(|&p| (xi - p).abs() <= s.gate * sigma_z_m));
-        }
-        static_per_section.push(peaks);
+        statics.sort_by(f64::total_cmp);
+        statics.dedup_by(|a, b| (*a - *b).abs() <= gate);
+        static_per_section.push(statics);
     }
     Classified {
         static_per_section,
         first_order,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::measurement_model::PipeMap;
+
+    /// Both worked examples of the paper through the classifier: robots moving between two
+    /// features see the static set unchanged and the first-order set moving.
+    #[test]
+    fn worked_examples_separate_static_from_first_order() {
+        for (map, xs) in [
+            (
+                PipeMap::new(vec![0.0, 7.0, 15.0, 25.0], vec![0.0, 2.0, 2.0, 0.0]),
+                [8.6, 10.0, 11.3, 12.9, 14.1],
+            ),
+            (
+                PipeMap::new(vec![0.0, 21.6, 27.6], vec![0.0, 2.2, 0.0]),
+                [4.0, 6.5, 9.1, 11.9, 14.2],
+            ),
+        ] {
+            let echoes: Vec<Vec<f64>> = xs.iter().map(|&x| map.expected(x, true)).collect();
+            let c = classify(&echoes, &[0..xs.len()], 0.01, &ClassSettings::default());
+            let mut expected_static = map.static_echoes(xs[2]);
+            expected_static.sort_by(f64::total_cmp);
+            assert_eq!(
+                c.static_per_section[0].len(),
+                expected_static.len(),
+                "{:?} vs {expected_static:?}",
+                c.static_per_section[0]
+            );
+            for (a, b) in c.static_per_section[0].iter().zip(&expected_static) {
+                assert!(
+                    (a - b).abs() < 1e-9,
+                    "{:?} vs {expected_static:?}",
+                    c.static_per_section[0]
+                );
+            }
+            for (t, &x) in xs.iter().enumerate() {
+                let mut fo = map.first_order(x);
+                fo.retain(|v| !expected_static.iter().any(|s| (s - v).abs() < 1e-9));
+                let mut got = c.first_order[t].clone();
+                got.sort_by(f64::total_cmp);
+                fo.sort_by(f64::total_cmp);
+                assert_eq!(got, fo, "x = {x}");
+            }
+        }
     }
 }

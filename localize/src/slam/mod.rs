@@ -364,13 +364,7 @@ pub fn localize(
                 &s.sections,
             );
             let sections = partition(&graph, &s.sections);
-            let classified = classify(
-                &input.echoes,
-                &sections,
-                input.sigma_z_m,
-                input.range_m,
-                &s.class,
-            );
+            let classified = classify(&input.echoes, &sections, input.sigma_z_m, &s.class);
             let view = View::Lateral {
                 max_lateral_m: max_lateral,
                 common_gate_m: COMMON_GATE_SIGMAS * input.sigma_z_m,
