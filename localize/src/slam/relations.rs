@@ -38,7 +38,7 @@ impl Default for RelationSettings {
             max_gap: 12,
             window_sigmas: 3.0,
             min_window_m: 1.0,
-            min_score: 3.0,
+            min_score: 1.5,
             min_ratio: 1.5,
         }
     }
