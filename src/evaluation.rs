@@ -55,19 +55,8 @@ fn case_settings(case: char) -> (bool, bool) {
 pub fn figure_settings(figure: &str) -> Option<Vec<Setting>> {
     let sigma_u = [0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0];
     let base = MeasurementSettings::default();
-    let mk = |case: char,
-              parameter: &'static str,
-              value: f64,
-              m: MeasurementSettings,
-              end_known: bool,
-              algorithms: Vec<Algorithm>| Setting {
-        figure: figure.to_string(),
-        case,
-        parameter,
-        value,
-        measurement: m,
-        end_known,
-        algorithms,
+    let mk = |case: char, parameter: &'static str, value: f64, m: MeasurementSettings, end_known: bool, algorithms: Vec<Algorithm>| {
+        Setting { figure: figure.to_string(), case, parameter, value, measurement: m, end_known, algorithms }
     };
     let fig7 = |case: char| {
         let (with_static, with_laterals) = case_settings(case);
@@ -101,67 +90,19 @@ pub fn figure_settings(figure: &str) -> Option<Vec<Setting>> {
         "7d" => fig7('d'),
         "8a" => [0u32, 2, 4, 8, 16, 32]
             .iter()
-            .map(|&v| {
-                mk(
-                    'd',
-                    "theta_fp",
-                    v as f64,
-                    MeasurementSettings {
-                        theta_fp: v,
-                        ..base.clone()
-                    },
-                    true,
-                    all.clone(),
-                )
-            })
+            .map(|&v| mk('d', "theta_fp", v as f64, MeasurementSettings { theta_fp: v, ..base.clone() }, true, all.clone()))
             .collect(),
         "8b" => [0u32, 1, 2, 4, 6, 8]
             .iter()
-            .map(|&v| {
-                mk(
-                    'd',
-                    "theta_fn",
-                    v as f64,
-                    MeasurementSettings {
-                        theta_fn: v,
-                        ..base.clone()
-                    },
-                    true,
-                    all.clone(),
-                )
-            })
+            .map(|&v| mk('d', "theta_fn", v as f64, MeasurementSettings { theta_fn: v, ..base.clone() }, true, all.clone()))
             .collect(),
         "8c" => [0.05, 0.1, 0.15, 0.25, 0.35, 0.5]
             .iter()
-            .map(|&v| {
-                mk(
-                    'd',
-                    "sigma_z_m",
-                    v,
-                    MeasurementSettings {
-                        sigma_z_m: v,
-                        ..base.clone()
-                    },
-                    true,
-                    all.clone(),
-                )
-            })
+            .map(|&v| mk('d', "sigma_z_m", v, MeasurementSettings { sigma_z_m: v, ..base.clone() }, true, all.clone()))
             .collect(),
         "8d" => sigma_u
             .iter()
-            .map(|&v| {
-                mk(
-                    'd',
-                    "sigma_u_m",
-                    v,
-                    MeasurementSettings {
-                        sigma_u_m: v,
-                        ..base.clone()
-                    },
-                    true,
-                    all.clone(),
-                )
-            })
+            .map(|&v| mk('d', "sigma_u_m", v, MeasurementSettings { sigma_u_m: v, ..base.clone() }, true, all.clone()))
             .collect(),
         "table2" => [0.5, 1.0, 1.5, 2.0]
             .iter()
@@ -170,13 +111,7 @@ pub fn figure_settings(figure: &str) -> Option<Vec<Setting>> {
                     'd',
                     "sigma_u_m",
                     v,
-                    MeasurementSettings {
-                        sigma_z_m: 0.06,
-                        sigma_u_m: v,
-                        theta_fp: 1,
-                        theta_fn: 1,
-                        ..base.clone()
-                    },
+                    MeasurementSettings { sigma_z_m: 0.06, sigma_u_m: v, theta_fp: 1, theta_fn: 1, ..base.clone() },
                     false,
                     vec![Algorithm::Simple, Algorithm::Advanced, Algorithm::Odometry],
                 )
@@ -190,14 +125,7 @@ pub fn figure_settings(figure: &str) -> Option<Vec<Setting>> {
 pub const FIGURES: [&str; 9] = ["7a", "7b", "7c", "7d", "8a", "8b", "8c", "8d", "table2"];
 
 /// Runs `trial` of `setting` with every algorithm of the setting on `map`.
-pub fn run_trial(
-    setting_index: usize,
-    setting: &Setting,
-    map: &PipeMap,
-    route_length_m: f64,
-    seed: u64,
-    trial: u64,
-) -> Vec<Row> {
+pub fn run_trial(setting_index: usize, setting: &Setting, map: &PipeMap, route_length_m: f64, seed: u64, trial: u64) -> Vec<Row> {
     let run = simulate(map, route_length_m, &setting.measurement, seed, trial);
     let truth = &run.trajectory.positions_m;
     let input = Input {
@@ -209,11 +137,7 @@ pub fn run_trial(
         end_m: setting.end_known.then(|| truth[truth.len() - 1]),
         range_m: setting.measurement.max_range_m.unwrap_or(route_length_m),
     };
-    let lc = LoopClosureTruth {
-        positions_m: truth.clone(),
-        features_m: run.map.positions_m.clone(),
-        range_m: DEFAULT_RECOGNITION_RANGE_M,
-    };
+    let lc = LoopClosureTruth { positions_m: truth.clone(), features_m: run.map.positions_m.clone(), range_m: DEFAULT_RECOGNITION_RANGE_M };
     setting
         .algorithms
         .iter()
@@ -222,12 +146,7 @@ pub fn run_trial(
                 Ok(est) => metrics(&est.x, truth),
                 Err(_) => metrics(&input.dead_reckoning(), truth),
             };
-            Row {
-                setting: setting_index,
-                algorithm: a,
-                trial,
-                metrics: m,
-            }
+            Row { setting: setting_index, algorithm: a, trial, metrics: m }
         })
         .collect()
 }

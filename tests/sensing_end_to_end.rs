@@ -18,12 +18,7 @@ fn tmp(name: &str) -> PathBuf {
 
 /// Runs the `echopipe` binary from the workspace root with `args` and then `last`.
 fn echopipe(args: &[&str], last: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_echopipe"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .arg(last)
-        .output()
-        .unwrap()
+    Command::new(env!("CARGO_BIN_EXE_echopipe")).current_dir(env!("CARGO_MANIFEST_DIR")).args(args).arg(last).output().unwrap()
 }
 
 fn lab() -> Network {
@@ -32,20 +27,8 @@ fn lab() -> Network {
 
 fn lab_survey(dir: &PathBuf, seed: u64) {
     let net = lab();
-    let s = SurveySettings {
-        seed,
-        ..SurveySettings::from_table(net.survey.as_ref(), "lab.toml").unwrap()
-    };
-    write_dataset(
-        &net,
-        net.default_route().unwrap(),
-        net.synthesis.clone(),
-        &s,
-        dir,
-        WriteOptions::default(),
-        &|_| {},
-    )
-    .unwrap();
+    let s = SurveySettings { seed, ..SurveySettings::from_table(net.survey.as_ref(), "lab.toml").unwrap() };
+    write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, dir, WriteOptions::default(), &|_| {}).unwrap();
 }
 
 #[test]
@@ -56,23 +39,9 @@ fn lab_at_20_db_detects_first_and_second_order_echoes_with_precision_and_recall_
         let loaded = load_survey(&dir).unwrap();
         let (echoes, _) = detect(&loaded, FrontEndSettings::default()).unwrap();
         let truth: Truth = read_json(&dir.join("truth.json")).unwrap();
-        let s = score_dataset(
-            &truth,
-            &echoes,
-            ScoreSettings::default(),
-            &FrontEndSettings::default(),
-        )
-        .unwrap();
-        assert!(
-            s.precision() >= 0.95,
-            "seed {seed}: precision {} ({s:?})",
-            s.precision()
-        );
-        assert!(
-            s.recall() >= 0.95,
-            "seed {seed}: recall {} ({s:?})",
-            s.recall()
-        );
+        let s = score_dataset(&truth, &echoes, ScoreSettings::default(), &FrontEndSettings::default()).unwrap();
+        assert!(s.precision() >= 0.95, "seed {seed}: precision {} ({s:?})", s.precision());
+        assert!(s.recall() >= 0.95, "seed {seed}: recall {} ({s:?})", s.recall());
         std::fs::remove_dir_all(dir).unwrap();
     }
 }
@@ -90,10 +59,7 @@ fn bad_recordings_are_named_in_the_error() {
     x[10] = f32::NAN;
     write_wav_f32(&dir.join("rec_0002.wav"), &x, 16000).unwrap();
     let e = load_survey(&dir).unwrap_err().to_string();
-    assert!(
-        e.contains("rec_0002.wav") && e.contains("not a finite number"),
-        "{e}"
-    );
+    assert!(e.contains("rec_0002.wav") && e.contains("not a finite number"), "{e}");
     // Missing file.
     std::fs::remove_file(dir.join("rec_0002.wav")).unwrap();
     let e = load_survey(&dir).unwrap_err().to_string();
@@ -102,9 +68,7 @@ fn bad_recordings_are_named_in_the_error() {
     write_wav_f32(&dir.join("rec_0002.wav"), &vec![0.0; 24000], 16000).unwrap();
     write_wav_f32(&dir.join("chirp.wav"), &vec![0.1; 30000], 16000).unwrap();
     let loaded = load_survey(&dir).unwrap();
-    let e = detect(&loaded, FrontEndSettings::default())
-        .unwrap_err()
-        .to_string();
+    let e = detect(&loaded, FrontEndSettings::default()).unwrap_err().to_string();
     assert!(e.contains("longer than the recordings"), "{e}");
     std::fs::remove_dir_all(dir).unwrap();
 }
@@ -112,77 +76,31 @@ fn bad_recordings_are_named_in_the_error() {
 #[test]
 fn cli_ir_simulate_detect_round_trip_and_errors() {
     let out = tmp("cli");
-    let ir = echopipe(
-        &["ir", "networks/street.toml", "--at", "10", "--out"],
-        &out.join("ir"),
-    );
-    assert!(
-        ir.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ir.stderr)
-    );
-    let arrivals: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("ir/arrivals.json")).unwrap()).unwrap();
-    for key in [
-        "position_m",
-        "speed_of_sound_mps",
-        "sample_rate_hz",
-        "route_length_m",
-        "arrivals",
-    ] {
+    let ir = echopipe(&["ir", "networks/street.toml", "--at", "10", "--out"], &out.join("ir"));
+    assert!(ir.status.success(), "{}", String::from_utf8_lossy(&ir.stderr));
+    let arrivals: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("ir/arrivals.json")).unwrap()).unwrap();
+    for key in ["position_m", "speed_of_sound_mps", "sample_rate_hz", "route_length_m", "arrivals"] {
         assert!(arrivals.get(key).is_some(), "arrivals.json lacks {key}");
     }
     let first = &arrivals["arrivals"][0];
-    for key in [
-        "delay_s",
-        "distance_m",
-        "amplitude",
-        "order",
-        "kind",
-        "path",
-    ] {
+    for key in ["delay_s", "distance_m", "amplitude", "order", "kind", "path"] {
         assert!(first.get(key).is_some(), "an arrival lacks {key}");
     }
-    assert_eq!(
-        localize::files::read_wav(&out.join("ir/ir.wav"))
-            .unwrap()
-            .sample_rate_hz,
-        16000
-    );
-    let sim = echopipe(
-        &["simulate", "networks/lab.toml", "--seed", "4", "--out"],
-        &out.join("ds"),
-    );
-    assert!(
-        sim.status.success(),
-        "{}",
-        String::from_utf8_lossy(&sim.stderr)
-    );
+    assert_eq!(localize::files::read_wav(&out.join("ir/ir.wav")).unwrap().sample_rate_hz, 16000);
+    let sim = echopipe(&["simulate", "networks/lab.toml", "--seed", "4", "--out"], &out.join("ds"));
+    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
     let det = echopipe(&["detect", "--score"], &out.join("ds"));
-    assert!(
-        det.status.success(),
-        "{}",
-        String::from_utf8_lossy(&det.stderr)
-    );
+    assert!(det.status.success(), "{}", String::from_utf8_lossy(&det.stderr));
     assert!(String::from_utf8_lossy(&det.stdout).contains("precision"));
-    let echoes: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("ds/echoes.json")).unwrap()).unwrap();
+    let echoes: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("ds/echoes.json")).unwrap()).unwrap();
     assert!(echoes["recordings"][0]["distances_m"].is_array());
     // Rerunning into the same folder refuses; a position off the route and a bad file are errors.
     let again = echopipe(&["simulate", "networks/lab.toml", "--out"], &out.join("ds"));
     assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("--force"));
-    let off = echopipe(
-        &["ir", "networks/lab.toml", "--at", "99", "--out"],
-        &out.join("x"),
-    );
-    assert!(
-        !off.status.success() && String::from_utf8_lossy(&off.stderr).contains("off the route")
-    );
+    let off = echopipe(&["ir", "networks/lab.toml", "--at", "99", "--out"], &out.join("x"));
+    assert!(!off.status.success() && String::from_utf8_lossy(&off.stderr).contains("off the route"));
     let missing = echopipe(&["network"], Path::new("networks/nope.toml"));
-    assert!(
-        !missing.status.success()
-            && String::from_utf8_lossy(&missing.stderr).contains("networks/nope.toml")
-    );
+    assert!(!missing.status.success() && String::from_utf8_lossy(&missing.stderr).contains("networks/nope.toml"));
     std::fs::remove_dir_all(out).unwrap();
 }
 
@@ -190,25 +108,10 @@ fn cli_ir_simulate_detect_round_trip_and_errors() {
 fn demo_runs_end_to_end() {
     let out = tmp("demo");
     let run = echopipe(&["demo", "--out"], &out);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let text = String::from_utf8_lossy(&run.stdout);
-    assert!(
-        text.contains("detection precision") && text.contains("detection recall"),
-        "{text}"
-    );
-    for f in [
-        "network.svg",
-        "ir.svg",
-        "ir_stack.svg",
-        "ir_stack.png",
-        "survey/survey.toml",
-        "survey/truth.json",
-        "survey/echoes.json",
-    ] {
+    assert!(text.contains("detection precision") && text.contains("detection recall"), "{text}");
+    for f in ["network.svg", "ir.svg", "ir_stack.svg", "ir_stack.png", "survey/survey.toml", "survey/truth.json", "survey/echoes.json"] {
         assert!(out.join(f).exists(), "{f} missing");
     }
     std::fs::remove_dir_all(out).unwrap();
@@ -218,24 +121,12 @@ fn demo_runs_end_to_end() {
 fn sensing_study_reproduces_the_trends_of_fig_4() {
     let out = tmp("study");
     let run = echopipe(&["study", "sensing", "--out"], &out);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let csv = std::fs::read_to_string(out.join("sensing.csv")).unwrap();
-    let rows: Vec<Vec<String>> = csv
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
+    let rows: Vec<Vec<String>> = csv.lines().skip(1).map(|l| l.split(',').map(String::from).collect()).collect();
     assert_eq!(rows.len(), 18);
     let get = |study: &str, value: &str, col: usize| -> f64 {
-        rows.iter()
-            .find(|r| r[0] == study && r[1] == value)
-            .unwrap()[col]
-            .parse()
-            .unwrap()
+        rows.iter().find(|r| r[0] == study && r[1] == value).unwrap()[col].parse().unwrap()
     };
     // Fig. 4(b): precision falls for short chirps while recall holds up.
     assert!(get("duration_s", "20", 3) > get("duration_s", "0.01", 3) + 0.2);

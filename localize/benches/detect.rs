@@ -17,12 +17,7 @@ fn detect(c: &mut Criterion) {
     let recordings: Vec<Vec<f64>> = (0..64)
         .map(|k| {
             let mut r = vec![0.0; 24000];
-            for (d, a) in [
-                (0usize, 1.0),
-                (200 + k, -0.4),
-                (900 + 3 * k, 0.3),
-                (1500, 0.2),
-            ] {
+            for (d, a) in [(0usize, 1.0), (200 + k, -0.4), (900 + 3 * k, 0.3), (1500, 0.2)] {
                 for (i, v) in chirp.iter().enumerate() {
                     r[i + d] += a * v;
                 }
@@ -30,19 +25,11 @@ fn detect(c: &mut Criterion) {
             r
         })
         .collect();
-    let fe = FrontEnd::new(FrontEndSettings::default(), &chirp, 24000, fs, 343.0, 27.6)
-        .expect("valid settings");
+    let fe = FrontEnd::new(FrontEndSettings::default(), &chirp, 24000, fs, 343.0, 27.6).expect("valid settings");
     let mut g = c.benchmark_group("detect");
     g.throughput(Throughput::Elements(recordings.len() as u64));
     g.bench_function("lab_64_recordings_all_cores", |b| {
-        b.iter(|| {
-            black_box(
-                recordings
-                    .par_iter()
-                    .map(|r| fe.process("r", r))
-                    .collect::<Vec<_>>(),
-            )
-        })
+        b.iter(|| black_box(recordings.par_iter().map(|r| fe.process("r", r)).collect::<Vec<_>>()))
     });
     g.finish();
 }

@@ -9,18 +9,12 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
 /// Writes a file through `fill`, atomically (temporary file, then rename).
-pub fn write_atomic(
-    path: &Path,
-    fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> Result<()> {
+pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>) -> Result<()> {
     let tmp = temp_path(path);
     let result = (|| {
         let file = std::fs::File::create(&tmp)?;
@@ -45,8 +39,7 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Writes a value as pretty JSON, atomically.
 pub fn write_json_atomic<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
-    let text = serde_json::to_string_pretty(value)
-        .map_err(|e| LocalizeError::invalid(path, e.to_string()))?;
+    let text = serde_json::to_string_pretty(value).map_err(|e| LocalizeError::invalid(path, e.to_string()))?;
     write_bytes_atomic(path, text.as_bytes())
 }
 
@@ -58,12 +51,7 @@ pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
 
 /// Writes mono 32-bit float samples as a WAV file, atomically.
 pub fn write_wav_f32(path: &Path, samples: &[f32], sample_rate_hz: u32) -> Result<()> {
-    let spec = hound::WavSpec {
-        channels: 1,
-        sample_rate: sample_rate_hz,
-        bits_per_sample: 32,
-        sample_format: hound::SampleFormat::Float,
-    };
+    let spec = hound::WavSpec { channels: 1, sample_rate: sample_rate_hz, bits_per_sample: 32, sample_format: hound::SampleFormat::Float };
     write_atomic(path, |w| {
         let mut wav = hound::WavWriter::new(w, spec).map_err(std::io::Error::other)?;
         for &s in samples {
@@ -91,43 +79,25 @@ pub fn read_wav(path: &Path) -> Result<Wav> {
     })?;
     let spec = reader.spec();
     if spec.channels != 1 {
-        return Err(LocalizeError::invalid(
-            path,
-            format!(
-                "expected a mono recording, the file has {} channels",
-                spec.channels
-            ),
-        ));
+        return Err(LocalizeError::invalid(path, format!("expected a mono recording, the file has {} channels", spec.channels)));
     }
     let bad = |e: hound::Error| LocalizeError::invalid(path, format!("damaged WAV data: {e}"));
     let samples: Vec<f64> = match spec.sample_format {
-        hound::SampleFormat::Float => reader
-            .into_samples::<f32>()
-            .map(|s| s.map(f64::from))
-            .collect::<std::result::Result<_, _>>()
-            .map_err(bad)?,
+        hound::SampleFormat::Float => {
+            reader.into_samples::<f32>().map(|s| s.map(f64::from)).collect::<std::result::Result<_, _>>().map_err(bad)?
+        }
         hound::SampleFormat::Int => {
             let scale = 2f64.powi(spec.bits_per_sample as i32 - 1);
-            reader
-                .into_samples::<i32>()
-                .map(|s| s.map(|v| v as f64 / scale))
-                .collect::<std::result::Result<_, _>>()
-                .map_err(bad)?
+            reader.into_samples::<i32>().map(|s| s.map(|v| v as f64 / scale)).collect::<std::result::Result<_, _>>().map_err(bad)?
         }
     };
     if samples.is_empty() {
         return Err(LocalizeError::invalid(path, "the recording has no samples"));
     }
     if let Some(i) = samples.iter().position(|s| !s.is_finite()) {
-        return Err(LocalizeError::invalid(
-            path,
-            format!("sample {i} is not a finite number (NaN or infinity)"),
-        ));
+        return Err(LocalizeError::invalid(path, format!("sample {i} is not a finite number (NaN or infinity)")));
     }
-    Ok(Wav {
-        samples,
-        sample_rate_hz: spec.sample_rate,
-    })
+    Ok(Wav { samples, sample_rate_hz: spec.sample_rate })
 }
 
 #[cfg(test)]
@@ -143,12 +113,7 @@ mod tests {
         write_wav_f32(&p, &x, 16000).unwrap();
         let w = read_wav(&p).unwrap();
         assert_eq!(w.sample_rate_hz, 16000);
-        assert!(
-            w.samples
-                .iter()
-                .zip(&x)
-                .all(|(a, b)| (*a - *b as f64).abs() < 1e-7)
-        );
+        assert!(w.samples.iter().zip(&x).all(|(a, b)| (*a - *b as f64).abs() < 1e-7));
         let mut y = x.clone();
         y[7] = f32::NAN;
         write_wav_f32(&p, &y, 16000).unwrap();
@@ -157,13 +122,7 @@ mod tests {
         let e = read_wav(&dir.join("missing.wav")).unwrap_err().to_string();
         assert!(e.contains("missing.wav"), "{e}");
         // No temporary files are left behind.
-        assert!(
-            std::fs::read_dir(&dir).unwrap().all(|e| !e
-                .unwrap()
-                .file_name()
-                .to_string_lossy()
-                .ends_with(".tmp"))
-        );
+        assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp")));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -31,22 +31,12 @@ fn push_unique(out: &mut Vec<f64>, v: f64) {
 impl PipeMap {
     /// A map from positions and lateral lengths (same length).
     pub fn new(positions_m: Vec<f64>, lateral_lengths_m: Vec<f64>) -> Self {
-        assert_eq!(
-            positions_m.len(),
-            lateral_lengths_m.len(),
-            "positions and lateral lengths must pair up"
-        );
-        Self {
-            positions_m,
-            lateral_lengths_m,
-        }
+        assert_eq!(positions_m.len(), lateral_lengths_m.len(), "positions and lateral lengths must pair up");
+        Self { positions_m, lateral_lengths_m }
     }
 
     fn features(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
-        self.positions_m
-            .iter()
-            .copied()
-            .zip(self.lateral_lengths_m.iter().copied())
+        self.positions_m.iter().copied().zip(self.lateral_lengths_m.iter().copied())
     }
 
     /// Direct echoes {|m − x|}.
@@ -117,10 +107,7 @@ mod tests {
         let map = PipeMap::new(vec![0.0, 7.0, 15.0, 25.0], vec![0.0, 2.0, 2.0, 0.0]);
         assert!(close(&map.direct(10.0), &[10.0, 3.0, 5.0, 15.0]));
         assert!(close(&map.lateral_far_ends(10.0), &[5.0, 7.0]));
-        assert!(close(
-            &map.static_echoes(10.0),
-            &[15.0, 25.0, 8.0, 18.0, 10.0, 20.0, 17.0, 12.0]
-        ));
+        assert!(close(&map.static_echoes(10.0), &[15.0, 25.0, 8.0, 18.0, 10.0, 20.0, 17.0, 12.0]));
     }
 
     /// The journal version's worked example (anchors.md).

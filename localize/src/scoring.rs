@@ -25,11 +25,7 @@ pub struct ScoreSettings {
 
 impl Default for ScoreSettings {
     fn default() -> Self {
-        Self {
-            tolerance_m: 0.25,
-            floor: 0.1,
-            merge_m: 0.25,
-        }
+        Self { tolerance_m: 0.25, floor: 0.1, merge_m: 0.25 }
     }
 }
 
@@ -50,19 +46,11 @@ impl Score {
     /// TP / (TP + FP) (1 when nothing was detected).
     pub fn precision(&self) -> f64 {
         let d = self.true_positives + self.false_positives;
-        if d == 0 {
-            1.0
-        } else {
-            self.true_positives as f64 / d as f64
-        }
+        if d == 0 { 1.0 } else { self.true_positives as f64 / d as f64 }
     }
     /// Recalled / expected (1 when nothing was expected).
     pub fn recall(&self) -> f64 {
-        if self.expected == 0 {
-            1.0
-        } else {
-            self.recalled as f64 / self.expected as f64
-        }
+        if self.expected == 0 { 1.0 } else { self.recalled as f64 / self.expected as f64 }
     }
     /// Sum of two scores.
     pub fn add(&mut self, o: Score) {
@@ -80,10 +68,7 @@ struct Cluster {
 }
 
 fn clusters(arrivals: &[Arrival], merge_m: f64, min_distance_m: f64) -> Vec<Cluster> {
-    let mut a: Vec<&Arrival> = arrivals
-        .iter()
-        .filter(|a| a.distance_m >= min_distance_m)
-        .collect();
+    let mut a: Vec<&Arrival> = arrivals.iter().filter(|a| a.distance_m >= min_distance_m).collect();
     a.sort_by(|x, y| x.distance_m.total_cmp(&y.distance_m));
     let mut out: Vec<(Cluster, f64)> = Vec::new();
     for x in a {
@@ -96,14 +81,7 @@ fn clusters(arrivals: &[Arrival], merge_m: f64, min_distance_m: f64) -> Vec<Clus
                     c.distance_m = x.distance_m;
                 }
             }
-            _ => out.push((
-                Cluster {
-                    distance_m: x.distance_m,
-                    amplitude: x.amplitude,
-                    kind: x.kind,
-                },
-                x.amplitude.abs(),
-            )),
+            _ => out.push((Cluster { distance_m: x.distance_m, amplitude: x.amplitude, kind: x.kind }, x.amplitude.abs())),
         }
     }
     out.into_iter().map(|(c, _)| c).collect()
@@ -111,26 +89,11 @@ fn clusters(arrivals: &[Arrival], merge_m: f64, min_distance_m: f64) -> Vec<Clus
 
 /// Scores one recording's detections against its arrivals, ignoring echoes closer than
 /// `min_distance_m` (the front-end's blanking of the direct sound) and beyond `max_distance_m`.
-pub fn score(
-    detections: &[f64],
-    arrivals: &[Arrival],
-    s: ScoreSettings,
-    min_distance_m: f64,
-    max_distance_m: f64,
-) -> Score {
-    let cl: Vec<Cluster> = clusters(arrivals, s.merge_m, min_distance_m)
-        .into_iter()
-        .filter(|c| c.distance_m <= max_distance_m)
-        .collect();
+pub fn score(detections: &[f64], arrivals: &[Arrival], s: ScoreSettings, min_distance_m: f64, max_distance_m: f64) -> Score {
+    let cl: Vec<Cluster> = clusters(arrivals, s.merge_m, min_distance_m).into_iter().filter(|c| c.distance_m <= max_distance_m).collect();
     let strongest = cl.iter().fold(0.0_f64, |m, c| m.max(c.amplitude.abs()));
-    let expected: Vec<&Cluster> = cl
-        .iter()
-        .filter(|c| c.amplitude.abs() >= s.floor * strongest)
-        .collect();
-    let weak: Vec<&Cluster> = cl
-        .iter()
-        .filter(|c| c.amplitude.abs() >= 0.2 * s.floor * strongest)
-        .collect();
+    let expected: Vec<&Cluster> = cl.iter().filter(|c| c.amplitude.abs() >= s.floor * strongest).collect();
+    let weak: Vec<&Cluster> = cl.iter().filter(|c| c.amplitude.abs() >= 0.2 * s.floor * strongest).collect();
     let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
     for (i, &d) in detections.iter().enumerate() {
         for (j, e) in expected.iter().enumerate() {
@@ -152,18 +115,12 @@ pub fn score(
     for (i, &d) in detections.iter().enumerate() {
         if det_used[i] {
             out.true_positives += 1;
-        } else if !weak
-            .iter()
-            .any(|c| (d - c.distance_m).abs() <= s.tolerance_m)
-        {
+        } else if !weak.iter().any(|c| (d - c.distance_m).abs() <= s.tolerance_m) {
             out.false_positives += 1;
         }
     }
     for (j, e) in expected.iter().enumerate() {
-        if matches!(
-            e.kind,
-            ArrivalKind::FirstOrder | ArrivalKind::LateralEnd | ArrivalKind::SecondOrder
-        ) {
+        if matches!(e.kind, ArrivalKind::FirstOrder | ArrivalKind::LateralEnd | ArrivalKind::SecondOrder) {
             out.expected += 1;
             out.recalled += exp_used[j] as usize;
         }

@@ -108,9 +108,7 @@ impl FrontEnd {
         let nyq = sample_rate_hz / 2.0;
         let (lo, hi) = settings.band_hz;
         if !(lo > 0.0 && hi > lo && hi < nyq) {
-            return Err(LocalizeError::Input(format!(
-                "band-pass {lo}–{hi} Hz must satisfy 0 < low < high < Nyquist ({nyq} Hz)"
-            )));
+            return Err(LocalizeError::Input(format!("band-pass {lo}–{hi} Hz must satisfy 0 < low < high < Nyquist ({nyq} Hz)")));
         }
         if chirp.len() > recording_len {
             return Err(LocalizeError::Input(format!(
@@ -119,22 +117,8 @@ impl FrontEnd {
             )));
         }
         let max_range_m = settings.max_range_m.unwrap_or(route_length_m + 5.0);
-        let deconv = Deconvolver::new(
-            chirp,
-            recording_len,
-            sample_rate_hz,
-            settings.lambda,
-            settings.band_hz,
-            settings.band_order,
-        );
-        Ok(Self {
-            settings,
-            deconv,
-            sample_rate_hz,
-            c,
-            max_range_m,
-            recording_len,
-        })
+        let deconv = Deconvolver::new(chirp, recording_len, sample_rate_hz, settings.lambda, settings.band_hz, settings.band_order);
+        Ok(Self { settings, deconv, sample_rate_hz, c, max_range_m, recording_len })
     }
 
     fn samples_of(&self, xi_m: f64) -> usize {
@@ -149,48 +133,28 @@ impl FrontEnd {
             warnings.push(format!("{file}: {clipped} samples at full scale — the recording is clipped; echoes may be distorted"));
         }
         if recording.len() < self.recording_len {
-            warnings.push(format!(
-                "{file}: shorter than the other recordings; zero-padded"
-            ));
+            warnings.push(format!("{file}: shorter than the other recordings; zero-padded"));
         }
         let n_out = self.samples_of(self.max_range_m) + 2;
         let h = self.deconv.impulse_response(recording, n_out);
-        let env_len = ((self.settings.envelope_len_16k as f64) * self.sample_rate_hz / 16000.0)
-            .round() as usize;
+        let env_len = ((self.settings.envelope_len_16k as f64) * self.sample_rate_hz / 16000.0).round() as usize;
         let env = match self.settings.envelope {
             EnvelopeKind::Rms => rms_envelope(&h, env_len),
             EnvelopeKind::Hilbert => hilbert_envelope(&h),
         };
         let start = self.samples_of(self.settings.blank_m);
         let strongest = env.iter().skip(start).fold(0.0_f64, |m, &v| m.max(v));
-        let mut echoes = RecordingEchoes {
-            file: file.to_string(),
-            distances_m: Vec::new(),
-            amplitudes: Vec::new(),
-        };
+        let mut echoes = RecordingEchoes { file: file.to_string(), distances_m: Vec::new(), amplitudes: Vec::new() };
         if strongest <= 1e-12 {
             warnings.push(format!("{file}: silent after deconvolution — no echoes"));
-            return Processed {
-                echoes,
-                envelope: env,
-                warnings,
-            };
+            return Processed { echoes, envelope: env, warnings };
         }
         let sep = 2.0 * self.settings.min_separation_m / self.c * self.sample_rate_hz;
         let mut sorted: Vec<f64> = env[start.min(env.len())..].to_vec();
         sorted.sort_by(f64::total_cmp);
         let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
-        let threshold =
-            (self.settings.threshold * strongest).max(self.settings.noise_factor * median);
-        for p in find_peaks(
-            &env,
-            start,
-            env.len(),
-            threshold,
-            sep,
-            self.settings.prominence,
-            env_len,
-        ) {
+        let threshold = (self.settings.threshold * strongest).max(self.settings.noise_factor * median);
+        for p in find_peaks(&env, start, env.len(), threshold, sep, self.settings.prominence, env_len) {
             let xi = self.c * p.position / self.sample_rate_hz / 2.0;
             if xi <= self.max_range_m {
                 echoes.distances_m.push(xi);
@@ -201,11 +165,7 @@ impl FrontEnd {
         for a in &mut echoes.amplitudes {
             *a /= top;
         }
-        Processed {
-            echoes,
-            envelope: env,
-            warnings,
-        }
+        Processed { echoes, envelope: env, warnings }
     }
 }
 
@@ -229,65 +189,29 @@ pub fn load_survey(dir: &Path) -> Result<LoadedSurvey> {
         if w.sample_rate_hz != survey.sample_rate_hz {
             return Err(LocalizeError::invalid(
                 &path,
-                format!(
-                    "sample rate is {} Hz, but survey.toml declares sample_rate_hz = {}",
-                    w.sample_rate_hz, survey.sample_rate_hz
-                ),
+                format!("sample rate is {} Hz, but survey.toml declares sample_rate_hz = {}", w.sample_rate_hz, survey.sample_rate_hz),
             ));
         }
         Ok(w.samples)
     };
     let chirp = read(&survey.chirp_file)?;
-    let recordings = survey
-        .recordings
-        .par_iter()
-        .map(|r| Ok((r.file.clone(), read(&r.file)?)))
-        .collect::<Result<Vec<_>>>()?;
-    Ok(LoadedSurvey {
-        survey,
-        chirp,
-        recordings,
-    })
+    let recordings = survey.recordings.par_iter().map(|r| Ok((r.file.clone(), read(&r.file)?))).collect::<Result<Vec<_>>>()?;
+    Ok(LoadedSurvey { survey, chirp, recordings })
 }
 
 /// Runs the front-end over a loaded survey, in parallel (results in survey order).
-pub fn detect(
-    loaded: &LoadedSurvey,
-    settings: FrontEndSettings,
-) -> Result<(Echoes, Vec<Processed>)> {
+pub fn detect(loaded: &LoadedSurvey, settings: FrontEndSettings) -> Result<(Echoes, Vec<Processed>)> {
     let s = &loaded.survey;
-    let len = loaded
-        .recordings
-        .iter()
-        .map(|r| r.1.len())
-        .max()
-        .unwrap_or(0);
+    let len = loaded.recordings.iter().map(|r| r.1.len()).max().unwrap_or(0);
     if loaded.chirp.len() > len {
         return Err(LocalizeError::invalid(
             &s.chirp_file,
-            format!(
-                "the chirp ({} samples) is longer than the recordings ({len} samples)",
-                loaded.chirp.len()
-            ),
+            format!("the chirp ({} samples) is longer than the recordings ({len} samples)", loaded.chirp.len()),
         ));
     }
-    let fe = FrontEnd::new(
-        settings,
-        &loaded.chirp,
-        len,
-        s.sample_rate_hz as f64,
-        s.speed_of_sound_mps,
-        s.route_length_m,
-    )?;
-    let processed: Vec<Processed> = loaded
-        .recordings
-        .par_iter()
-        .map(|(f, x)| fe.process(f, x))
-        .collect();
-    let echoes = Echoes {
-        speed_of_sound_mps: s.speed_of_sound_mps,
-        recordings: processed.iter().map(|p| p.echoes.clone()).collect(),
-    };
+    let fe = FrontEnd::new(settings, &loaded.chirp, len, s.sample_rate_hz as f64, s.speed_of_sound_mps, s.route_length_m)?;
+    let processed: Vec<Processed> = loaded.recordings.par_iter().map(|(f, x)| fe.process(f, x)).collect();
+    let echoes = Echoes { speed_of_sound_mps: s.speed_of_sound_mps, recordings: processed.iter().map(|p| p.echoes.clone()).collect() };
     Ok((echoes, processed))
 }
 
@@ -327,62 +251,32 @@ mod tests {
         let fe = FrontEnd::new(FrontEndSettings::default(), &x, rec.len(), fs, c, 20.0).unwrap();
         let p = fe.process("synthetic", &rec);
         assert!(p.warnings.is_empty(), "{:?}", p.warnings);
-        let truth: Vec<f64> = taps[1..]
-            .iter()
-            .map(|&(d, _)| c * d as f64 / fs / 2.0)
-            .collect();
-        assert_eq!(
-            p.echoes.distances_m.len(),
-            truth.len(),
-            "{:?}",
-            p.echoes.distances_m
-        );
+        let truth: Vec<f64> = taps[1..].iter().map(|&(d, _)| c * d as f64 / fs / 2.0).collect();
+        assert_eq!(p.echoes.distances_m.len(), truth.len(), "{:?}", p.echoes.distances_m);
         for (d, t) in p.echoes.distances_m.iter().zip(&truth) {
             assert!((d - t).abs() < 0.05, "{d} vs {t}");
         }
         // Amplitudes are relative to the strongest echo.
         assert!((p.echoes.amplitudes[0] - 1.0).abs() < 1e-9);
-        assert!(
-            (p.echoes.amplitudes[1] - 0.6).abs() < 0.1,
-            "{:?}",
-            p.echoes.amplitudes
-        );
+        assert!((p.echoes.amplitudes[1] - 0.6).abs() < 0.1, "{:?}", p.echoes.amplitudes);
     }
 
     #[test]
     fn silence_gives_no_echoes_and_a_warning_clipping_a_warning() {
         let x = chirp(16000.0);
-        let fe =
-            FrontEnd::new(FrontEndSettings::default(), &x, 24000, 16000.0, 343.0, 20.0).unwrap();
+        let fe = FrontEnd::new(FrontEndSettings::default(), &x, 24000, 16000.0, 343.0, 20.0).unwrap();
         let p = fe.process("quiet.wav", &vec![0.0; 24000]);
         assert!(p.echoes.distances_m.is_empty());
-        assert!(
-            p.warnings
-                .iter()
-                .any(|w| w.contains("quiet.wav") && w.contains("silent")),
-            "{:?}",
-            p.warnings
-        );
-        let loud: Vec<f64> = convolve(&x, &[(0, 1.0), (500, 0.5)], 24000)
-            .iter()
-            .map(|v| (v * 10.0).clamp(-1.0, 1.0))
-            .collect();
+        assert!(p.warnings.iter().any(|w| w.contains("quiet.wav") && w.contains("silent")), "{:?}", p.warnings);
+        let loud: Vec<f64> = convolve(&x, &[(0, 1.0), (500, 0.5)], 24000).iter().map(|v| (v * 10.0).clamp(-1.0, 1.0)).collect();
         let p = fe.process("loud.wav", &loud);
-        assert!(
-            p.warnings
-                .iter()
-                .any(|w| w.contains("loud.wav") && w.contains("clipped")),
-            "{:?}",
-            p.warnings
-        );
+        assert!(p.warnings.iter().any(|w| w.contains("loud.wav") && w.contains("clipped")), "{:?}", p.warnings);
     }
 
     #[test]
     fn a_chirp_longer_than_the_recording_is_an_error() {
         let x = chirp(16000.0);
-        let e = FrontEnd::new(FrontEndSettings::default(), &x, 8000, 16000.0, 343.0, 20.0)
-            .unwrap_err()
-            .to_string();
+        let e = FrontEnd::new(FrontEndSettings::default(), &x, 8000, 16000.0, 343.0, 20.0).unwrap_err().to_string();
         assert!(e.contains("longer than the recordings"), "{e}");
     }
 }

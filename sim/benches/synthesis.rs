@@ -9,11 +9,7 @@ use sim::robot::settings::SurveySettings;
 use std::hint::black_box;
 
 fn network(name: &str) -> Network {
-    Network::from_file(format!(
-        "{}/../networks/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .expect("shipped layout")
+    Network::from_file(format!("{}/../networks/{name}.toml", env!("CARGO_MANIFEST_DIR"))).expect("shipped layout")
 }
 
 fn impulse_responses(c: &mut Criterion) {
@@ -49,14 +45,7 @@ fn recordings(c: &mut Criterion) {
             let v: Vec<_> = positions
                 .par_iter()
                 .enumerate()
-                .map(|(i, &x)| {
-                    record(
-                        &conv,
-                        &synth.impulse_response(x).expect("on route").samples,
-                        &s,
-                        i,
-                    )
-                })
+                .map(|(i, &x)| record(&conv, &synth.impulse_response(x).expect("on route").samples, &s, i))
                 .collect();
             black_box(v)
         })

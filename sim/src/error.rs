@@ -22,18 +22,8 @@ pub struct ConfigError {
 
 impl ConfigError {
     /// Builds an error for `file`, `[table]`, `field`.
-    pub fn new(
-        file: &str,
-        table: impl Into<String>,
-        field: impl Into<String>,
-        message: impl Into<String>,
-    ) -> Self {
-        Self {
-            file: file.to_string(),
-            table: table.into(),
-            field: field.into(),
-            message: message.into(),
-        }
+    pub fn new(file: &str, table: impl Into<String>, field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self { file: file.to_string(), table: table.into(), field: field.into(), message: message.into() }
     }
 }
 
@@ -75,10 +65,7 @@ pub enum SimError {
 impl SimError {
     /// Wraps an I/O error with the path it concerns.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Self::Io {
-            path: path.into(),
-            source,
-        }
+        Self::Io { path: path.into(), source }
     }
 }
 

@@ -15,12 +15,7 @@ fn net(text: &str) -> Network {
 
 /// |H(f)| of a sampled response by a direct DFT at one frequency.
 fn dft_at(h: &[f64], f: f64, fs: f64) -> Complex64 {
-    h.iter()
-        .enumerate()
-        .map(|(n, &v)| {
-            v * Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * f * n as f64 / fs)
-        })
-        .sum()
+    h.iter().enumerate().map(|(n, &v)| v * Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * f * n as f64 / fs)).sum()
 }
 
 /// A 20 m pipe: closed end A, anechoic end B (reflection 0); robot `x` m from A.
@@ -60,25 +55,15 @@ fn closed_end_gives_one_echo_at_2l_over_c_with_amplitude_exp_minus_2_alpha_l() {
     assert!((a.delay_s - 2.0 * l / 343.0).abs() < 1e-12);
     assert!((a.distance_m - l).abs() < 1e-9);
     let expected = (-2.0 * attenuation_np_per_m(1000.0, 0.15, 343.0) * l).exp();
-    assert!(
-        (a.amplitude - expected).abs() < 1e-12,
-        "{} vs {expected}",
-        a.amplitude
-    );
+    assert!((a.amplitude - expected).abs() < 1e-12, "{} vs {expected}", a.amplitude);
     assert_eq!(a.kind, ArrivalKind::FirstOrder);
     // The rendered response carries the same loss at 1 kHz (physics brief: 0.782 vs 0.780).
     let h = dft_at(&ir.samples, 1000.0, 16000.0).norm();
-    assert!(
-        (h - expected).abs() / expected < 0.01,
-        "|H(1 kHz)| = {h}, expected {expected}"
-    );
+    assert!((h - expected).abs() / expected < 0.01, "|H(1 kHz)| = {h}, expected {expected}");
     // And the loss grows with frequency as √f.
     let h400 = dft_at(&ir.samples, 400.0, 16000.0).norm();
     let e400 = (-2.0 * attenuation_np_per_m(400.0, 0.15, 343.0) * l).exp();
-    assert!(
-        (h400 - e400).abs() / e400 < 0.01,
-        "|H(400 Hz)| = {h400}, expected {e400}"
-    );
+    assert!((h400 - e400).abs() / e400 < 0.01, "|H(400 Hz)| = {h400}, expected {e400}");
 }
 
 #[test]
@@ -126,33 +111,16 @@ fn equal_area_tee_echoes_minus_one_third_and_four_ninths() {
     let n = net(text);
     let synth = Synthesizer::new(&n, n.default_route().unwrap(), n.synthesis.clone());
     let ir = synth.impulse_response(20.0).unwrap();
-    let find = |d: f64| {
-        ir.arrivals
-            .iter()
-            .filter(|a| (a.distance_m - d).abs() < 1e-9)
-            .map(|a| a.amplitude)
-            .sum::<f64>()
-    };
+    let find = |d: f64| ir.arrivals.iter().filter(|a| (a.distance_m - d).abs() < 1e-9).map(|a| a.amplitude).sum::<f64>();
     assert!((find(10.0) + 1.0 / 3.0).abs() < 1e-12);
     assert!((find(15.0) - 4.0 / 9.0).abs() < 1e-12);
     assert!((find(20.0) + 4.0 / 27.0).abs() < 1e-12);
     let kinds: Vec<_> = ir.arrivals.iter().take(3).map(|a| a.kind).collect();
-    assert_eq!(
-        kinds,
-        [
-            ArrivalKind::FirstOrder,
-            ArrivalKind::LateralEnd,
-            ArrivalKind::HigherOrder
-        ]
-    );
+    assert_eq!(kinds, [ArrivalKind::FirstOrder, ArrivalKind::LateralEnd, ArrivalKind::HigherOrder]);
     // Rendered: on-grid delays give the amplitude at the sample (the kernel drops the
     // Nyquist bin, an error of 1/kernel_len).
     for (samples, amp) in [(1000, -1.0 / 3.0), (1500, 4.0 / 9.0), (2000, -4.0 / 27.0)] {
-        assert!(
-            (ir.samples[samples] - amp).abs() < 0.01,
-            "sample {samples}: {} vs {amp}",
-            ir.samples[samples]
-        );
+        assert!((ir.samples[samples] - amp).abs() < 0.01, "sample {samples}: {} vs {amp}", ir.samples[samples]);
     }
 }
 
@@ -168,26 +136,14 @@ fn fractional_delays_are_band_limited_not_rounded() {
         let up = 64;
         let mut planner = RealFftPlanner::<f64>::new();
         let mut spec = planner.plan_fft_forward(len).make_output_vec();
-        planner
-            .plan_fft_forward(len)
-            .process(&mut ir.samples.clone(), &mut spec)
-            .unwrap();
+        planner.plan_fft_forward(len).process(&mut ir.samples.clone(), &mut spec).unwrap();
         let mut big = vec![Complex64::new(0.0, 0.0); len * up / 2 + 1];
         big[..spec.len()].copy_from_slice(&spec);
         let mut fine = vec![0.0; len * up];
-        planner
-            .plan_fft_inverse(len * up)
-            .process(&mut big, &mut fine)
-            .unwrap();
-        let (imax, _) = fine
-            .iter()
-            .enumerate()
-            .fold((0, f64::MIN), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
+        planner.plan_fft_inverse(len * up).process(&mut big, &mut fine).unwrap();
+        let (imax, _) = fine.iter().enumerate().fold((0, f64::MIN), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
         let peak = imax as f64 / up as f64;
-        assert!(
-            (peak - true_delay).abs() < 0.1,
-            "x = {x}: peak {peak} vs delay {true_delay}"
-        );
+        assert!((peak - true_delay).abs() < 0.1, "x = {x}: peak {peak} vs delay {true_delay}");
         // The nearest whole sample would be off by up to half a sample; this one is not rounded.
         assert!((ir.samples[true_delay.round() as usize]).abs() < 1.0);
     }
@@ -197,15 +153,8 @@ fn fractional_delays_are_band_limited_not_rounded() {
 fn first_and_second_order_arrivals_agree_with_the_measurement_model() {
     // The shipped example, with the manholes' end correction (an extra 2·0.8216·a of path)
     // replaced by a plain coefficient, so that distances are exactly the map's.
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../networks/paper_example.toml"
-    ))
-    .unwrap();
-    let n = net(&text.replace(
-        "kind = \"manhole\"",
-        "kind = \"manhole\"\nreflection = -0.97",
-    ));
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks/paper_example.toml")).unwrap();
+    let n = net(&text.replace("kind = \"manhole\"", "kind = \"manhole\"\nreflection = -0.97"));
     let route = n.default_route().unwrap();
     let map = route.map(&n);
     let model = PipeMap::new(map.positions_m(), map.lateral_lengths_m());
@@ -214,12 +163,7 @@ fn first_and_second_order_arrivals_agree_with_the_measurement_model() {
     for x in [3.0, 10.0, 12.5, 20.0] {
         let ir = synth.impulse_response(x).unwrap();
         let got = |pred: &dyn Fn(&localize::dataset::truth::Arrival) -> bool| {
-            let mut v: Vec<f64> = ir
-                .arrivals
-                .iter()
-                .filter(|a| pred(a))
-                .map(|a| a.distance_m)
-                .collect();
+            let mut v: Vec<f64> = ir.arrivals.iter().filter(|a| pred(a)).map(|a| a.distance_m).collect();
             v.sort_by(f64::total_cmp);
             v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
             v
@@ -228,25 +172,12 @@ fn first_and_second_order_arrivals_agree_with_the_measurement_model() {
             v.sort_by(f64::total_cmp);
             v
         };
-        let same = |a: &[f64], b: &[f64]| {
-            a.len() == b.len() && a.iter().zip(b).all(|(p, q)| (p - q).abs() <= tol)
-        };
+        let same = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(p, q)| (p - q).abs() <= tol);
         let direct = got(&|a| a.kind == ArrivalKind::FirstOrder);
-        assert!(
-            same(&direct, &sorted(model.direct(x))),
-            "x={x}: {direct:?} vs {:?}",
-            model.direct(x)
-        );
+        assert!(same(&direct, &sorted(model.direct(x))), "x={x}: {direct:?} vs {:?}", model.direct(x));
         let lateral = got(&|a| a.kind == ArrivalKind::LateralEnd);
-        assert!(
-            same(&lateral, &sorted(model.lateral_far_ends(x))),
-            "x={x}: {lateral:?}"
-        );
+        assert!(same(&lateral, &sorted(model.lateral_far_ends(x))), "x={x}: {lateral:?}");
         let stat = got(&|a| a.is_static);
-        assert!(
-            same(&stat, &sorted(model.static_echoes(x))),
-            "x={x}: {stat:?} vs {:?}",
-            model.static_echoes(x)
-        );
+        assert!(same(&stat, &sorted(model.static_echoes(x))), "x={x}: {stat:?} vs {:?}", model.static_echoes(x));
     }
 }

@@ -19,9 +19,7 @@ length_m = 10.0
 "#;
 
 fn error_of(text: &str) -> String {
-    Network::from_toml(text, "bad.toml", Path::new("."))
-        .expect_err("the layout should be rejected")
-        .to_string()
+    Network::from_toml(text, "bad.toml", Path::new(".")).expect_err("the layout should be rejected").to_string()
 }
 
 fn assert_names(msg: &str, parts: &[&str]) {
@@ -39,27 +37,18 @@ fn the_base_layout_is_valid() {
 
 #[test]
 fn unknown_node_referenced() {
-    assert_names(
-        &error_of(&BASE.replace("to = \"B\"", "to = \"C\"")),
-        &["pipes.\"p\"", "`to`", "unknown node `C`"],
-    );
+    assert_names(&error_of(&BASE.replace("to = \"B\"", "to = \"C\"")), &["pipes.\"p\"", "`to`", "unknown node `C`"]);
 }
 
 #[test]
 fn duplicate_id() {
     let text = format!("{BASE}\n[[nodes]]\nid = \"A\"\nkind = \"junction\"\n");
-    assert_names(
-        &error_of(&text),
-        &["nodes.\"A\"", "`id`", "duplicate id `A`"],
-    );
+    assert_names(&error_of(&text), &["nodes.\"A\"", "`id`", "duplicate id `A`"]);
 }
 
 #[test]
 fn non_positive_length_and_diameter() {
-    assert_names(
-        &error_of(&BASE.replace("length_m = 10.0", "length_m = -3.0")),
-        &["pipes.\"p\"", "`length_m`", "positive", "-3"],
-    );
+    assert_names(&error_of(&BASE.replace("length_m = 10.0", "length_m = -3.0")), &["pipes.\"p\"", "`length_m`", "positive", "-3"]);
     assert_names(
         &error_of(&BASE.replace("length_m = 10.0", "length_m = 10.0\ndiameter_m = 0.0")),
         &["pipes.\"p\"", "`diameter_m`", "positive"],
@@ -68,42 +57,21 @@ fn non_positive_length_and_diameter() {
 
 #[test]
 fn reflection_coefficient_above_one() {
-    let text = BASE.replacen(
-        "kind = \"manhole\"",
-        "kind = \"manhole\"\nreflection = 1.5",
-        1,
-    );
-    assert_names(
-        &error_of(&text),
-        &["nodes.\"A\"", "`reflection`", "[−1, 1]", "1.5"],
-    );
+    let text = BASE.replacen("kind = \"manhole\"", "kind = \"manhole\"\nreflection = 1.5", 1);
+    assert_names(&error_of(&text), &["nodes.\"A\"", "`reflection`", "[−1, 1]", "1.5"]);
 }
 
 #[test]
 fn feature_beyond_its_pipe() {
     let text = format!("{BASE}\n[[pipes.features]]\nkind = \"blockage\"\nat_m = 12.0\n");
-    assert_names(
-        &error_of(&text),
-        &[
-            "pipes.\"p\".features[0]",
-            "`at_m`",
-            "inside its pipe",
-            "10 m long",
-        ],
-    );
+    assert_names(&error_of(&text), &["pipes.\"p\".features[0]", "`at_m`", "inside its pipe", "10 m long"]);
 }
 
 #[test]
 fn unknown_feature_and_node_kinds() {
     let text = format!("{BASE}\n[[pipes.features]]\nkind = \"valve\"\nat_m = 2.0\n");
-    assert_names(
-        &error_of(&text),
-        &["unknown variant `valve`", "joint", "blockage"],
-    );
-    assert_names(
-        &error_of(&BASE.replacen("kind = \"manhole\"", "kind = \"tank\"", 1)),
-        &["unknown variant `tank`", "manhole"],
-    );
+    assert_names(&error_of(&text), &["unknown variant `valve`", "joint", "blockage"]);
+    assert_names(&error_of(&BASE.replacen("kind = \"manhole\"", "kind = \"tank\"", 1)), &["unknown variant `tank`", "manhole"]);
 }
 
 #[test]
@@ -126,10 +94,7 @@ fn route_that_is_not_connected() {
 #[test]
 fn wrong_degree_and_dangling_nodes() {
     let text = format!("{BASE}\n[[nodes]]\nid = \"E\"\nkind = \"closed_end\"\n");
-    assert_names(
-        &error_of(&text),
-        &["nodes.\"E\"", "exactly one pipe", "0 pipe"],
-    );
+    assert_names(&error_of(&text), &["nodes.\"E\"", "exactly one pipe", "0 pipe"]);
 }
 
 #[test]
@@ -144,19 +109,10 @@ fn position_off_the_route() {
 
 #[test]
 fn missing_layout_file_and_table() {
-    let e = Network::from_file("no/such/layout.toml")
-        .unwrap_err()
-        .to_string();
+    let e = Network::from_file("no/such/layout.toml").unwrap_err().to_string();
     assert!(e.contains("no/such/layout.toml"), "{e}");
-    let text = BASE.replacen(
-        "kind = \"manhole\"",
-        "kind = \"manhole\"\nreflection = \"missing.csv\"",
-        1,
-    );
-    assert_names(
-        &error_of(&text),
-        &["nodes.\"A\"", "`reflection`", "missing.csv"],
-    );
+    let text = BASE.replacen("kind = \"manhole\"", "kind = \"manhole\"\nreflection = \"missing.csv\"", 1);
+    assert_names(&error_of(&text), &["nodes.\"A\"", "`reflection`", "missing.csv"]);
 }
 
 #[test]
@@ -173,33 +129,18 @@ fn shipped_layouts_are_valid_and_give_the_documented_maps() {
     let long = Network::from_file(format!("{dir}/long_pipe.toml")).unwrap();
     let m = long.default_route().unwrap().map(&long);
     assert_eq!(m.route_length_m, 75.0);
-    let mut lats: Vec<f64> = m
-        .lateral_lengths_m()
-        .into_iter()
-        .filter(|&l| l > 0.0)
-        .collect();
+    let mut lats: Vec<f64> = m.lateral_lengths_m().into_iter().filter(|&l| l > 0.0).collect();
     assert!(lats.len() >= 4);
     lats.dedup();
     assert!(lats.len() >= 4, "laterals of different lengths");
     let street = Network::from_file(format!("{dir}/street.toml")).unwrap();
-    assert!(
-        street
-            .graph
-            .node_weights()
-            .filter(|n| n.kind == sim::network::layout::NodeKind::Manhole)
-            .count()
-            >= 3
-    );
+    assert!(street.graph.node_weights().filter(|n| n.kind == sim::network::layout::NodeKind::Manhole).count() >= 3);
 }
 
 #[test]
 fn shipped_reflection_table_loads_as_an_override() {
     let text = BASE
-        .replacen(
-            "kind = \"manhole\"",
-            "kind = \"manhole\"\nreflection = \"../assets/reflection/flanged_open_end_150mm.csv\"",
-            1,
-        )
+        .replacen("kind = \"manhole\"", "kind = \"manhole\"\nreflection = \"../assets/reflection/flanged_open_end_150mm.csv\"", 1)
         .replace("length_m = 10.0", "length_m = 10.0\nloss_multiplier = 0.0");
     let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks"));
     let n = Network::from_toml(&text, "t.toml", dir).unwrap();
@@ -207,12 +148,5 @@ fn shipped_reflection_table_loads_as_an_override() {
     let ir = synth.impulse_response(4.0).unwrap();
     // The table's R at 800 Hz is −0.94 (|R| = e^{−(ka)²}, phase ≈ π − 2k·0.8216a).
     let a = ir.arrivals.iter().find(|a| a.path == ["A"]).unwrap();
-    assert!(
-        (a.amplitude.abs()
-            - (-(2.0 * std::f64::consts::PI * 800.0 / 343.0 * 0.075f64).powi(2)).exp())
-        .abs()
-            < 0.02,
-        "{}",
-        a.amplitude
-    );
+    assert!((a.amplitude.abs() - (-(2.0 * std::f64::consts::PI * 800.0 / 343.0 * 0.075f64).powi(2)).exp()).abs() < 0.02, "{}", a.amplitude);
 }

@@ -22,14 +22,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn naive_convolution(x: &[f64], h: &[f64], n: usize) -> Vec<f64> {
-    (0..n)
-        .map(|k| {
-            (0..=k.min(x.len() - 1))
-                .filter(|&j| k - j < h.len())
-                .map(|j| x[j] * h[k - j])
-                .sum()
-        })
-        .collect()
+    (0..n).map(|k| (0..=k.min(x.len() - 1)).filter(|&j| k - j < h.len()).map(|j| x[j] * h[k - j]).sum()).collect()
 }
 
 #[test]
@@ -39,10 +32,7 @@ fn recording_equals_naive_time_domain_convolution() {
         snr_db: 300.0,
         hum_harmonics: 0,
         recording_s: 0.3,
-        chirp: sim::robot::settings::ChirpSettings {
-            duration_s: 0.1,
-            ..Default::default()
-        },
+        chirp: sim::robot::settings::ChirpSettings { duration_s: 0.1, ..Default::default() },
         ..SurveySettings::default()
     };
     let mut synthesis = net.synthesis.clone();
@@ -56,11 +46,7 @@ fn recording_equals_naive_time_domain_convolution() {
     h[0] += 1.0;
     let oracle = naive_convolution(&x, &h, rec.samples.len());
     let scale = oracle.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    let err = rec
-        .samples
-        .iter()
-        .zip(&oracle)
-        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    let err = rec.samples.iter().zip(&oracle).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
     assert!(err / scale < 1e-6, "relative error {}", err / scale);
 }
 
@@ -70,34 +56,14 @@ fn noise_meets_the_requested_snr() {
     let synth = Synthesizer::new(&net, net.default_route().unwrap(), net.synthesis.clone());
     let ir = synth.impulse_response(8.0).unwrap();
     for (snr, colour) in [(20.0, "white"), (0.0, "pink"), (-12.0, "brown")] {
-        let mut s = SurveySettings {
-            snr_db: snr,
-            hum_harmonics: 0,
-            ..SurveySettings::default()
-        };
+        let mut s = SurveySettings { snr_db: snr, hum_harmonics: 0, ..SurveySettings::default() };
         s.noise = toml::Value::String(colour.into()).try_into().unwrap();
         let conv = Convolver::new(&chirp(&s.chirp, 16000), ir.samples.len() + 1);
         let noisy = record(&conv, &ir.samples, &s, 3);
-        let clean = record(
-            &conv,
-            &ir.samples,
-            &SurveySettings {
-                snr_db: 400.0,
-                ..s.clone()
-            },
-            3,
-        );
-        let noise: Vec<f64> = noisy
-            .samples
-            .iter()
-            .zip(&clean.samples)
-            .map(|(a, b)| a - b)
-            .collect();
+        let clean = record(&conv, &ir.samples, &SurveySettings { snr_db: 400.0, ..s.clone() }, 3);
+        let noise: Vec<f64> = noisy.samples.iter().zip(&clean.samples).map(|(a, b)| a - b).collect();
         let measured = 10.0 * (power(&clean.samples) / power(&noise)).log10();
-        assert!(
-            (measured - snr).abs() < 0.2,
-            "{colour}: {measured} dB vs {snr} dB"
-        );
+        assert!((measured - snr).abs() < 0.2, "{colour}: {measured} dB vs {snr} dB");
     }
 }
 
@@ -105,12 +71,7 @@ fn bytes_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut v: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap())
-        .map(|e| {
-            (
-                e.file_name().to_string_lossy().into_owned(),
-                std::fs::read(e.path()).unwrap(),
-            )
-        })
+        .map(|e| (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap()))
         .collect();
     v.sort();
     v
@@ -119,25 +80,11 @@ fn bytes_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
 #[test]
 fn same_seed_gives_identical_bytes_whatever_the_thread_count() {
     let net = lab();
-    let s = SurveySettings {
-        step_m: 4.0,
-        ..SurveySettings::default()
-    };
+    let s = SurveySettings { step_m: 4.0, ..SurveySettings::default() };
     let run = |dir: &Path, threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
-            write_dataset(
-                &net,
-                net.default_route().unwrap(),
-                net.synthesis.clone(),
-                &s,
-                dir,
-                WriteOptions::default(),
-                &|_| {},
-            )
+            write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, dir, WriteOptions::default(), &|_| {})
         })
         .unwrap();
     };
@@ -149,30 +96,19 @@ fn same_seed_gives_identical_bytes_whatever_the_thread_count() {
     assert_eq!(bytes_of(&b), bytes_of(&c));
     // The manifest reads back, and holds what the robot knows and nothing else.
     let survey = Survey::from_file(&a.join("survey.toml")).unwrap();
-    let truth: Truth =
-        serde_json::from_slice(&std::fs::read(a.join("truth.json")).unwrap()).unwrap();
+    let truth: Truth = serde_json::from_slice(&std::fs::read(a.join("truth.json")).unwrap()).unwrap();
     assert_eq!(survey.recordings.len(), truth.poses.len());
     assert_eq!(survey.start_position_m, truth.poses[0].x_m);
-    assert_eq!(
-        survey.end_position_m,
-        Some(truth.poses[truth.poses.len() - 1].x_m)
-    );
+    assert_eq!(survey.end_position_m, Some(truth.poses[truth.poses.len() - 1].x_m));
     assert!((truth.poses[truth.poses.len() - 1].x_m - 27.1).abs() < 1e-9);
-    assert!(
-        !std::fs::read_to_string(a.join("survey.toml"))
-            .unwrap()
-            .contains("x_m")
-    );
+    assert!(!std::fs::read_to_string(a.join("survey.toml")).unwrap().contains("x_m"));
     // A different seed changes the recordings.
     let d = tmp("t4");
     write_dataset(
         &net,
         net.default_route().unwrap(),
         net.synthesis.clone(),
-        &SurveySettings {
-            seed: 2,
-            ..s.clone()
-        },
+        &SurveySettings { seed: 2, ..s.clone() },
         &d,
         WriteOptions::default(),
         &|_| {},
@@ -180,17 +116,9 @@ fn same_seed_gives_identical_bytes_whatever_the_thread_count() {
     .unwrap();
     assert_ne!(bytes_of(&a), bytes_of(&d));
     // A rerun into the same folder refuses to mix datasets, unless forced.
-    let e = write_dataset(
-        &net,
-        net.default_route().unwrap(),
-        net.synthesis.clone(),
-        &s,
-        &a,
-        WriteOptions::default(),
-        &|_| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let e = write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, &a, WriteOptions::default(), &|_| {})
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("refusing to mix datasets"), "{e}");
     write_dataset(
         &net,
@@ -198,10 +126,7 @@ fn same_seed_gives_identical_bytes_whatever_the_thread_count() {
         net.synthesis.clone(),
         &s,
         &a,
-        WriteOptions {
-            force: true,
-            write_ir: false,
-        },
+        WriteOptions { force: true, write_ir: false },
         &|_| {},
     )
     .unwrap();
@@ -214,21 +139,8 @@ fn same_seed_gives_identical_bytes_whatever_the_thread_count() {
 fn recordings_stay_within_full_scale() {
     let net = lab();
     let dir = tmp("scale");
-    let s = SurveySettings {
-        step_m: 6.0,
-        snr_db: -5.0,
-        ..SurveySettings::default()
-    };
-    write_dataset(
-        &net,
-        net.default_route().unwrap(),
-        net.synthesis.clone(),
-        &s,
-        &dir,
-        WriteOptions::default(),
-        &|_| {},
-    )
-    .unwrap();
+    let s = SurveySettings { step_m: 6.0, snr_db: -5.0, ..SurveySettings::default() };
+    write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, &dir, WriteOptions::default(), &|_| {}).unwrap();
     let w = localize::files::read_wav(&dir.join("rec_0000.wav")).unwrap();
     assert!(w.samples.iter().all(|v| v.abs() <= 0.9 + 1e-6));
     assert_eq!(w.samples.len(), 24000);
@@ -243,74 +155,26 @@ fn bad_survey_settings_name_the_field() {
     };
     let d = SurveySettings::default;
     check(
-        SurveySettings {
-            chirp: sim::robot::settings::ChirpSettings {
-                end_hz: 9000.0,
-                ..Default::default()
-            },
-            ..d()
-        },
+        SurveySettings { chirp: sim::robot::settings::ChirpSettings { end_hz: 9000.0, ..Default::default() }, ..d() },
         "chirp.end_hz",
         "Nyquist",
     );
-    check(
-        SurveySettings {
-            recording_s: 0.5,
-            ..d()
-        },
-        "recording_s",
-        "longer than the chirp",
-    );
-    check(
-        SurveySettings {
-            step_m: 40.0,
-            ..d()
-        },
-        "step_m",
-        "longer than",
-    );
-    check(
-        SurveySettings {
-            sigma_u_m: -0.1,
-            ..d()
-        },
-        "sigma_u_m",
-        "≥ 0",
-    );
-    check(
-        SurveySettings {
-            snr_db: f64::NAN,
-            ..d()
-        },
-        "snr_db",
-        "number of dB",
-    );
+    check(SurveySettings { recording_s: 0.5, ..d() }, "recording_s", "longer than the chirp");
+    check(SurveySettings { step_m: 40.0, ..d() }, "step_m", "longer than");
+    check(SurveySettings { sigma_u_m: -0.1, ..d() }, "sigma_u_m", "≥ 0");
+    check(SurveySettings { snr_db: f64::NAN, ..d() }, "snr_db", "number of dB");
     // An unknown field in a [survey] table is named.
     let t: toml::Table = toml::from_str("stepp_m = 2.0").unwrap();
-    let e = SurveySettings::from_table(Some(&t), "lab.toml")
-        .unwrap_err()
-        .to_string();
+    let e = SurveySettings::from_table(Some(&t), "lab.toml").unwrap_err().to_string();
     assert!(e.contains("lab.toml") && e.contains("stepp_m"), "{e}");
     // An output folder that is a file.
     let f = std::env::temp_dir().join(format!("echopipe-a-file-{}", std::process::id()));
     std::fs::write(&f, b"x").unwrap();
     let net = lab();
-    let e = write_dataset(
-        &net,
-        net.default_route().unwrap(),
-        net.synthesis.clone(),
-        &d(),
-        &f,
-        WriteOptions::default(),
-        &|_| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let e = write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &d(), &f, WriteOptions::default(), &|_| {})
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("is a file"), "{e}");
-    assert_eq!(
-        std::fs::read(&f).unwrap(),
-        b"x",
-        "nothing already written is lost"
-    );
+    assert_eq!(std::fs::read(&f).unwrap(), b"x", "nothing already written is lost");
     std::fs::remove_file(f).unwrap();
 }

@@ -33,26 +33,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let route = net.default_route()?;
     super::ensure_dir(&a.out)?;
     let data = a.out.join("survey");
-    let s = SurveySettings {
-        seed: a.seed,
-        ..SurveySettings::from_table(net.survey.as_ref(), &net.source)?
-    };
-    let pb = crate::progress::bar(
-        ((route.length_m / s.step_m).ceil() + 2.0) as u64,
-        "simulating",
-    );
-    let summary = write_dataset(
-        &net,
-        route.clone(),
-        net.synthesis.clone(),
-        &s,
-        &data,
-        WriteOptions {
-            write_ir: false,
-            force: true,
-        },
-        &|_| pb.inc(1),
-    )?;
+    let s = SurveySettings { seed: a.seed, ..SurveySettings::from_table(net.survey.as_ref(), &net.source)? };
+    let pb = crate::progress::bar(((route.length_m / s.step_m).ceil() + 2.0) as u64, "simulating");
+    let summary =
+        write_dataset(&net, route.clone(), net.synthesis.clone(), &s, &data, WriteOptions { write_ir: false, force: true }, &|_| {
+            pb.inc(1)
+        })?;
     pb.finish_and_clear();
     let (echoes, processed) = run_front_end(&data, 0.02)?;
     write_json_atomic(&data.join("echoes.json"), &echoes)?;
@@ -60,43 +46,19 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     crate::plot::layout::draw(&net, &route, &a.out.join("network.svg"))?;
     let mid = route.length_m / 3.0;
     let ir = Synthesizer::new(&net, route.clone(), net.synthesis.clone()).impulse_response(mid)?;
-    crate::plot::ir::draw_single(
-        &ir.samples,
-        net.synthesis.sample_rate_hz,
-        net.speed_of_sound_mps,
-        &ir.arrivals,
-        &a.out.join("ir.svg"),
-    )?;
+    crate::plot::ir::draw_single(&ir.samples, net.synthesis.sample_rate_hz, net.speed_of_sound_mps, &ir.arrivals, &a.out.join("ir.svg"))?;
     draw_survey_stack(&data, &processed, &a.out.join("ir_stack"))?;
     let detected: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();
-    println!(
-        "EchoPipe demo on {} ({}), route {} of {:.1} m",
-        net.name,
-        a.network.display(),
-        route.label(&net),
-        route.length_m
-    );
+    println!("EchoPipe demo on {} ({}), route {} of {:.1} m", net.name, a.network.display(), route.label(&net), route.length_m);
     println!();
     println!("| stage | result |");
     println!("|---|---|");
-    println!(
-        "| survey | {} recordings, mean SNR {:.1} dB, seed {} |",
-        summary.recordings, summary.mean_snr_db, a.seed
-    );
-    println!(
-        "| echoes detected | {detected} ({:.1} per recording) |",
-        detected as f64 / summary.recordings as f64
-    );
+    println!("| survey | {} recordings, mean SNR {:.1} dB, seed {} |", summary.recordings, summary.mean_snr_db, a.seed);
+    println!("| echoes detected | {detected} ({:.1} per recording) |", detected as f64 / summary.recordings as f64);
     println!("| detection precision | {:.3} |", score.precision());
-    println!(
-        "| detection recall (first/second order) | {:.3} |",
-        score.recall()
-    );
+    println!("| detection recall (first/second order) | {:.3} |", score.recall());
     println!();
-    println!(
-        "wrote {}: network.svg, ir.svg, ir_stack.svg/.png, survey/ (WAVs, survey.toml, truth.json, echoes.json)",
-        a.out.display()
-    );
+    println!("wrote {}: network.svg, ir.svg, ir_stack.svg/.png, survey/ (WAVs, survey.toml, truth.json, echoes.json)", a.out.display());
     println!("localization (pose-graph SLAM) is not implemented yet; see the open issues");
     println!("done in {:.1} s", started.elapsed().as_secs_f64());
     Ok(())

@@ -36,18 +36,9 @@ pub struct PlotArgs {
 
 /// Runs the front-end, returning echoes and the processed recordings.
 pub fn run_front_end(dir: &Path, threshold: f64) -> anyhow::Result<(Echoes, Vec<Processed>)> {
-    anyhow::ensure!(
-        threshold.is_finite() && threshold > 0.0 && threshold < 1.0,
-        "--threshold must lie in (0, 1), got {threshold}"
-    );
+    anyhow::ensure!(threshold.is_finite() && threshold > 0.0 && threshold < 1.0, "--threshold must lie in (0, 1), got {threshold}");
     let loaded = load_survey(dir)?;
-    let (echoes, processed) = detect(
-        &loaded,
-        FrontEndSettings {
-            threshold,
-            ..FrontEndSettings::default()
-        },
-    )?;
+    let (echoes, processed) = detect(&loaded, FrontEndSettings { threshold, ..FrontEndSettings::default() })?;
     for w in processed.iter().flat_map(|p| &p.warnings) {
         eprintln!("warning: {w}");
     }
@@ -57,12 +48,7 @@ pub fn run_front_end(dir: &Path, threshold: f64) -> anyhow::Result<(Echoes, Vec<
 /// Precision and recall of `echoes` against DIR/truth.json.
 pub fn score_against_truth(dir: &Path, echoes: &Echoes) -> anyhow::Result<Score> {
     let truth: Truth = read_json(&dir.join("truth.json"))?;
-    Ok(score_dataset(
-        &truth,
-        echoes,
-        ScoreSettings::default(),
-        &FrontEndSettings::default(),
-    )?)
+    Ok(score_dataset(&truth, echoes, ScoreSettings::default(), &FrontEndSettings::default())?)
 }
 
 /// Runs `echopipe detect`.
@@ -71,12 +57,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let out = a.out.unwrap_or_else(|| a.dir.join("echoes.json"));
     write_json_atomic(&out, &echoes)?;
     let n: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();
-    println!(
-        "{} echoes in {} recordings → {}",
-        n,
-        echoes.recordings.len(),
-        out.display()
-    );
+    println!("{} echoes in {} recordings → {}", n, echoes.recordings.len(), out.display());
     if a.score {
         let s = score_against_truth(&a.dir, &echoes)?;
         println!(
@@ -94,11 +75,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
 
 /// Draws the envelope stack of a survey, offset by position (true if truth.json is there,
 /// else dead reckoning from the known start).
-pub fn draw_survey_stack(
-    dir: &Path,
-    processed: &[Processed],
-    out_stem: &Path,
-) -> anyhow::Result<()> {
+pub fn draw_survey_stack(dir: &Path, processed: &[Processed], out_stem: &Path) -> anyhow::Result<()> {
     let loaded = localize::dataset::survey::Survey::from_file(&dir.join("survey.toml"))?;
     let positions: Vec<f64> = match read_json::<Truth>(&dir.join("truth.json")) {
         Ok(t) => t.poses.iter().map(|p| p.x_m).collect(),
@@ -117,21 +94,11 @@ pub fn draw_survey_stack(
     let rows: Vec<StackRow> = processed
         .iter()
         .zip(&positions)
-        .map(|(p, &x)| StackRow {
-            position_m: x,
-            envelope: &p.envelope,
-            detections: &p.echoes.distances_m,
-        })
+        .map(|(p, &x)| StackRow { position_m: x, envelope: &p.envelope, detections: &p.echoes.distances_m })
         .collect();
     let max = loaded.route_length_m + 2.0;
     for ext in ["svg", "png"] {
-        draw_stack(
-            &rows,
-            loaded.sample_rate_hz,
-            loaded.speed_of_sound_mps,
-            max,
-            &out_stem.with_extension(ext),
-        )?;
+        draw_stack(&rows, loaded.sample_rate_hz, loaded.speed_of_sound_mps, max, &out_stem.with_extension(ext))?;
     }
     Ok(())
 }

@@ -63,25 +63,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         arrivals: &ir.arrivals,
     };
     write_json_atomic(&a.out.join("arrivals.json"), &doc)?;
-    crate::plot::ir::draw_single(
-        &ir.samples,
-        settings.sample_rate_hz,
-        net.speed_of_sound_mps,
-        &ir.arrivals,
-        &a.out.join("ir.svg"),
-    )?;
-    println!(
-        "{} arrivals at x = {} m; wrote {}/ir.wav, arrivals.json, ir.svg",
-        ir.arrivals.len(),
-        a.at,
-        a.out.display()
-    );
-    for arr in ir
-        .arrivals
-        .iter()
-        .filter(|x| x.amplitude.abs() > 0.02)
-        .take(12)
-    {
+    crate::plot::ir::draw_single(&ir.samples, settings.sample_rate_hz, net.speed_of_sound_mps, &ir.arrivals, &a.out.join("ir.svg"))?;
+    println!("{} arrivals at x = {} m; wrote {}/ir.wav, arrivals.json, ir.svg", ir.arrivals.len(), a.at, a.out.display());
+    for arr in ir.arrivals.iter().filter(|x| x.amplitude.abs() > 0.02).take(12) {
         println!(
             "  ξ = {:>7.3} m  A = {:>+7.4}  order {}  {:?}{}",
             arr.distance_m,

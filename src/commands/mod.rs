@@ -23,14 +23,8 @@ pub fn pick_route(net: &Network, spec: Option<&str>) -> anyhow::Result<Route> {
     match spec {
         None => Ok(net.default_route()?),
         Some(s) => {
-            let (from, to) = s.split_once("..").with_context(|| {
-                format!("--route must look like FROM..TO (node ids), got `{s}`")
-            })?;
-            let spec = RouteSpec {
-                from: Some(from.to_string()),
-                to: Some(to.to_string()),
-                pipes: None,
-            };
+            let (from, to) = s.split_once("..").with_context(|| format!("--route must look like FROM..TO (node ids), got `{s}`"))?;
+            let spec = RouteSpec { from: Some(from.to_string()), to: Some(to.to_string()), pipes: None };
             Ok(Route::from_spec(net, &spec, "--route: [route]")?)
         }
     }
@@ -39,11 +33,7 @@ pub fn pick_route(net: &Network, spec: Option<&str>) -> anyhow::Result<Route> {
 /// Creates an output folder, refusing a path that is a file.
 pub fn ensure_dir(dir: &Path) -> anyhow::Result<()> {
     if dir.exists() && !dir.is_dir() {
-        anyhow::bail!(
-            "{}: the output folder is a file; give a folder",
-            dir.display()
-        );
+        anyhow::bail!("{}: the output folder is a file; give a folder", dir.display());
     }
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("{}: cannot create the output folder", dir.display()))
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the output folder", dir.display()))
 }

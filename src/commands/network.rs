@@ -18,21 +18,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let net = super::load_network(&a.network)?;
     let g = &net.graph;
     println!("{} — {}", net.name, net.description);
-    println!(
-        "speed of sound {:.1} m/s; {} nodes, {} pipes",
-        net.speed_of_sound_mps,
-        g.node_count(),
-        g.edge_count()
-    );
+    println!("speed of sound {:.1} m/s; {} nodes, {} pipes", net.speed_of_sound_mps, g.node_count(), g.edge_count());
     for n in g.node_indices() {
         let node = &g[n];
         let pipes: Vec<&str> = g.edges(n).map(|e| e.weight().id.as_str()).collect();
-        println!(
-            "  node {:<8} {:<11} pipes: {}",
-            node.id,
-            format!("{:?}", node.kind).to_lowercase(),
-            pipes.join(", ")
-        );
+        println!("  node {:<8} {:<11} pipes: {}", node.id, format!("{:?}", node.kind).to_lowercase(), pipes.join(", "));
     }
     for e in g.edge_references() {
         let p = e.weight();
@@ -47,16 +37,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
     }
     let route = net.default_route()?;
-    println!(
-        "route {} ({:.2} m); map along it:",
-        route.label(&net),
-        route.length_m
-    );
+    println!("route {} ({:.2} m); map along it:", route.label(&net), route.length_m);
     for f in route.map(&net).features {
-        println!(
-            "  x = {:>7.2} m  l = {:>5.2} m  {}",
-            f.position_m, f.lateral_length_m, f.id
-        );
+        println!("  x = {:>7.2} m  l = {:>5.2} m  {}", f.position_m, f.lateral_length_m, f.id);
     }
     if let Some(svg) = a.svg {
         plot::layout::draw(&net, &route, &svg)?;

@@ -82,49 +82,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             end_offset_m: s.end_offset_m,
             ..MeasurementSettings::default()
         };
-        anyhow::ensure!(
-            a.sigma_z.is_finite() && a.sigma_z > 0.0,
-            "--sigma-z must be a positive number of m, got {}",
-            a.sigma_z
-        );
-        let run = simulate(
-            &PipeMap::new(map.positions_m(), map.lateral_lengths_m()),
-            route.length_m,
-            &ms,
-            s.seed,
-            0,
-        );
-        write_measurements(
-            &run,
-            route.length_m,
-            net.speed_of_sound_mps,
-            a.sigma_z,
-            s.seed,
-            &a.out,
-            a.force,
-        )?;
-        println!(
-            "{} poses of echo sets written to {}/echoes.json (seed {})",
-            run.echoes.len(),
-            a.out.display(),
-            s.seed
-        );
+        anyhow::ensure!(a.sigma_z.is_finite() && a.sigma_z > 0.0, "--sigma-z must be a positive number of m, got {}", a.sigma_z);
+        let run = simulate(&PipeMap::new(map.positions_m(), map.lateral_lengths_m()), route.length_m, &ms, s.seed, 0);
+        write_measurements(&run, route.length_m, net.speed_of_sound_mps, a.sigma_z, s.seed, &a.out, a.force)?;
+        println!("{} poses of echo sets written to {}/echoes.json (seed {})", run.echoes.len(), a.out.display(), s.seed);
         return Ok(());
     }
     let n_est = ((route.length_m - s.start_offset_m - s.end_offset_m) / s.step_m).ceil() as u64 + 1;
     let pb = progress::bar(n_est, "simulating");
-    let summary = write_dataset(
-        &net,
-        route,
-        net.synthesis.clone(),
-        &s,
-        &a.out,
-        WriteOptions {
-            write_ir: a.write_ir,
-            force: a.force,
-        },
-        &|_| pb.inc(1),
-    )?;
+    let summary =
+        write_dataset(&net, route, net.synthesis.clone(), &s, &a.out, WriteOptions { write_ir: a.write_ir, force: a.force }, &|_| {
+            pb.inc(1)
+        })?;
     pb.finish_and_clear();
     println!(
         "{} recordings written to {} (seed {}, mean SNR {:.1} dB, recorder gain {:.3})",

@@ -49,14 +49,7 @@ fn score_setting(net: &sim::network::Network, s: &SurveySettings) -> anyhow::Res
     let conv = Convolver::new(&x, synth.n_samples() + 1);
     let n = (s.recording_s * s.sample_rate_hz as f64).round() as usize;
     let fe_settings = FrontEndSettings::default();
-    let fe = FrontEnd::new(
-        fe_settings.clone(),
-        &x,
-        n,
-        s.sample_rate_hz as f64,
-        net.speed_of_sound_mps,
-        route.length_m,
-    )?;
+    let fe = FrontEnd::new(fe_settings.clone(), &x, n, s.sample_rate_hz as f64, net.speed_of_sound_mps, route.length_m)?;
     let per_pose: Vec<anyhow::Result<(Vec<f64>, Vec<Arrival>)>> = traj
         .positions_m
         .par_iter()
@@ -64,40 +57,24 @@ fn score_setting(net: &sim::network::Network, s: &SurveySettings) -> anyhow::Res
         .map(|(i, &pos)| {
             let ir = synth.impulse_response(pos)?;
             let rec = record(&conv, &ir.samples, s, i);
-            Ok((
-                fe.process("r", &rec.samples).echoes.distances_m,
-                ir.arrivals,
-            ))
+            Ok((fe.process("r", &rec.samples).echoes.distances_m, ir.arrivals))
         })
         .collect();
     let mut total = Score::default();
     for r in per_pose {
         let (det, arr) = r?;
-        total.add(score(
-            &det,
-            &arr,
-            ScoreSettings::default(),
-            fe_settings.blank_m + 0.1,
-            route.length_m + 5.0,
-        ));
+        total.add(score(&det, &arr, ScoreSettings::default(), fe_settings.blank_m + 0.1, route.length_m + 5.0));
     }
     Ok(total)
 }
 
 /// Runs the study.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        a.which == "sensing",
-        "unknown study `{}`; the studies are: sensing",
-        a.which
-    );
+    anyhow::ensure!(a.which == "sensing", "unknown study `{}`; the studies are: sensing", a.which);
     anyhow::ensure!(a.snr_db.is_finite(), "--snr-db must be a number of dB");
     let net = super::load_network(&a.network)?;
     super::ensure_dir(&a.out)?;
-    let base = SurveySettings {
-        seed: a.seed,
-        ..SurveySettings::from_table(net.survey.as_ref(), &net.source)?
-    };
+    let base = SurveySettings { seed: a.seed, ..SurveySettings::from_table(net.survey.as_ref(), &net.source)? };
     let echo_s: f64 = 0.5;
     let durations: [f64; 10] = [0.01, 0.03, 0.1, 0.3, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0];
     let snrs = [60.0, 20.0, 10.0, 0.0, -6.0, -12.0, -18.0, -26.0];
@@ -109,21 +86,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let s = SurveySettings {
             recording_s: d + echo_s,
             snr_db: snr,
-            chirp: sim::robot::settings::ChirpSettings {
-                duration_s: d,
-                fade_s: (0.01f64).min(d / 4.0),
-                ..base.chirp.clone()
-            },
+            chirp: sim::robot::settings::ChirpSettings { duration_s: d, fade_s: (0.01f64).min(d / 4.0), ..base.chirp.clone() },
             ..base.clone()
         };
         rows.push(("duration_s", d, snr, score_setting(&net, &s)?));
         pb.inc(1);
     }
     for &snr in &snrs {
-        let s = SurveySettings {
-            snr_db: snr,
-            ..base.clone()
-        };
+        let s = SurveySettings { snr_db: snr, ..base.clone() };
         rows.push(("snr_db", snr, snr, score_setting(&net, &s)?));
         pb.inc(1);
     }
@@ -131,25 +101,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let mut csv = String::from("study,value,snr_db,precision,recall\n");
     println!("| study | value | SNR (dB) | precision | recall |\n|---|---|---|---|---|");
     for (k, v, snr, sc) in &rows {
-        csv.push_str(&format!(
-            "{k},{v},{snr:.2},{:.4},{:.4}\n",
-            sc.precision(),
-            sc.recall()
-        ));
-        println!(
-            "| {k} | {v} | {snr:.1} | {:.3} | {:.3} |",
-            sc.precision(),
-            sc.recall()
-        );
+        csv.push_str(&format!("{k},{v},{snr:.2},{:.4},{:.4}\n", sc.precision(), sc.recall()));
+        println!("| {k} | {v} | {snr:.1} | {:.3} | {:.3} |", sc.precision(), sc.recall());
     }
     write_bytes_atomic(&a.out.join("sensing.csv"), csv.as_bytes())?;
     let path = a.out.join("sensing.svg");
-    let panel = |k: &str| {
-        rows.iter()
-            .filter(|r| r.0 == k)
-            .map(|r| (r.1, r.3.precision(), r.3.recall()))
-            .collect::<Vec<_>>()
-    };
+    let panel = |k: &str| rows.iter().filter(|r| r.0 == k).map(|r| (r.1, r.3.precision(), r.3.recall())).collect::<Vec<_>>();
     let (dur, snr) = (panel("duration_s"), panel("snr_db"));
     crate::draw_to!(&path, (1100, 450), |root| {
         root.fill(&WHITE).map_err(crate::plot::pe)?;
@@ -161,30 +118,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             .y_label_area_size(45)
             .build_cartesian_2d((0.01f64..20.0).log_scale(), 0.0..1.05)
             .map_err(crate::plot::pe)?;
-        c1.configure_mesh()
-            .x_desc("chirp duration (s)")
-            .y_desc("precision / recall")
-            .draw()
-            .map_err(crate::plot::pe)?;
-        c1.draw_series(LineSeries::new(
-            dur.iter().map(|p| (p.0, p.1)),
-            crate::plot::colour(1).stroke_width(2),
-        ))
-        .map_err(crate::plot::pe)?
-        .label("precision")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], crate::plot::colour(1)));
-        c1.draw_series(LineSeries::new(
-            dur.iter().map(|p| (p.0, p.2)),
-            crate::plot::colour(0).stroke_width(2),
-        ))
-        .map_err(crate::plot::pe)?
-        .label("recall")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], crate::plot::colour(0)));
-        c1.configure_series_labels()
-            .background_style(WHITE)
-            .border_style(BLACK)
-            .draw()
-            .map_err(crate::plot::pe)?;
+        c1.configure_mesh().x_desc("chirp duration (s)").y_desc("precision / recall").draw().map_err(crate::plot::pe)?;
+        c1.draw_series(LineSeries::new(dur.iter().map(|p| (p.0, p.1)), crate::plot::colour(1).stroke_width(2)))
+            .map_err(crate::plot::pe)?
+            .label("precision")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], crate::plot::colour(1)));
+        c1.draw_series(LineSeries::new(dur.iter().map(|p| (p.0, p.2)), crate::plot::colour(0).stroke_width(2)))
+            .map_err(crate::plot::pe)?
+            .label("recall")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], crate::plot::colour(0)));
+        c1.configure_series_labels().background_style(WHITE).border_style(BLACK).draw().map_err(crate::plot::pe)?;
         let mut c2 = ChartBuilder::on(&right)
             .caption("Background noise", ("sans-serif", 18))
             .margin(10)
@@ -192,21 +135,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             .y_label_area_size(45)
             .build_cartesian_2d(-28.0f64..62.0, 0.0..1.05)
             .map_err(crate::plot::pe)?;
-        c2.configure_mesh()
-            .x_desc("SNR (dB)")
-            .y_desc("precision / recall")
-            .draw()
-            .map_err(crate::plot::pe)?;
-        c2.draw_series(LineSeries::new(
-            snr.iter().map(|p| (p.0, p.1)),
-            crate::plot::colour(1).stroke_width(2),
-        ))
-        .map_err(crate::plot::pe)?;
-        c2.draw_series(LineSeries::new(
-            snr.iter().map(|p| (p.0, p.2)),
-            crate::plot::colour(0).stroke_width(2),
-        ))
-        .map_err(crate::plot::pe)?;
+        c2.configure_mesh().x_desc("SNR (dB)").y_desc("precision / recall").draw().map_err(crate::plot::pe)?;
+        c2.draw_series(LineSeries::new(snr.iter().map(|p| (p.0, p.1)), crate::plot::colour(1).stroke_width(2))).map_err(crate::plot::pe)?;
+        c2.draw_series(LineSeries::new(snr.iter().map(|p| (p.0, p.2)), crate::plot::colour(0).stroke_width(2))).map_err(crate::plot::pe)?;
     })?;
     println!("wrote {}/sensing.csv and sensing.svg", a.out.display());
     Ok(())

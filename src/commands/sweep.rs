@@ -41,9 +41,7 @@ pub fn run_sweep(
     trials: u64,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<Row> {
-    let jobs: Vec<(usize, u64)> = (0..settings.len())
-        .flat_map(|s| (0..trials).map(move |t| (s, t)))
-        .collect();
+    let jobs: Vec<(usize, u64)> = (0..settings.len()).flat_map(|s| (0..trials).map(move |t| (s, t))).collect();
     jobs.par_iter()
         .flat_map_iter(|&(s, t)| {
             let rows = run_trial(s, &settings[s], map, route_length_m, seed, t);
@@ -55,9 +53,7 @@ pub fn run_sweep(
 
 /// The CSV text.
 pub fn csv(settings: &[Setting], rows: &[Row]) -> String {
-    let mut out = String::from(
-        "figure,case,algorithm,parameter,value,trial,error_rate,median_error_m,mean_error_m\n",
-    );
+    let mut out = String::from("figure,case,algorithm,parameter,value,trial,error_rate,median_error_m,mean_error_m\n");
     for r in rows {
         let s = &settings[r.setting];
         let _ = writeln!(
@@ -78,10 +74,7 @@ pub fn csv(settings: &[Setting], rows: &[Row]) -> String {
 }
 
 fn algorithms_of(settings: &[Setting]) -> Vec<Algorithm> {
-    Algorithm::ALL
-        .into_iter()
-        .filter(|a| settings.iter().any(|s| s.algorithms.contains(a)))
-        .collect()
+    Algorithm::ALL.into_iter().filter(|a| settings.iter().any(|s| s.algorithms.contains(a))).collect()
 }
 
 /// Medians per setting and algorithm, as Markdown.
@@ -100,10 +93,7 @@ pub fn summary(settings: &[Setting], rows: &[Row], trials: u64) -> String {
     for (i, s) in settings.iter().enumerate() {
         let _ = write!(out, "| {} |", s.value);
         for a in &algs {
-            let sel: Vec<&Row> = rows
-                .iter()
-                .filter(|r| r.setting == i && r.algorithm == *a)
-                .collect();
+            let sel: Vec<&Row> = rows.iter().filter(|r| r.setting == i && r.algorithm == *a).collect();
             if sel.is_empty() {
                 out.push_str(" — |");
             } else {
@@ -133,13 +123,7 @@ pub fn draw_boxes(settings: &[Setting], rows: &[Row], path: &Path) -> anyhow::Re
     crate::draw_to!(path, (1000, 500), |root| {
         root.fill(&WHITE).map_err(crate::plot::pe)?;
         let mut chart = ChartBuilder::on(root)
-            .caption(
-                format!(
-                    "Figure {}: error rate against {}",
-                    settings[0].figure, settings[0].parameter
-                ),
-                ("sans-serif", 20),
-            )
+            .caption(format!("Figure {}: error rate against {}", settings[0].figure, settings[0].parameter), ("sans-serif", 20))
             .margin(15)
             .x_label_area_size(40)
             .y_label_area_size(50)
@@ -148,13 +132,7 @@ pub fn draw_boxes(settings: &[Setting], rows: &[Row], path: &Path) -> anyhow::Re
         chart
             .configure_mesh()
             .x_labels(settings.len())
-            .x_label_formatter(&|v| {
-                labels
-                    .get(v.round() as usize)
-                    .filter(|_| (v - v.round()).abs() < 1e-6)
-                    .cloned()
-                    .unwrap_or_default()
-            })
+            .x_label_formatter(&|v| labels.get(v.round() as usize).filter(|_| (v - v.round()).abs() < 1e-6).cloned().unwrap_or_default())
             .x_desc(settings[0].parameter)
             .y_desc("error rate (share of poses off by > 0.5 m)")
             .disable_x_mesh()
@@ -163,53 +141,25 @@ pub fn draw_boxes(settings: &[Setting], rows: &[Row], path: &Path) -> anyhow::Re
         for (ai, a) in algs.iter().enumerate() {
             let col = crate::plot::colour(ai);
             for si in 0..settings.len() {
-                let mut v: Vec<f64> = rows
-                    .iter()
-                    .filter(|r| r.setting == si && r.algorithm == *a)
-                    .map(|r| r.metrics.error_rate)
-                    .collect();
+                let mut v: Vec<f64> = rows.iter().filter(|r| r.setting == si && r.algorithm == *a).map(|r| r.metrics.error_rate).collect();
                 if v.is_empty() {
                     continue;
                 }
-                let (q0, q1, q2, q3, q4) = (
-                    quantile(&mut v, 0.0),
-                    quantile(&mut v, 0.25),
-                    quantile(&mut v, 0.5),
-                    quantile(&mut v, 0.75),
-                    quantile(&mut v, 1.0),
-                );
+                let (q0, q1, q2, q3, q4) =
+                    (quantile(&mut v, 0.0), quantile(&mut v, 0.25), quantile(&mut v, 0.5), quantile(&mut v, 0.75), quantile(&mut v, 1.0));
                 let c = si as f64 + (ai as f64 - (k - 1.0) / 2.0) * width;
                 let (l, r) = (c - 0.4 * width, c + 0.4 * width);
                 chart
-                    .draw_series(std::iter::once(Rectangle::new(
-                        [(l, q1), (r, q3.max(q1 + 0.004))],
-                        col.mix(0.35).filled(),
-                    )))
+                    .draw_series(std::iter::once(Rectangle::new([(l, q1), (r, q3.max(q1 + 0.004))], col.mix(0.35).filled())))
                     .map_err(crate::plot::pe)?;
                 chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![(l, q2), (r, q2)],
-                        col.stroke_width(2),
-                    )))
+                    .draw_series(std::iter::once(PathElement::new(vec![(l, q2), (r, q2)], col.stroke_width(2))))
                     .map_err(crate::plot::pe)?;
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![(c, q0), (c, q1)],
-                        col,
-                    )))
-                    .map_err(crate::plot::pe)?;
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![(c, q3), (c, q4)],
-                        col,
-                    )))
-                    .map_err(crate::plot::pe)?;
+                chart.draw_series(std::iter::once(PathElement::new(vec![(c, q0), (c, q1)], col))).map_err(crate::plot::pe)?;
+                chart.draw_series(std::iter::once(PathElement::new(vec![(c, q3), (c, q4)], col))).map_err(crate::plot::pe)?;
             }
             chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(-1.0, -1.0), (-1.0, -1.0)],
-                    col,
-                )))
+                .draw_series(std::iter::once(PathElement::new(vec![(-1.0, -1.0), (-1.0, -1.0)], col)))
                 .map_err(crate::plot::pe)?
                 .label(a.name())
                 .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], col.filled()));
@@ -226,16 +176,9 @@ pub fn draw_boxes(settings: &[Setting], rows: &[Row], path: &Path) -> anyhow::Re
 
 /// Runs the command.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let settings = figure_settings(&a.figure).ok_or_else(|| {
-        anyhow::anyhow!(
-            "unknown figure `{}`; the figures are: {}",
-            a.figure,
-            FIGURES.join(", ")
-        )
-    })?;
-    let trials = a
-        .trials
-        .unwrap_or(if a.figure == "table2" { 50 } else { 25 });
+    let settings = figure_settings(&a.figure)
+        .ok_or_else(|| anyhow::anyhow!("unknown figure `{}`; the figures are: {}", a.figure, FIGURES.join(", ")))?;
+    let trials = a.trials.unwrap_or(if a.figure == "table2" { 50 } else { 25 });
     anyhow::ensure!(trials >= 1, "--trials must be at least 1");
     let net = super::load_network(&a.network)?;
     let route = net.default_route()?;
@@ -244,9 +187,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     super::ensure_dir(&a.out)?;
     let started = std::time::Instant::now();
     let pb = crate::progress::bar(settings.len() as u64 * trials, "trials");
-    let rows = run_sweep(&settings, &map, route.length_m, a.seed, trials, &|| {
-        pb.inc(1)
-    });
+    let rows = run_sweep(&settings, &map, route.length_m, a.seed, trials, &|| pb.inc(1));
     pb.finish_and_clear();
     write_bytes_atomic(&a.out.join("sweep.csv"), csv(&settings, &rows).as_bytes())?;
     let text = summary(&settings, &rows, trials);

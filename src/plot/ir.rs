@@ -6,13 +6,7 @@ use plotters::prelude::*;
 use std::path::Path;
 
 /// One impulse response against echo distance ξ = c·t/2, with arrivals above 1 % marked.
-pub fn draw_single(
-    samples: &[f64],
-    sample_rate_hz: u32,
-    c: f64,
-    arrivals: &[Arrival],
-    path: &Path,
-) -> anyhow::Result<()> {
+pub fn draw_single(samples: &[f64], sample_rate_hz: u32, c: f64, arrivals: &[Arrival], path: &Path) -> anyhow::Result<()> {
     let xi = |n: usize| c * n as f64 / sample_rate_hz as f64 / 2.0;
     let peak = samples.iter().fold(1e-12_f64, |m, v| m.max(v.abs()));
     crate::draw_to!(path, (1000, 450), |root| {
@@ -24,25 +18,12 @@ pub fn draw_single(
             .y_label_area_size(55)
             .build_cartesian_2d(0.0..xi(samples.len()), (-1.1 * peak)..(1.1 * peak))
             .map_err(super::pe)?;
-        chart
-            .configure_mesh()
-            .x_desc("echo distance ξ (m)")
-            .y_desc("h")
-            .draw()
-            .map_err(super::pe)?;
-        chart
-            .draw_series(LineSeries::new(
-                samples.iter().enumerate().map(|(n, &v)| (xi(n), v)),
-                super::colour(0),
-            ))
-            .map_err(super::pe)?;
+        chart.configure_mesh().x_desc("echo distance ξ (m)").y_desc("h").draw().map_err(super::pe)?;
+        chart.draw_series(LineSeries::new(samples.iter().enumerate().map(|(n, &v)| (xi(n), v)), super::colour(0))).map_err(super::pe)?;
         for a in arrivals.iter().filter(|a| a.amplitude.abs() > 0.01) {
             let col = super::colour(1 + a.order.min(3) as usize);
             chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(a.distance_m, 0.0), (a.distance_m, a.amplitude)],
-                    col.stroke_width(2),
-                )))
+                .draw_series(std::iter::once(PathElement::new(vec![(a.distance_m, 0.0), (a.distance_m, a.amplitude)], col.stroke_width(2))))
                 .map_err(super::pe)?;
         }
     })
@@ -60,40 +41,20 @@ pub struct StackRow<'a> {
 }
 
 /// The stack of envelopes, each offset to its recording's position, with detections as dots.
-pub fn draw_stack(
-    rows: &[StackRow<'_>],
-    sample_rate_hz: u32,
-    c: f64,
-    max_distance_m: f64,
-    path: &Path,
-) -> anyhow::Result<()> {
+pub fn draw_stack(rows: &[StackRow<'_>], sample_rate_hz: u32, c: f64, max_distance_m: f64, path: &Path) -> anyhow::Result<()> {
     let xi = |n: usize| c * n as f64 / sample_rate_hz as f64 / 2.0;
-    let (lo, hi) = rows.iter().fold((f64::MAX, f64::MIN), |(l, h), r| {
-        (l.min(r.position_m), h.max(r.position_m))
-    });
-    let spacing = if rows.len() > 1 {
-        (hi - lo) / (rows.len() - 1) as f64
-    } else {
-        1.0
-    };
+    let (lo, hi) = rows.iter().fold((f64::MAX, f64::MIN), |(l, h), r| (l.min(r.position_m), h.max(r.position_m)));
+    let spacing = if rows.len() > 1 { (hi - lo) / (rows.len() - 1) as f64 } else { 1.0 };
     crate::draw_to!(path, (1000, 800), |root| {
         root.fill(&WHITE).map_err(super::pe)?;
         let mut chart = ChartBuilder::on(root)
-            .caption(
-                "Impulse-response envelopes along the survey",
-                ("sans-serif", 20),
-            )
+            .caption("Impulse-response envelopes along the survey", ("sans-serif", 20))
             .margin(15)
             .x_label_area_size(35)
             .y_label_area_size(55)
             .build_cartesian_2d(0.0..max_distance_m, (lo - spacing)..(hi + 2.0 * spacing))
             .map_err(super::pe)?;
-        chart
-            .configure_mesh()
-            .x_desc("echo distance ξ (m)")
-            .y_desc("robot position (m)")
-            .draw()
-            .map_err(super::pe)?;
+        chart.configure_mesh().x_desc("echo distance ξ (m)").y_desc("robot position (m)").draw().map_err(super::pe)?;
         for r in rows {
             let peak = r.envelope.iter().fold(1e-30_f64, |m, v| m.max(v.abs()));
             let scale = 1.8 * spacing / peak;
@@ -103,9 +64,7 @@ pub fn draw_stack(
                 .enumerate()
                 .take_while(|(n, _)| xi(*n) <= max_distance_m)
                 .map(|(n, &v)| (xi(n), r.position_m + v * scale));
-            chart
-                .draw_series(LineSeries::new(pts, super::colour(0)))
-                .map_err(super::pe)?;
+            chart.draw_series(LineSeries::new(pts, super::colour(0))).map_err(super::pe)?;
             chart
                 .draw_series(
                     r.detections

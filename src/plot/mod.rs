@@ -16,9 +16,7 @@ pub fn register_font() {
     FONT.call_once(|| {
         let bytes: &'static [u8] = include_bytes!("../../assets/DejaVuSans.ttf");
         // A shipped, known-good font: failure would be a packaging bug, reported once.
-        if plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, bytes)
-            .is_err()
-        {
+        if plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, bytes).is_err() {
             eprintln!("warning: the shipped font could not be registered; PNG text may be missing");
         }
     });
@@ -32,14 +30,8 @@ pub fn pe<E: std::fmt::Debug>(e: E) -> anyhow::Error {
 /// Temporary path beside `path` that keeps its extension (the bitmap backend picks the image
 /// format from it).
 pub fn tmp_path(path: &Path) -> PathBuf {
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let ext = path
-        .extension()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = path.extension().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{stem}.{}.tmp.{ext}", std::process::id()))
 }
 
@@ -73,8 +65,7 @@ macro_rules! draw_to {
             Ok(())
         })();
         match result {
-            Ok(()) => std::fs::rename(&tmp, final_path)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", final_path.display())),
+            Ok(()) => std::fs::rename(&tmp, final_path).map_err(|e| anyhow::anyhow!("{}: {e}", final_path.display())),
             Err(e) => {
                 let _ = std::fs::remove_file(&tmp);
                 Err(e.context(format!("{}", final_path.display())))
@@ -85,14 +76,7 @@ macro_rules! draw_to {
 
 /// The colour of series `i` (a fixed, colour-blind-friendly palette).
 pub fn colour(i: usize) -> plotters::style::RGBColor {
-    const P: [(u8, u8, u8); 6] = [
-        (0, 114, 178),
-        (213, 94, 0),
-        (0, 158, 115),
-        (204, 121, 167),
-        (86, 86, 86),
-        (230, 159, 0),
-    ];
+    const P: [(u8, u8, u8); 6] = [(0, 114, 178), (213, 94, 0), (0, 158, 115), (204, 121, 167), (86, 86, 86), (230, 159, 0)];
     let (r, g, b) = P[i % P.len()];
     plotters::style::RGBColor(r, g, b)
 }

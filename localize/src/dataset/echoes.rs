@@ -30,9 +30,6 @@ pub struct Echoes {
 impl Echoes {
     /// The distance sets ξ_1..ξ_T.
     pub fn distance_sets(&self) -> Vec<Vec<f64>> {
-        self.recordings
-            .iter()
-            .map(|r| r.distances_m.clone())
-            .collect()
+        self.recordings.iter().map(|r| r.distances_m.clone()).collect()
     }
 }

@@ -85,8 +85,7 @@ impl Survey {
     /// Reads and checks `survey.toml`.
     pub fn from_file(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| LocalizeError::io(path, e))?;
-        let s: Survey =
-            toml::from_str(&text).map_err(|e| LocalizeError::invalid(path, e.to_string()))?;
+        let s: Survey = toml::from_str(&text).map_err(|e| LocalizeError::invalid(path, e.to_string()))?;
         s.check().map_err(|m| LocalizeError::invalid(path, m))?;
         Ok(s)
     }
@@ -94,18 +93,10 @@ impl Survey {
     /// Checks the values; the message names the field.
     pub fn check(&self) -> std::result::Result<(), String> {
         let pos = |v: f64, f: &str| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(format!("field `{f}`: must be a positive number, got {v}"))
-            }
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("field `{f}`: must be a positive number, got {v}")) }
         };
         let nonneg = |v: f64, f: &str| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(format!("field `{f}`: must be a number ≥ 0, got {v}"))
-            }
+            if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(format!("field `{f}`: must be a number ≥ 0, got {v}")) }
         };
         if self.sample_rate_hz == 0 {
             return Err("field `sample_rate_hz`: must be positive".into());
@@ -123,10 +114,7 @@ impl Survey {
         }
         for (i, r) in self.recordings.iter().enumerate() {
             if !r.odometry_m.is_finite() {
-                return Err(format!(
-                    "field `recordings[{i}].odometry_m`: must be a finite number, got {}",
-                    r.odometry_m
-                ));
+                return Err(format!("field `recordings[{i}].odometry_m`: must be a finite number, got {}", r.odometry_m));
             }
         }
         Ok(())
@@ -134,11 +122,7 @@ impl Survey {
 
     /// Odometry u_1..u_T (the first recording's entry is skipped).
     pub fn odometry(&self) -> Vec<f64> {
-        self.recordings
-            .iter()
-            .skip(1)
-            .map(|r| r.odometry_m)
-            .collect()
+        self.recordings.iter().skip(1).map(|r| r.odometry_m).collect()
     }
 
     /// The TOML text.
@@ -163,21 +147,10 @@ mod tests {
             end_position_m: Some(27.1),
             route_length_m: 27.6,
             seed: Some(3),
-            chirp: Some(ChirpInfo {
-                kind: "linear".into(),
-                start_hz: 100.0,
-                end_hz: 2000.0,
-                duration_s: 1.0,
-            }),
+            chirp: Some(ChirpInfo { kind: "linear".into(), start_hz: 100.0, end_hz: 2000.0, duration_s: 1.0 }),
             recordings: vec![
-                RecordingEntry {
-                    file: "rec_0000.wav".into(),
-                    odometry_m: 0.0,
-                },
-                RecordingEntry {
-                    file: "rec_0001.wav".into(),
-                    odometry_m: 2.03,
-                },
+                RecordingEntry { file: "rec_0000.wav".into(), odometry_m: 0.0 },
+                RecordingEntry { file: "rec_0001.wav".into(), odometry_m: 2.03 },
             ],
         };
         let back: Survey = toml::from_str(&s.to_toml()).unwrap();

@@ -39,14 +39,7 @@ pub struct Deconvolver {
 impl Deconvolver {
     /// Plans for `chirp`, recordings of `recording_len` samples at `sample_rate_hz`, regularisation
     /// `lambda` and a band-pass `band_hz` of order `order`.
-    pub fn new(
-        chirp: &[f64],
-        recording_len: usize,
-        sample_rate_hz: f64,
-        lambda: f64,
-        band_hz: (f64, f64),
-        order: u32,
-    ) -> Self {
+    pub fn new(chirp: &[f64], recording_len: usize, sample_rate_hz: f64, lambda: f64, band_hz: (f64, f64), order: u32) -> Self {
         let n_fft = fast_len(recording_len + chirp.len());
         let filter = SpectralFilter::new(n_fft, recording_len, chirp, |s| {
             let max_power = s.iter().map(|c| c.norm_sqr()).fold(0.0, f64::max);
@@ -55,8 +48,7 @@ impl Deconvolver {
                 .enumerate()
                 .map(|(k, sk)| {
                     let f = k as f64 * sample_rate_hz / n_fft as f64;
-                    sk.conj() / (sk.norm_sqr() + eps)
-                        * butterworth_bandpass_power(f, band_hz.0, band_hz.1, order)
+                    sk.conj() / (sk.norm_sqr() + eps) * butterworth_bandpass_power(f, band_hz.0, band_hz.1, order)
                 })
                 .collect()
         });

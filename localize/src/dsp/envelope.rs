@@ -11,9 +11,7 @@
 /// RMS envelope: √(Hann-weighted average of h² over `length` samples, centred).
 pub fn rms_envelope(h: &[f64], length: usize) -> Vec<f64> {
     let len = length.max(1);
-    let w: Vec<f64> = (0..len)
-        .map(|k| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * (k as f64 + 0.5) / len as f64).cos())
-        .collect();
+    let w: Vec<f64> = (0..len).map(|k| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * (k as f64 + 0.5) / len as f64).cos()).collect();
     let norm: f64 = w.iter().sum();
     let half = len / 2;
     let sq: Vec<f64> = h.iter().map(|v| v * v).collect();
@@ -61,9 +59,7 @@ mod tests {
 
     #[test]
     fn envelopes_of_a_tone_burst_are_its_amplitude() {
-        let h: Vec<f64> = (0..4000)
-            .map(|i| 0.7 * (2.0 * std::f64::consts::PI * 800.0 * i as f64 / 16000.0).sin())
-            .collect();
+        let h: Vec<f64> = (0..4000).map(|i| 0.7 * (2.0 * std::f64::consts::PI * 800.0 * i as f64 / 16000.0).sin()).collect();
         let rms = rms_envelope(&h, 200);
         assert!((rms[2000] * 2f64.sqrt() - 0.7).abs() < 1e-3);
         let hil = hilbert_envelope(&h);

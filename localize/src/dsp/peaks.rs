@@ -17,22 +17,13 @@ pub struct Peak {
 
 /// Peaks of `env` in `[start, end)` higher than `threshold`, at least `min_separation` samples
 /// apart, with relative `prominence` in [0, 1) within `window` samples.
-pub fn find_peaks(
-    env: &[f64],
-    start: usize,
-    end: usize,
-    threshold: f64,
-    min_separation: f64,
-    prominence: f64,
-    window: usize,
-) -> Vec<Peak> {
+pub fn find_peaks(env: &[f64], start: usize, end: usize, threshold: f64, min_separation: f64, prominence: f64, window: usize) -> Vec<Peak> {
     let end = end.min(env.len());
     let mut cands: Vec<Peak> = Vec::new();
     for i in start.max(1)..end.saturating_sub(1) {
         let v = env[i];
         let w = window.max(1);
-        let stands_out =
-            |range: std::ops::Range<usize>| env[range].iter().any(|&u| u < (1.0 - prominence) * v);
+        let stands_out = |range: std::ops::Range<usize>| env[range].iter().any(|&u| u < (1.0 - prominence) * v);
         if v > threshold
             && v >= env[i - 1]
             && v > env[i + 1]
@@ -41,24 +32,14 @@ pub fn find_peaks(
         {
             let (a, b, c) = (env[i - 1], v, env[i + 1]);
             let denom = a - 2.0 * b + c;
-            let offset = if denom.abs() > 1e-300 {
-                (0.5 * (a - c) / denom).clamp(-0.5, 0.5)
-            } else {
-                0.0
-            };
-            cands.push(Peak {
-                position: i as f64 + offset,
-                height: b - 0.25 * (a - c) * offset,
-            });
+            let offset = if denom.abs() > 1e-300 { (0.5 * (a - c) / denom).clamp(-0.5, 0.5) } else { 0.0 };
+            cands.push(Peak { position: i as f64 + offset, height: b - 0.25 * (a - c) * offset });
         }
     }
     cands.sort_by(|p, q| q.height.total_cmp(&p.height));
     let mut kept: Vec<Peak> = Vec::new();
     for p in cands {
-        if kept
-            .iter()
-            .all(|k| (k.position - p.position).abs() >= min_separation)
-        {
+        if kept.iter().all(|k| (k.position - p.position).abs() >= min_separation) {
             kept.push(p);
         }
     }
@@ -85,9 +66,7 @@ mod tests {
         assert!((p[0].position - 50.3).abs() < 0.05);
         assert!(find_peaks(&env, 0, 200, 2.0, 10.0, 0.0, 10).is_empty());
         // A ripple that does not fall by 20 % within the window is not a peak.
-        let flat: Vec<f64> = (0..200)
-            .map(|i| 1.0 + 0.05 * (i as f64 * 0.5).sin())
-            .collect();
+        let flat: Vec<f64> = (0..200).map(|i| 1.0 + 0.05 * (i as f64 * 0.5).sin()).collect();
         assert!(find_peaks(&flat, 0, 200, 0.1, 10.0, 0.2, 10).is_empty());
     }
 }

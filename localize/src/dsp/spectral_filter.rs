@@ -21,9 +21,7 @@ pub struct SpectralFilter {
 
 impl std::fmt::Debug for SpectralFilter {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SpectralFilter")
-            .field("n_fft", &self.n_fft)
-            .finish()
+        f.debug_struct("SpectralFilter").field("n_fft", &self.n_fft).finish()
     }
 }
 
@@ -31,12 +29,7 @@ impl SpectralFilter {
     /// Plans an `n_fft`-point filter for inputs of up to `max_input_len` samples. `design`
     /// receives the spectrum of `kernel` (zero-padded to `n_fft`; bin k is at k/n_fft cycles
     /// per sample) and returns the filter's spectrum.
-    pub fn new(
-        n_fft: usize,
-        max_input_len: usize,
-        kernel: &[f64],
-        design: impl FnOnce(&[Complex64]) -> Vec<Complex64>,
-    ) -> Self {
+    pub fn new(n_fft: usize, max_input_len: usize, kernel: &[f64], design: impl FnOnce(&[Complex64]) -> Vec<Complex64>) -> Self {
         let mut planner = RealFftPlanner::<f64>::new();
         let fwd = planner.plan_fft_forward(n_fft);
         let inv = planner.plan_fft_inverse(n_fft);
@@ -44,20 +37,10 @@ impl SpectralFilter {
         let k = kernel.len().min(n_fft);
         buf[..k].copy_from_slice(&kernel[..k]);
         let mut kernel_spectrum = fwd.make_output_vec();
-        fwd.process(&mut buf, &mut kernel_spectrum)
-            .expect("buffer sizes come from the plan");
+        fwd.process(&mut buf, &mut kernel_spectrum).expect("buffer sizes come from the plan");
         let scale = 1.0 / n_fft as f64;
-        let spectrum = design(&kernel_spectrum)
-            .into_iter()
-            .map(|v| v * scale)
-            .collect();
-        Self {
-            n_fft,
-            max_input_len: max_input_len.min(n_fft),
-            spectrum,
-            fwd,
-            inv,
-        }
+        let spectrum = design(&kernel_spectrum).into_iter().map(|v| v * scale).collect();
+        Self { n_fft, max_input_len: max_input_len.min(n_fft), spectrum, fwd, inv }
     }
 
     /// FFT length.
@@ -71,9 +54,7 @@ impl SpectralFilter {
         let n = input.len().min(self.max_input_len);
         buf[..n].copy_from_slice(&input[..n]);
         let mut spec = self.fwd.make_output_vec();
-        self.fwd
-            .process(&mut buf, &mut spec)
-            .expect("buffer sizes come from the plan");
+        self.fwd.process(&mut buf, &mut spec).expect("buffer sizes come from the plan");
         for (a, g) in spec.iter_mut().zip(&self.spectrum) {
             *a *= g;
         }
@@ -83,9 +64,7 @@ impl SpectralFilter {
         if let Some(last) = spec.last_mut() {
             last.im = 0.0;
         }
-        self.inv
-            .process(&mut spec, &mut buf)
-            .expect("buffer sizes come from the plan");
+        self.inv.process(&mut spec, &mut buf).expect("buffer sizes come from the plan");
         buf.truncate(out_len.min(self.n_fft));
         buf.resize(out_len, 0.0);
         buf

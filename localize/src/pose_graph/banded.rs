@@ -14,11 +14,7 @@ pub struct BandedMatrix {
 impl BandedMatrix {
     /// An n×n zero matrix of half-bandwidth b.
     pub fn zeros(n: usize, b: usize) -> Self {
-        Self {
-            n,
-            b,
-            rows: vec![vec![0.0; b + 1]; n],
-        }
+        Self { n, b, rows: vec![vec![0.0; b + 1]; n] }
     }
 
     /// Size.
@@ -36,11 +32,7 @@ impl BandedMatrix {
     /// A[i][j].
     pub fn get(&self, i: usize, j: usize) -> f64 {
         let (hi, lo) = if i >= j { (i, j) } else { (j, i) };
-        if hi - lo > self.b {
-            0.0
-        } else {
-            self.rows[hi][hi - lo]
-        }
+        if hi - lo > self.b { 0.0 } else { self.rows[hi][hi - lo] }
     }
 
     /// Cholesky factor L (A = L·Lᵀ), in the same banded layout; None if A is not positive
@@ -101,9 +93,7 @@ mod tests {
         let mut dense = vec![vec![0.0; n]; n];
         let mut seed = 1u64;
         let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5
         };
         for i in 0..n {

@@ -24,11 +24,7 @@ pub struct GncSettings {
 
 impl Default for GncSettings {
     fn default() -> Self {
-        Self {
-            threshold: 3.0,
-            mu_step: 1.4,
-            max_iterations: 100,
-        }
+        Self { threshold: 3.0, mu_step: 1.4, max_iterations: 100 }
     }
 }
 
@@ -47,9 +43,7 @@ pub fn solve_robust(graph: &PoseGraph, s: GncSettings) -> Option<RobustSolution>
     let mut w = vec![1.0; m];
     let mut sol = graph.solve(&w, false)?;
     let c2 = s.threshold * s.threshold;
-    let r2max = (0..m)
-        .map(|k| graph.residual(k, &sol.x).powi(2))
-        .fold(0.0, f64::max);
+    let r2max = (0..m).map(|k| graph.residual(k, &sol.x).powi(2)).fold(0.0, f64::max);
     if 2.0 * r2max > c2 {
         let mut mu = c2 / (2.0 * r2max - c2);
         for _ in 0..s.max_iterations {
@@ -71,18 +65,11 @@ pub fn solve_robust(graph: &PoseGraph, s: GncSettings) -> Option<RobustSolution>
         }
         // Final binary decision at the TLS threshold.
         for (k, wk) in w.iter_mut().enumerate() {
-            *wk = if graph.residual(k, &sol.x).powi(2) <= c2 {
-                1.0
-            } else {
-                0.0
-            };
+            *wk = if graph.residual(k, &sol.x).powi(2) <= c2 { 1.0 } else { 0.0 };
         }
     }
     let solution = graph.solve(&w, true)?;
-    Some(RobustSolution {
-        solution,
-        weights: w,
-    })
+    Some(RobustSolution { solution, weights: w })
 }
 
 #[cfg(test)]
@@ -95,24 +82,12 @@ mod tests {
         // True positions 0, 2, 4, …; noisy odometry; exact relative edges, a third of them outliers.
         let n = 20;
         let truth: Vec<f64> = (0..n).map(|t| 2.0 * t as f64).collect();
-        let mut g = PoseGraph {
-            n,
-            ..Default::default()
-        };
+        let mut g = PoseGraph { n, ..Default::default() };
         for t in 1..n {
             let noise = if t % 2 == 0 { 0.4 } else { -0.3 };
-            g.fixed.push(Edge {
-                i: t - 1,
-                j: t,
-                value: 2.0 + noise,
-                sigma: 0.5,
-            });
+            g.fixed.push(Edge { i: t - 1, j: t, value: 2.0 + noise, sigma: 0.5 });
         }
-        g.priors.push(Prior {
-            t: 0,
-            value: 0.0,
-            sigma: 1e-3,
-        });
+        g.priors.push(Prior { t: 0, value: 0.0, sigma: 1e-3 });
         let mut outliers = Vec::new();
         for i in 0..n {
             for j in i + 1..(i + 4).min(n) {
@@ -122,12 +97,7 @@ mod tests {
                 if bad {
                     outliers.push(k);
                 }
-                g.robust.push(Edge {
-                    i,
-                    j,
-                    value,
-                    sigma: 0.05,
-                });
+                g.robust.push(Edge { i, j, value, sigma: 0.05 });
             }
         }
         let r = solve_robust(&g, GncSettings::default()).unwrap();

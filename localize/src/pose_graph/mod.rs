@@ -59,13 +59,7 @@ pub struct Solution {
 
 impl PoseGraph {
     fn bandwidth(&self) -> usize {
-        self.fixed
-            .iter()
-            .chain(&self.robust)
-            .map(|e| e.j.abs_diff(e.i))
-            .max()
-            .unwrap_or(0)
-            .max(1)
+        self.fixed.iter().chain(&self.robust).map(|e| e.j.abs_diff(e.i)).max().unwrap_or(0).max(1)
     }
 
     /// Solves with weight `w[k]` ∈ [0, 1] on robust edge k; None if the system is singular
@@ -128,28 +122,12 @@ mod tests {
     fn odometry_with_both_ends_matches_the_closed_form() {
         let u = [2.0, 2.5, 1.5, 3.0, 2.0];
         let n = u.len() + 1;
-        let mut g = PoseGraph {
-            n,
-            ..Default::default()
-        };
+        let mut g = PoseGraph { n, ..Default::default() };
         for (t, &ut) in u.iter().enumerate() {
-            g.fixed.push(Edge {
-                i: t,
-                j: t + 1,
-                value: ut,
-                sigma: 0.5,
-            });
+            g.fixed.push(Edge { i: t, j: t + 1, value: ut, sigma: 0.5 });
         }
-        g.priors.push(Prior {
-            t: 0,
-            value: 0.0,
-            sigma: 1e-6,
-        });
-        g.priors.push(Prior {
-            t: n - 1,
-            value: 10.0,
-            sigma: 1e-6,
-        });
+        g.priors.push(Prior { t: 0, value: 0.0, sigma: 1e-6 });
+        g.priors.push(Prior { t: n - 1, value: 10.0, sigma: 1e-6 });
         let s = g.solve(&[], true).unwrap();
         let closure = 10.0 - u.iter().sum::<f64>();
         let mut x = 0.0;
@@ -165,16 +143,7 @@ mod tests {
 
     #[test]
     fn no_prior_is_singular() {
-        let g = PoseGraph {
-            n: 2,
-            fixed: vec![Edge {
-                i: 0,
-                j: 1,
-                value: 1.0,
-                sigma: 1.0,
-            }],
-            ..Default::default()
-        };
+        let g = PoseGraph { n: 2, fixed: vec![Edge { i: 0, j: 1, value: 1.0, sigma: 1.0 }], ..Default::default() };
         assert!(g.solve(&[], false).is_none());
     }
 }

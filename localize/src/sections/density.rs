@@ -17,10 +17,7 @@ impl Grid {
     /// A grid of spacing σz/2 over [0, range_m], at most `max_len` points.
     pub fn new(range_m: f64, sigma_z_m: f64, max_len: usize) -> Self {
         let step = (sigma_z_m / 2.0).max(range_m / max_len as f64);
-        Self {
-            step_m: step,
-            len: (range_m / step).ceil() as usize + 1,
-        }
+        Self { step_m: step, len: (range_m / step).ceil() as usize + 1 }
     }
 
     /// Position of point g.
@@ -49,11 +46,7 @@ pub fn density(echoes: &[f64], sigma_z_m: f64, grid: Grid, floor: f64) -> Vec<f6
     let total: f64 = p.iter().sum();
     let uniform = 1.0 / grid.len as f64;
     for v in &mut p {
-        *v = if total > 0.0 {
-            (1.0 - floor) * *v / total + floor * uniform
-        } else {
-            uniform
-        };
+        *v = if total > 0.0 { (1.0 - floor) * *v / total + floor * uniform } else { uniform };
     }
     p
 }

@@ -19,10 +19,7 @@ pub fn banded_divergences(densities: &[Vec<f64>], band: usize) -> Vec<Vec<f64>> 
         .map(|t| {
             (1..=band)
                 .take_while(|k| t + k < n)
-                .map(|k| {
-                    0.5 * (kl(&densities[t], &densities[t + k])
-                        + kl(&densities[t + k], &densities[t]))
-                })
+                .map(|k| 0.5 * (kl(&densities[t], &densities[t + k]) + kl(&densities[t + k], &densities[t])))
                 .collect()
         })
         .collect()

@@ -61,14 +61,7 @@ pub struct SectionSettings {
 
 impl Default for SectionSettings {
     fn default() -> Self {
-        Self {
-            floor: 1e-3,
-            band: 16,
-            max_ncut: 0.4,
-            min_len: 2,
-            max_dense: 150,
-            max_grid: 4000,
-        }
+        Self { floor: 1e-3, band: 16, max_ncut: 0.4, min_len: 2, max_dense: 150, max_grid: 4000 }
     }
 }
 
@@ -84,40 +77,22 @@ impl SectionGraph {
         let n = r.len();
         DMatrix::from_fn(n, n, |i, j| {
             let (a, b) = (r.start + i.min(j), r.start + i.max(j));
-            if a == b {
-                0.0
-            } else {
-                self.p[a].get(b - a - 1).copied().unwrap_or(0.0)
-            }
+            if a == b { 0.0 } else { self.p[a].get(b - a - 1).copied().unwrap_or(0.0) }
         })
     }
 }
 
 /// Builds the section graph of echo sets `echoes` with odometry `odometry` (one fewer).
-pub fn section_graph(
-    echoes: &[Vec<f64>],
-    odometry: &[f64],
-    sigma_z_m: f64,
-    range_m: f64,
-    s: &SectionSettings,
-) -> SectionGraph {
+pub fn section_graph(echoes: &[Vec<f64>], odometry: &[f64], sigma_z_m: f64, range_m: f64, s: &SectionSettings) -> SectionGraph {
     let grid = Grid::new(range_m, sigma_z_m, s.max_grid);
-    let dens: Vec<Vec<f64>> = echoes
-        .iter()
-        .map(|z| density(z, sigma_z_m, grid, s.floor))
-        .collect();
+    let dens: Vec<Vec<f64>> = echoes.iter().map(|z| density(z, sigma_z_m, grid, s.floor)).collect();
     let div = banded_divergences(&dens, s.band);
     let values: Vec<f64> = div.iter().flatten().copied().collect();
     let Some(th) = threshold::threshold(&values) else {
-        return SectionGraph {
-            p: div.iter().map(|r| vec![0.0; r.len()]).collect(),
-        };
+        return SectionGraph { p: div.iter().map(|r| vec![0.0; r.len()]).collect() };
     };
-    let mean_step = if odometry.is_empty() {
-        1.0
-    } else {
-        (odometry.iter().map(|u| u.abs()).sum::<f64>() / odometry.len() as f64).max(1e-6)
-    };
+    let mean_step =
+        if odometry.is_empty() { 1.0 } else { (odometry.iter().map(|u| u.abs()).sum::<f64>() / odometry.len() as f64).max(1e-6) };
     let mut cum = vec![0.0];
     for u in odometry {
         cum.push(cum[cum.len() - 1] + u);
@@ -149,9 +124,7 @@ pub fn partition(graph: &SectionGraph, s: &SectionSettings) -> Vec<Range<usize>>
         if r.len() > s.max_dense {
             let w = graph.dense(r.clone());
             let (lo, hi) = (s.max_dense / 4, r.len() - s.max_dense / 4);
-            let b = (lo..hi)
-                .min_by(|&a, &b| normalised_cut(&w, a).total_cmp(&normalised_cut(&w, b)))
-                .unwrap_or(r.len() / 2);
+            let b = (lo..hi).min_by(|&a, &b| normalised_cut(&w, a).total_cmp(&normalised_cut(&w, b))).unwrap_or(r.len() / 2);
             stack.push(r.start + b..r.end);
             stack.push(r.start..r.start + b);
             continue;

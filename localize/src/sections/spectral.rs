@@ -67,8 +67,7 @@ pub fn fiedler_split(w: &DMatrix<f64>, min_len: usize) -> Option<usize> {
         return None;
     }
     let (_, v) = fiedler(w)?;
-    (min_len.max(1)..=n - min_len.max(1))
-        .max_by(|&a, &b| (v[a] - v[a - 1]).abs().total_cmp(&(v[b] - v[b - 1]).abs()))
+    (min_len.max(1)..=n - min_len.max(1)).max_by(|&a, &b| (v[a] - v[a - 1]).abs().total_cmp(&(v[b] - v[b - 1]).abs()))
 }
 
 #[cfg(test)]
@@ -78,14 +77,9 @@ mod tests {
     /// Cyclic Jacobi eigenvalue iteration: a brute-force oracle independent of nalgebra.
     fn jacobi(mut a: Vec<Vec<f64>>) -> (Vec<f64>, Vec<Vec<f64>>) {
         let n = a.len();
-        let mut v: Vec<Vec<f64>> = (0..n)
-            .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
-            .collect();
+        let mut v: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect()).collect();
         for _ in 0..100 {
-            let off: f64 = (0..n)
-                .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
-                .map(|(i, j)| a[i][j] * a[i][j])
-                .sum();
+            let off: f64 = (0..n).flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j))).map(|(i, j)| a[i][j] * a[i][j]).sum();
             if off < 1e-22 {
                 break;
             }
@@ -148,29 +142,16 @@ mod tests {
         let w = three_blocks();
         let l = laplacian(&w);
         let n = l.nrows();
-        let (vals, vecs) = jacobi(
-            (0..n)
-                .map(|i| (0..n).map(|j| l[(i, j)]).collect())
-                .collect(),
-        );
+        let (vals, vecs) = jacobi((0..n).map(|i| (0..n).map(|j| l[(i, j)]).collect()).collect());
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&a, &b| vals[a].total_cmp(&vals[b]));
         let (lambda, v) = fiedler(&w).unwrap();
-        assert!(
-            (lambda - vals[order[1]]).abs() < 1e-9,
-            "{lambda} vs {}",
-            vals[order[1]]
-        );
+        assert!((lambda - vals[order[1]]).abs() < 1e-9, "{lambda} vs {}", vals[order[1]]);
         assert!(vals[order[0]].abs() < 1e-9);
         let oracle: Vec<f64> = (0..n).map(|i| vecs[i][order[1]]).collect();
         let sign = if oracle[0] > 0.0 { -1.0 } else { 1.0 };
         for i in 0..n {
-            assert!(
-                (v[i] - sign * oracle[i]).abs() < 1e-6,
-                "{i}: {} vs {}",
-                v[i],
-                sign * oracle[i]
-            );
+            assert!((v[i] - sign * oracle[i]).abs() < 1e-6, "{i}: {} vs {}", v[i], sign * oracle[i]);
         }
     }
 

@@ -20,15 +20,9 @@ pub fn two_means(values: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
     let (mut c1, mut c2) = (lo, hi);
     let mut split = (Vec::new(), Vec::new());
     for _ in 0..100 {
-        let (a, b): (Vec<f64>, Vec<f64>) = values
-            .iter()
-            .partition(|&&v| (v - c1).abs() <= (v - c2).abs());
+        let (a, b): (Vec<f64>, Vec<f64>) = values.iter().partition(|&&v| (v - c1).abs() <= (v - c2).abs());
         let mean = |v: &[f64], fallback: f64| {
-            if v.is_empty() {
-                fallback
-            } else {
-                v.iter().sum::<f64>() / v.len() as f64
-            }
+            if v.is_empty() { fallback } else { v.iter().sum::<f64>() / v.len() as f64 }
         };
         let (n1, n2) = (mean(&a, c1), mean(&b, c2));
         split = (a, b);
@@ -52,10 +46,7 @@ pub fn threshold(values: &[f64]) -> Option<Threshold> {
     let mean = lower.iter().sum::<f64>() / n;
     let std = (lower.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
     let epsilon = mean + std;
-    Some(Threshold {
-        epsilon,
-        scale: std.max(0.05 * epsilon).max(1e-9),
-    })
+    Some(Threshold { epsilon, scale: std.max(0.05 * epsilon).max(1e-9) })
 }
 
 #[cfg(test)]

@@ -15,22 +15,11 @@ pub fn odometry_with_ends(input: &Input) -> (Vec<f64>, Vec<f64>) {
     match input.end_m {
         Some(end) if n > 1 => {
             let e = end - dr[n - 1];
-            let x = dr
-                .iter()
-                .enumerate()
-                .map(|(t, v)| v + e * t as f64 / steps)
-                .collect();
-            let s = (0..n)
-                .map(|t| input.sigma_u_m * (t as f64 * (steps - t as f64) / steps).max(0.0).sqrt())
-                .collect();
+            let x = dr.iter().enumerate().map(|(t, v)| v + e * t as f64 / steps).collect();
+            let s = (0..n).map(|t| input.sigma_u_m * (t as f64 * (steps - t as f64) / steps).max(0.0).sqrt()).collect();
             (x, s)
         }
-        _ => (
-            dr,
-            (0..n)
-                .map(|t| input.sigma_u_m * (t as f64).sqrt())
-                .collect(),
-        ),
+        _ => (dr, (0..n).map(|t| input.sigma_u_m * (t as f64).sqrt()).collect()),
     }
 }
 
@@ -54,53 +43,24 @@ pub const DEFAULT_RECOGNITION_RANGE_M: f64 = 1.5;
 pub fn loop_closure(input: &Input, truth: &LoopClosureTruth) -> Result<(Vec<f64>, Vec<f64>)> {
     let n = input.echoes.len();
     if truth.positions_m.len() != n {
-        return Err(LocalizeError::Input(format!(
-            "truth has {} poses, the input {}",
-            truth.positions_m.len(),
-            n
-        )));
+        return Err(LocalizeError::Input(format!("truth has {} poses, the input {}", truth.positions_m.len(), n)));
     }
-    let mut g = PoseGraph {
-        n,
-        ..Default::default()
-    };
+    let mut g = PoseGraph { n, ..Default::default() };
     for (t, &u) in input.odometry.iter().enumerate() {
-        g.fixed.push(Edge {
-            i: t,
-            j: t + 1,
-            value: u,
-            sigma: input.sigma_u_m.max(1e-3),
-        });
+        g.fixed.push(Edge { i: t, j: t + 1, value: u, sigma: input.sigma_u_m.max(1e-3) });
     }
-    g.priors.push(Prior {
-        t: 0,
-        value: input.start_m,
-        sigma: 1e-3,
-    });
+    g.priors.push(Prior { t: 0, value: input.start_m, sigma: 1e-3 });
     if let Some(e) = input.end_m {
-        g.priors.push(Prior {
-            t: n - 1,
-            value: e,
-            sigma: 1e-3,
-        });
+        g.priors.push(Prior { t: n - 1, value: e, sigma: 1e-3 });
     }
     for &m in &truth.features_m {
-        let near: Vec<usize> = (0..n)
-            .filter(|&t| (truth.positions_m[t] - m).abs() <= truth.range_m)
-            .collect();
+        let near: Vec<usize> = (0..n).filter(|&t| (truth.positions_m[t] - m).abs() <= truth.range_m).collect();
         for (a, &i) in near.iter().enumerate() {
             for &j in &near[a + 1..] {
-                g.fixed.push(Edge {
-                    i,
-                    j,
-                    value: truth.positions_m[j] - truth.positions_m[i],
-                    sigma: 1e-3,
-                });
+                g.fixed.push(Edge { i, j, value: truth.positions_m[j] - truth.positions_m[i], sigma: 1e-3 });
             }
         }
     }
-    let s = g
-        .solve(&[], true)
-        .ok_or_else(|| LocalizeError::Input("the loop-closure pose graph is singular".into()))?;
+    let s = g.solve(&[], true).ok_or_else(|| LocalizeError::Input("the loop-closure pose graph is singular".into()))?;
     Ok((s.x, s.sigma))
 }

@@ -26,11 +26,7 @@ pub struct ClassSettings {
 
 impl Default for ClassSettings {
     fn default() -> Self {
-        Self {
-            window: 2,
-            min_share: 0.75,
-            gate: 2.0,
-        }
+        Self { window: 2, min_share: 0.75, gate: 2.0 }
     }
 }
 
@@ -44,12 +40,7 @@ pub struct Classified {
 }
 
 /// Classifies the echoes of each section.
-pub fn classify(
-    echoes: &[Vec<f64>],
-    sections: &[Range<usize>],
-    sigma_z_m: f64,
-    s: &ClassSettings,
-) -> Classified {
+pub fn classify(echoes: &[Vec<f64>], sections: &[Range<usize>], sigma_z_m: f64, s: &ClassSettings) -> Classified {
     let gate = s.gate * sigma_z_m;
     let has = |t: usize, xi: f64| echoes[t].iter().any(|&v| (v - xi).abs() <= gate);
     let mut first_order = Vec::with_capacity(echoes.len());
@@ -57,14 +48,11 @@ pub fn classify(
     for r in sections {
         let mut statics: Vec<f64> = Vec::new();
         for t in r.clone() {
-            let neighbours: Vec<usize> = (t.saturating_sub(s.window).max(r.start)
-                ..(t + s.window + 1).min(r.end))
-                .filter(|&u| u != t)
-                .collect();
+            let neighbours: Vec<usize> =
+                (t.saturating_sub(s.window).max(r.start)..(t + s.window + 1).min(r.end)).filter(|&u| u != t).collect();
             let need = (s.min_share * neighbours.len() as f64).ceil().max(1.0) as usize;
-            let (stat, moving): (Vec<f64>, Vec<f64>) = echoes[t].iter().partition(|&&xi| {
-                !neighbours.is_empty() && neighbours.iter().filter(|&&u| has(u, xi)).count() >= need
-            });
+            let (stat, moving): (Vec<f64>, Vec<f64>) =
+                echoes[t].iter().partition(|&&xi| !neighbours.is_empty() && neighbours.iter().filter(|&&u| has(u, xi)).count() >= need);
             statics.extend(stat);
             first_order.push(moving);
         }
@@ -72,10 +60,7 @@ pub fn classify(
         statics.dedup_by(|a, b| (*a - *b).abs() <= gate);
         static_per_section.push(statics);
     }
-    Classified {
-        static_per_section,
-        first_order,
-    }
+    Classified { static_per_section, first_order }
 }
 
 #[cfg(test)]
@@ -88,31 +73,16 @@ mod tests {
     #[test]
     fn worked_examples_separate_static_from_first_order() {
         for (map, xs) in [
-            (
-                PipeMap::new(vec![0.0, 7.0, 15.0, 25.0], vec![0.0, 2.0, 2.0, 0.0]),
-                [8.6, 10.0, 11.3, 12.9, 14.1],
-            ),
-            (
-                PipeMap::new(vec![0.0, 21.6, 27.6], vec![0.0, 2.2, 0.0]),
-                [4.0, 6.5, 9.1, 11.9, 14.2],
-            ),
+            (PipeMap::new(vec![0.0, 7.0, 15.0, 25.0], vec![0.0, 2.0, 2.0, 0.0]), [8.6, 10.0, 11.3, 12.9, 14.1]),
+            (PipeMap::new(vec![0.0, 21.6, 27.6], vec![0.0, 2.2, 0.0]), [4.0, 6.5, 9.1, 11.9, 14.2]),
         ] {
             let echoes: Vec<Vec<f64>> = xs.iter().map(|&x| map.expected(x, true)).collect();
             let c = classify(&echoes, &[0..xs.len()], 0.01, &ClassSettings::default());
             let mut expected_static = map.static_echoes(xs[2]);
             expected_static.sort_by(f64::total_cmp);
-            assert_eq!(
-                c.static_per_section[0].len(),
-                expected_static.len(),
-                "{:?} vs {expected_static:?}",
-                c.static_per_section[0]
-            );
+            assert_eq!(c.static_per_section[0].len(), expected_static.len(), "{:?} vs {expected_static:?}", c.static_per_section[0]);
             for (a, b) in c.static_per_section[0].iter().zip(&expected_static) {
-                assert!(
-                    (a - b).abs() < 1e-9,
-                    "{:?} vs {expected_static:?}",
-                    c.static_per_section[0]
-                );
+                assert!((a - b).abs() < 1e-9, "{:?} vs {expected_static:?}", c.static_per_section[0]);
             }
             for (t, &x) in xs.iter().enumerate() {
                 let mut fo = map.first_order(x);

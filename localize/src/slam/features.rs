@@ -23,10 +23,7 @@ pub fn hypotheses(echoes: &[f64], max_lateral_m: f64) -> Vec<Hypothesis> {
     let mut out = Vec::new();
     for (a, &x1) in z.iter().enumerate() {
         for side in [-1.0, 1.0] {
-            out.push(Hypothesis {
-                r: side * x1,
-                l: 0.0,
-            });
+            out.push(Hypothesis { r: side * x1, l: 0.0 });
         }
         for &x2 in &z[a + 1..] {
             let l = x2 - x1;
@@ -43,10 +40,7 @@ pub fn hypotheses(echoes: &[f64], max_lateral_m: f64) -> Vec<Hypothesis> {
 
 /// The mirrored echo set {−ξ, ξ} (Simple algorithm): every echo on both sides, l = 0.
 pub fn mirrored(echoes: &[f64]) -> Vec<Hypothesis> {
-    echoes
-        .iter()
-        .flat_map(|&x| [Hypothesis { r: -x, l: 0.0 }, Hypothesis { r: x, l: 0.0 }])
-        .collect()
+    echoes.iter().flat_map(|&x| [Hypothesis { r: -x, l: 0.0 }, Hypothesis { r: x, l: 0.0 }]).collect()
 }
 
 #[cfg(test)]
@@ -57,10 +51,7 @@ mod tests {
     fn a_lateral_gives_its_position_and_length() {
         // Robot at 10, lateral of 2 m at 15: echoes 5 and 7.
         let h = hypotheses(&[5.0, 7.0], 10.0);
-        assert!(
-            h.iter()
-                .any(|p| (p.r - 5.0).abs() < 1e-12 && (p.l - 2.0).abs() < 1e-12)
-        );
+        assert!(h.iter().any(|p| (p.r - 5.0).abs() < 1e-12 && (p.l - 2.0).abs() < 1e-12));
         assert_eq!(h.len(), 2 + 2 + 2);
         assert_eq!(hypotheses(&[5.0, 17.0], 10.0).len(), 4);
     }

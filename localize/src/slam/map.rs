@@ -69,16 +69,12 @@ pub fn estimate_map(
         for t in r.clone() {
             for h in &features[t] {
                 let (fx, fl) = (x[t] + h.r, h.l);
-                let (cx, cl) = (
-                    ((fx - x_lo) / cell).round() as i64,
-                    (fl / cell).round() as i64,
-                );
+                let (cx, cl) = (((fx - x_lo) / cell).round() as i64, (fl / cell).round() as i64);
                 for il in (cl - reach).max(0)..=(cl + reach).min(nl as i64 - 1) {
                     for ix in (cx - reach).max(0)..=(cx + reach).min(nx as i64 - 1) {
                         let dx = x_lo + ix as f64 * cell - fx;
                         let dl = il as f64 * cell - fl;
-                        m[il as usize * nx + ix as usize] +=
-                            (-(dx * dx + dl * dl) / (2.0 * sigma_z_m * sigma_z_m)).exp();
+                        m[il as usize * nx + ix as usize] += (-(dx * dx + dl * dl) / (2.0 * sigma_z_m * sigma_z_m)).exp();
                     }
                 }
             }
@@ -90,13 +86,7 @@ pub fn estimate_map(
         }
     }
     let j = sections.len().max(1) as f64;
-    ProbabilityMap {
-        x0_m: x_lo,
-        cell_m: cell,
-        nx,
-        nl,
-        values: log_sum.iter().map(|v| (v / j).exp()).collect(),
-    }
+    ProbabilityMap { x0_m: x_lo, cell_m: cell, nx, nl, values: log_sum.iter().map(|v| (v / j).exp()).collect() }
 }
 
 /// Local maxima (3×3) of the map above `min_probability`.
@@ -112,12 +102,7 @@ pub fn map_features(map: &ProbabilityMap, min_probability: f64) -> Vec<MappedFea
             for dl in -1i64..=1 {
                 for dx in -1i64..=1 {
                     let (a, b) = (ix as i64 + dx, il as i64 + dl);
-                    if (dx, dl) != (0, 0)
-                        && a >= 0
-                        && b >= 0
-                        && (a as usize) < map.nx
-                        && (b as usize) < map.nl
-                    {
+                    if (dx, dl) != (0, 0) && a >= 0 && b >= 0 && (a as usize) < map.nx && (b as usize) < map.nl {
                         let u = map.at(a as usize, b as usize);
                         // Ties go to the first cell in scan order.
                         if u > v || (u == v && (b, a) < (il as i64, ix as i64)) {

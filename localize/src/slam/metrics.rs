@@ -27,20 +27,12 @@ pub fn median(values: &[f64]) -> f64 {
     let mut v = values.to_vec();
     v.sort_by(f64::total_cmp);
     let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
 }
 
 /// Metrics of `estimate` against `truth` (same length).
 pub fn metrics(estimate: &[f64], truth: &[f64]) -> Metrics {
-    let e: Vec<f64> = estimate
-        .iter()
-        .zip(truth)
-        .map(|(a, b)| (a - b).abs())
-        .collect();
+    let e: Vec<f64> = estimate.iter().zip(truth).map(|(a, b)| (a - b).abs()).collect();
     let n = e.len().max(1) as f64;
     Metrics {
         error_rate: e.iter().filter(|&&v| v > ERROR_THRESHOLD_M).count() as f64 / n,

@@ -74,9 +74,7 @@ impl Input {
         }
         for (t, z) in self.echoes.iter().enumerate() {
             if let Some(v) = z.iter().find(|v| !v.is_finite()) {
-                return bad(format!(
-                    "pose {t}: echo distance {v} is not a finite number"
-                ));
+                return bad(format!("pose {t}: echo distance {v} is not a finite number"));
             }
         }
         for (name, v) in [("sigma_z_m", self.sigma_z_m), ("range_m", self.range_m)] {
@@ -85,10 +83,7 @@ impl Input {
             }
         }
         if !(self.sigma_u_m.is_finite() && self.sigma_u_m >= 0.0) {
-            return bad(format!(
-                "sigma_u_m must be a number ≥ 0, got {}",
-                self.sigma_u_m
-            ));
+            return bad(format!("sigma_u_m must be a number ≥ 0, got {}", self.sigma_u_m));
         }
         if !self.start_m.is_finite() || self.end_m.is_some_and(|e| !e.is_finite()) {
             return bad("the start and end positions must be finite numbers".into());
@@ -127,13 +122,8 @@ pub enum Algorithm {
 
 impl Algorithm {
     /// Every algorithm, in the order results are reported.
-    pub const ALL: [Algorithm; 5] = [
-        Algorithm::Advanced,
-        Algorithm::Simple,
-        Algorithm::Odometry,
-        Algorithm::OdometryEnds,
-        Algorithm::LoopClosure,
-    ];
+    pub const ALL: [Algorithm; 5] =
+        [Algorithm::Advanced, Algorithm::Simple, Algorithm::Odometry, Algorithm::OdometryEnds, Algorithm::LoopClosure];
 
     /// The name used on the command line and in files.
     pub fn name(self) -> &'static str {
@@ -199,29 +189,13 @@ const REFINE_SIGMAS_M: [f64; 2] = [1.0, 0.3];
 
 fn base_graph(input: &Input, with_end: bool) -> PoseGraph {
     let n = input.echoes.len();
-    let mut g = PoseGraph {
-        n,
-        ..Default::default()
-    };
+    let mut g = PoseGraph { n, ..Default::default() };
     for (t, &u) in input.odometry.iter().enumerate() {
-        g.fixed.push(Edge {
-            i: t,
-            j: t + 1,
-            value: u,
-            sigma: input.sigma_u(),
-        });
+        g.fixed.push(Edge { i: t, j: t + 1, value: u, sigma: input.sigma_u() });
     }
-    g.priors.push(Prior {
-        t: 0,
-        value: input.start_m,
-        sigma: PRIOR_SIGMA_M,
-    });
+    g.priors.push(Prior { t: 0, value: input.start_m, sigma: PRIOR_SIGMA_M });
     if let (true, Some(e)) = (with_end, input.end_m) {
-        g.priors.push(Prior {
-            t: n - 1,
-            value: e,
-            sigma: PRIOR_SIGMA_M,
-        });
+        g.priors.push(Prior { t: n - 1, value: e, sigma: PRIOR_SIGMA_M });
     }
     g
 }
@@ -239,55 +213,23 @@ fn echo_pose_graph(
     let su = input.sigma_u();
     let mut x = input.dead_reckoning();
     let mut current: Option<(Vec<f64>, Vec<f64>, (usize, usize))> = None;
-    let rounds = [
-        (None, s.relations.max_gap),
-        (Some(REFINE_SIGMAS_M[0]), s.relations.max_gap),
-        (Some(REFINE_SIGMAS_M[1]), 2 * s.relations.max_gap),
-    ];
+    let rounds =
+        [(None, s.relations.max_gap), (Some(REFINE_SIGMAS_M[0]), s.relations.max_gap), (Some(REFINE_SIGMAS_M[1]), 2 * s.relations.max_gap)];
     for (pass, (sd, gap)) in rounds.into_iter().enumerate() {
         let prior = x.clone();
         // First round: the odometry's own uncertainty, σu·√(j − i); then a fixed σ around the estimate.
-        let pred = move |i: usize, j: usize| {
-            (
-                prior[j] - prior[i],
-                sd.unwrap_or(su * ((j - i) as f64).sqrt()),
-            )
-        };
-        let rel = relations(
-            echoes,
-            view,
-            input.sigma_z_m,
-            &pred,
-            &RelationSettings {
-                max_gap: gap,
-                ..s.relations
-            },
-        );
+        let pred = move |i: usize, j: usize| (prior[j] - prior[i], sd.unwrap_or(su * ((j - i) as f64).sqrt()));
+        let rel = relations(echoes, view, input.sigma_z_m, &pred, &RelationSettings { max_gap: gap, ..s.relations });
         let mut g = base_graph(input, true);
-        g.robust = rel
-            .iter()
-            .map(|r| Edge {
-                i: r.i,
-                j: r.j,
-                value: r.shift_m,
-                sigma: r.sigma_m,
-            })
-            .collect();
+        g.robust = rel.iter().map(|r| Edge { i: r.i, j: r.j, value: r.shift_m, sigma: r.sigma_m }).collect();
         match solve_robust(&g, s.gnc) {
             Some(sol) => {
                 let rejected = sol.weights.iter().filter(|&&w| w == 0.0).count();
                 x = sol.solution.x.clone();
-                current = Some((
-                    sol.solution.x,
-                    sol.solution.sigma,
-                    (g.robust.len() - rejected, rejected),
-                ));
+                current = Some((sol.solution.x, sol.solution.sigma, (g.robust.len() - rejected, rejected)));
             }
             None => {
-                warnings.push(format!(
-                    "pass {}: the pose graph is singular; keeping the previous estimate",
-                    pass + 1
-                ));
+                warnings.push(format!("pass {}: the pose graph is singular; keeping the previous estimate", pass + 1));
                 break;
             }
         }
@@ -295,10 +237,7 @@ fn echo_pose_graph(
     match current {
         Some(c) if c.2.0 > 0 => c,
         _ => {
-            warnings.push(
-                "no echo constraint passed the tests: falling back to odometry with the known ends"
-                    .into(),
-            );
+            warnings.push("no echo constraint passed the tests: falling back to odometry with the known ends".into());
             let b = baselines::odometry_with_ends(input);
             (b.0, b.1, (0, 0))
         }
@@ -307,12 +246,7 @@ fn echo_pose_graph(
 
 /// Runs `algorithm`. `truth` (true positions and feature positions) is needed only by the
 /// loop-closure baseline.
-pub fn localize(
-    input: &Input,
-    algorithm: Algorithm,
-    s: &Settings,
-    truth: Option<&baselines::LoopClosureTruth>,
-) -> Result<Estimate> {
+pub fn localize(input: &Input, algorithm: Algorithm, s: &Settings, truth: Option<&baselines::LoopClosureTruth>) -> Result<Estimate> {
     input.check()?;
     let n = input.echoes.len();
     let mut warnings = Vec::new();
@@ -337,9 +271,7 @@ pub fn localize(
     match algorithm {
         Algorithm::Odometry => {
             est.x = input.dead_reckoning();
-            est.sigma = (0..n)
-                .map(|t| input.sigma_u_m * (t as f64).sqrt())
-                .collect();
+            est.sigma = (0..n).map(|t| input.sigma_u_m * (t as f64).sqrt()).collect();
         }
         Algorithm::OdometryEnds => {
             if input.end_m.is_none() {
@@ -348,58 +280,27 @@ pub fn localize(
             (est.x, est.sigma) = baselines::odometry_with_ends(input);
         }
         Algorithm::LoopClosure => {
-            let t = truth.ok_or_else(|| LocalizeError::Input("the loop-closure baseline emulates perfect recognition and needs the truth (truth.json)".into()))?;
+            let t = truth.ok_or_else(|| {
+                LocalizeError::Input("the loop-closure baseline emulates perfect recognition and needs the truth (truth.json)".into())
+            })?;
             (est.x, est.sigma) = baselines::loop_closure(input, t)?;
         }
         Algorithm::Simple => {
-            (est.x, est.sigma, est.constraints) =
-                echo_pose_graph(input, &input.echoes, View::Mirrored, s, &mut warnings);
+            (est.x, est.sigma, est.constraints) = echo_pose_graph(input, &input.echoes, View::Mirrored, s, &mut warnings);
         }
         Algorithm::Advanced => {
-            let graph = section_graph(
-                &input.echoes,
-                &input.odometry,
-                input.sigma_z_m,
-                input.range_m,
-                &s.sections,
-            );
+            let graph = section_graph(&input.echoes, &input.odometry, input.sigma_z_m, input.range_m, &s.sections);
             let sections = partition(&graph, &s.sections);
             let classified = classify(&input.echoes, &sections, input.sigma_z_m, &s.class);
-            let view = View::Lateral {
-                max_lateral_m: max_lateral,
-                common_gate_m: COMMON_GATE_SIGMAS * input.sigma_z_m,
-            };
-            (est.x, est.sigma, est.constraints) =
-                echo_pose_graph(input, &classified.first_order, view, s, &mut warnings);
-            let feats: Vec<Vec<Hypothesis>> = classified
-                .first_order
-                .iter()
-                .map(|z| hypotheses(z, max_lateral))
-                .collect();
+            let view = View::Lateral { max_lateral_m: max_lateral, common_gate_m: COMMON_GATE_SIGMAS * input.sigma_z_m };
+            (est.x, est.sigma, est.constraints) = echo_pose_graph(input, &classified.first_order, view, s, &mut warnings);
+            let feats: Vec<Vec<Hypothesis>> = classified.first_order.iter().map(|z| hypotheses(z, max_lateral)).collect();
             let (lo, hi) = (
-                input
-                    .start_m
-                    .min(est.x.iter().copied().fold(f64::INFINITY, f64::min))
-                    - 2.0,
-                est.x
-                    .iter()
-                    .copied()
-                    .fold(f64::NEG_INFINITY, f64::max)
-                    .max(input.end_m.unwrap_or(f64::MIN))
-                    + 2.0,
+                input.start_m.min(est.x.iter().copied().fold(f64::INFINITY, f64::min)) - 2.0,
+                est.x.iter().copied().fold(f64::NEG_INFINITY, f64::max).max(input.end_m.unwrap_or(f64::MIN)) + 2.0,
             );
-            let lo = lo
-                .min(input.start_m - 2.0)
-                .max(input.start_m - input.range_m);
-            let map = estimate_map(
-                &est.x,
-                &feats,
-                &sections,
-                input.sigma_z_m,
-                lo,
-                (hi + input.range_m * 0.0).max(lo + 1.0),
-                max_lateral,
-            );
+            let lo = lo.min(input.start_m - 2.0).max(input.start_m - input.range_m);
+            let map = estimate_map(&est.x, &feats, &sections, input.sigma_z_m, lo, (hi + input.range_m * 0.0).max(lo + 1.0), max_lateral);
             est.features = map_features(&map, 0.3);
             est.map = Some(map);
             est.sections = sections;

@@ -34,13 +34,7 @@ pub struct RelationSettings {
 
 impl Default for RelationSettings {
     fn default() -> Self {
-        Self {
-            max_gap: 12,
-            window_sigmas: 3.0,
-            min_window_m: 1.0,
-            min_score: 1.5,
-            min_ratio: 1.5,
-        }
+        Self { max_gap: 12, window_sigmas: 3.0, min_window_m: 1.0, min_score: 1.5, min_ratio: 1.5 }
     }
 }
 
@@ -56,13 +50,7 @@ pub struct Match {
 }
 
 /// Maximises C(δ) over δ ∈ [lo, hi].
-pub fn best_shift(
-    a: &[Hypothesis],
-    b: &[Hypothesis],
-    sigma_c: f64,
-    lo: f64,
-    hi: f64,
-) -> Option<Match> {
+pub fn best_shift(a: &[Hypothesis], b: &[Hypothesis], sigma_c: f64, lo: f64, hi: f64) -> Option<Match> {
     let reach = 3.0 * sigma_c;
     let mut cands: Vec<(f64, f64)> = Vec::new();
     let mut bs: Vec<&Hypothesis> = b.iter().collect();
@@ -92,11 +80,7 @@ pub fn best_shift(
             .map(|c| c.1 * (-0.5 * (c.0 - delta).powi(2) / (sigma_c * sigma_c)).exp())
             .sum()
     };
-    let mut scored: Vec<(f64, f64)> = cands
-        .iter()
-        .filter(|c| c.0 >= lo && c.0 <= hi)
-        .map(|c| (c.0, density(c.0)))
-        .collect();
+    let mut scored: Vec<(f64, f64)> = cands.iter().filter(|c| c.0 >= lo && c.0 <= hi).map(|c| (c.0, density(c.0))).collect();
     if scored.is_empty() {
         return None;
     }
@@ -114,16 +98,8 @@ pub fn best_shift(
         best = num / den;
     }
     let score = density(best);
-    let runner_up = scored
-        .iter()
-        .find(|c| (c.0 - best).abs() > 4.0 * sigma_c)
-        .map(|c| c.1)
-        .unwrap_or(0.0);
-    Some(Match {
-        shift_m: best,
-        score,
-        runner_up,
-    })
+    let runner_up = scored.iter().find(|c| (c.0 - best).abs() > 4.0 * sigma_c).map(|c| c.1).unwrap_or(0.0);
+    Some(Match { shift_m: best, score, runner_up })
 }
 
 /// A relative-pose measurement between poses i < j.
@@ -161,35 +137,18 @@ pub enum View {
 fn pair_features(view: View, a: &[f64], b: &[f64]) -> (Vec<Hypothesis>, Vec<Hypothesis>) {
     match view {
         View::Mirrored => (mirrored(a), mirrored(b)),
-        View::Lateral {
-            max_lateral_m,
-            common_gate_m,
-        } => {
+        View::Lateral { max_lateral_m, common_gate_m } => {
             let only = |x: &[f64], y: &[f64]| -> Vec<f64> {
-                x.iter()
-                    .copied()
-                    .filter(|&v| !y.iter().any(|&w| (v - w).abs() <= common_gate_m))
-                    .collect()
+                x.iter().copied().filter(|&v| !y.iter().any(|&w| (v - w).abs() <= common_gate_m)).collect()
             };
-            (
-                hypotheses(&only(a, b), max_lateral_m),
-                hypotheses(&only(b, a), max_lateral_m),
-            )
+            (hypotheses(&only(a, b), max_lateral_m), hypotheses(&only(b, a), max_lateral_m))
         }
     }
 }
 
 /// The relation of one pose pair, if its correlation peak in the window pred ± window passes
 /// the tests.
-pub fn relation(
-    a: &[f64],
-    b: &[f64],
-    view: View,
-    sigma_z_m: f64,
-    pred: f64,
-    sd: f64,
-    s: &RelationSettings,
-) -> Option<Match> {
+pub fn relation(a: &[f64], b: &[f64], view: View, sigma_z_m: f64, pred: f64, sd: f64, s: &RelationSettings) -> Option<Match> {
     let sigma_c = std::f64::consts::SQRT_2 * sigma_z_m;
     let half = (s.window_sigmas * sd).max(s.min_window_m);
     let (fa, fb) = pair_features(view, a, b);
@@ -215,12 +174,7 @@ pub fn relations(
             (i + 1..(i + 1 + s.max_gap).min(n)).filter_map(move |j| {
                 let (pred, sd) = predicted(i, j);
                 let m = relation(&echoes[i], &echoes[j], view, sigma_z_m, pred, sd, s)?;
-                Some(Relation {
-                    i,
-                    j,
-                    shift_m: m.shift_m,
-                    sigma_m: sigma_c / m.score.sqrt(),
-                })
+                Some(Relation { i, j, shift_m: m.shift_m, sigma_m: sigma_c / m.score.sqrt() })
             })
         })
         .collect()
@@ -234,10 +188,7 @@ mod tests {
     fn the_shift_between_two_views_of_one_map_is_found() {
         // Features at 0, 7 (lateral 2), 15 (lateral 2), 25; poses at 3 and 5.5.
         let feats = |x: f64| {
-            let mut z: Vec<f64> = [0.0, 7.0, 15.0, 25.0]
-                .iter()
-                .map(|m: &f64| (m - x).abs())
-                .collect();
+            let mut z: Vec<f64> = [0.0, 7.0, 15.0, 25.0].iter().map(|m: &f64| (m - x).abs()).collect();
             z.push((7.0 - x).abs() + 2.0);
             z.push((15.0 - x).abs() + 2.0);
             super::super::features::hypotheses(&z, 10.0)

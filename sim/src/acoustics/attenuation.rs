@@ -16,8 +16,7 @@ use rustfft::num_complex::Complex64;
 /// K(f) in the module docs: the attenuation in Np for a loss length Λ = 1 (L = a).
 pub fn loss_per_unit_length(frequency_hz: f64, speed_of_sound_mps: f64) -> f64 {
     let boundary = 1.0 + (HEAT_CAPACITY_RATIO - 1.0) / PRANDTL.sqrt();
-    (std::f64::consts::PI * frequency_hz.abs() * KINEMATIC_VISCOSITY_M2PS).sqrt() * boundary
-        / speed_of_sound_mps
+    (std::f64::consts::PI * frequency_hz.abs() * KINEMATIC_VISCOSITY_M2PS).sqrt() * boundary / speed_of_sound_mps
 }
 
 /// Attenuation α in Np/m of a pipe of internal `diameter_m` at `frequency_hz`.
@@ -39,19 +38,11 @@ mod tests {
     #[test]
     fn kirchhoff_attenuation_matches_reference_values() {
         let c = 343.0;
-        let cases = [
-            (500.0, 0.150, 8.8e-3),
-            (1000.0, 0.150, 12.5e-3),
-            (1000.0, 0.100, 18.7e-3),
-            (1000.0, 0.225, 8.3e-3),
-            (1000.0, 0.300, 6.2e-3),
-        ];
+        let cases =
+            [(500.0, 0.150, 8.8e-3), (1000.0, 0.150, 12.5e-3), (1000.0, 0.100, 18.7e-3), (1000.0, 0.225, 8.3e-3), (1000.0, 0.300, 6.2e-3)];
         for (f, d, expected) in cases {
             let alpha = attenuation_np_per_m(f, d, c);
-            assert!(
-                (alpha - expected).abs() / expected < 0.01,
-                "f={f} d={d}: {alpha} vs {expected}"
-            );
+            assert!((alpha - expected).abs() / expected < 0.01, "f={f} d={d}: {alpha} vs {expected}");
         }
     }
 

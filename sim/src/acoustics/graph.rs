@@ -74,12 +74,7 @@ impl AcousticGraph {
         let g = &net.graph;
         let mut vertices: Vec<Vertex> = g
             .node_indices()
-            .map(|n| Vertex {
-                label: g[n].id.clone(),
-                is_node: true,
-                scatter: Scatter::ClosedEnd,
-                ports: Vec::new(),
-            })
+            .map(|n| Vertex { label: g[n].id.clone(), is_node: true, scatter: Scatter::ClosedEnd, ports: Vec::new() })
             .collect();
         let mut segments: Vec<Segment> = Vec::new();
         let mut pipe_segments = vec![Vec::new(); g.edge_count()];
@@ -91,24 +86,15 @@ impl AcousticGraph {
             let mut chain = vec![(pipe.from.index(), 0.0)];
             for f in &pipe.features {
                 let scatter = match (&f.reflection, f.kind) {
-                    (Some(r), _) => Scatter::Override {
-                        reflection: r.clone(),
-                        areas_m2: vec![a, a],
-                    },
-                    (None, FeatureKind::Joint | FeatureKind::Blockage) => Scatter::Segment {
-                        area_ratio: 1.0 / f.open_area_ratio,
-                        length_m: f.length_m,
-                    },
-                    (None, FeatureKind::Bend) => Scatter::Inertance {
-                        effective_length_m: BEND_EFFECTIVE_LENGTH_PER_DIAMETER * pipe.diameter_m,
-                    },
+                    (Some(r), _) => Scatter::Override { reflection: r.clone(), areas_m2: vec![a, a] },
+                    (None, FeatureKind::Joint | FeatureKind::Blockage) => {
+                        Scatter::Segment { area_ratio: 1.0 / f.open_area_ratio, length_m: f.length_m }
+                    }
+                    (None, FeatureKind::Bend) => {
+                        Scatter::Inertance { effective_length_m: BEND_EFFECTIVE_LENGTH_PER_DIAMETER * pipe.diameter_m }
+                    }
                 };
-                vertices.push(Vertex {
-                    label: f.id.clone(),
-                    is_node: false,
-                    scatter,
-                    ports: Vec::new(),
-                });
+                vertices.push(Vertex { label: f.id.clone(), is_node: false, scatter, ports: Vec::new() });
                 port_area.push(Vec::new());
                 chain.push((vertices.len() - 1, f.at_m));
             }
@@ -138,41 +124,23 @@ impl AcousticGraph {
             let node = &g[n];
             let areas = port_area[n.index()].clone();
             vertices[n.index()].scatter = match (&node.reflection, node.kind) {
-                (Some(r), _) => Scatter::Override {
-                    reflection: r.clone(),
-                    areas_m2: areas,
-                },
+                (Some(r), _) => Scatter::Override { reflection: r.clone(), areas_m2: areas },
                 (None, NodeKind::ClosedEnd) => Scatter::ClosedEnd,
-                (None, NodeKind::OpenEnd) => Scatter::OpenEnd {
-                    radius_m: (areas[0] / PI).sqrt(),
-                    flanged: node.flanged,
-                },
-                (None, NodeKind::Junction) => Scatter::Junction {
-                    reflection_delay_s: vec![0.0; areas.len()],
-                    areas_m2: areas,
-                    shunt_area_m2: 0.0,
-                },
+                (None, NodeKind::OpenEnd) => Scatter::OpenEnd { radius_m: (areas[0] / PI).sqrt(), flanged: node.flanged },
+                (None, NodeKind::Junction) => {
+                    Scatter::Junction { reflection_delay_s: vec![0.0; areas.len()], areas_m2: areas, shunt_area_m2: 0.0 }
+                }
                 (None, NodeKind::Manhole) => Scatter::Junction {
-                    reflection_delay_s: areas
-                        .iter()
-                        .map(|a| 2.0 * FLANGED_END_CORRECTION * (a / PI).sqrt() / c)
-                        .collect(),
+                    reflection_delay_s: areas.iter().map(|a| 2.0 * FLANGED_END_CORRECTION * (a / PI).sqrt() / c).collect(),
                     areas_m2: areas,
                     shunt_area_m2: area(node.diameter_m),
                 },
-                (None, NodeKind::Bend) => Scatter::Inertance {
-                    effective_length_m: BEND_EFFECTIVE_LENGTH_PER_DIAMETER
-                        * 2.0
-                        * (areas[0] / PI).sqrt(),
-                },
+                (None, NodeKind::Bend) => {
+                    Scatter::Inertance { effective_length_m: BEND_EFFECTIVE_LENGTH_PER_DIAMETER * 2.0 * (areas[0] / PI).sqrt() }
+                }
             };
         }
-        Self {
-            speed_of_sound_mps: c,
-            vertices,
-            segments,
-            pipe_segments,
-        }
+        Self { speed_of_sound_mps: c, vertices, segments, pipe_segments }
     }
 
     /// Where route position `x_m` lies. A robot exactly on a scatterer is moved 1 mm into the
@@ -188,9 +156,6 @@ impl AcousticGraph {
         let seg = &self.segments[s];
         let nudge = 1e-3_f64.min(seg.length_m / 2.0);
         let d = (offset - seg.start_offset_m).clamp(nudge, seg.length_m - nudge);
-        Ok(RobotSite {
-            segment: s,
-            from_end0_m: d,
-        })
+        Ok(RobotSite { segment: s, from_end0_m: d })
     }
 }

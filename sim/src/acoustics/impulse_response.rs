@@ -47,10 +47,7 @@ pub struct Renderer {
 
 impl std::fmt::Debug for Renderer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Renderer")
-            .field("sample_rate_hz", &self.sample_rate_hz)
-            .field("kernel_len", &self.kernel_len)
-            .finish()
+        f.debug_struct("Renderer").field("sample_rate_hz", &self.sample_rate_hz).field("kernel_len", &self.kernel_len).finish()
     }
 }
 
@@ -69,16 +66,7 @@ impl Renderer {
                     return None;
                 }
                 let n = v.scatter.ports();
-                Some((
-                    n,
-                    (0..n * n)
-                        .map(|k| {
-                            (0..bins)
-                                .map(|m| v.scatter.response(k / n, k % n, freq(m), c))
-                                .collect()
-                        })
-                        .collect(),
-                ))
+                Some((n, (0..n * n).map(|k| (0..bins).map(|m| v.scatter.response(k / n, k % n, freq(m), c)).collect()).collect()))
             })
             .collect();
         let window_cos = (0..kernel_len).map(|n| {
@@ -90,9 +78,7 @@ impl Renderer {
             kernel_len,
             speed_of_sound_mps: c,
             plan: RealFftPlanner::<f64>::new().plan_fft_inverse(kernel_len),
-            loss_k: (0..bins)
-                .map(|m| loss_per_unit_length(freq(m), c))
-                .collect(),
+            loss_k: (0..bins).map(|m| loss_per_unit_length(freq(m), c)).collect(),
             window_cos: window_cos.collect(),
             responses,
         }
@@ -147,18 +133,11 @@ impl Renderer {
             }
             spectrum[0].im = 0.0;
             spectrum[bins - 1] = Complex64::new(0.0, 0.0);
-            if self
-                .plan
-                .process_with_scratch(&mut spectrum, &mut kernel, &mut scratch)
-                .is_err()
-            {
+            if self.plan.process_with_scratch(&mut spectrum, &mut kernel, &mut scratch).is_err() {
                 continue;
             }
             // Blackman window centred on the true delay: w(t), t = n − frac ∈ [0, M].
-            let (cf, sf) = (
-                (2.0 * PI * frac / m_len as f64).cos(),
-                (2.0 * PI * frac / m_len as f64).sin(),
-            );
+            let (cf, sf) = ((2.0 * PI * frac / m_len as f64).cos(), (2.0 * PI * frac / m_len as f64).sin());
             for (n, k) in kernel.iter().enumerate() {
                 let idx = start + n as i64;
                 if idx < 0 || idx >= n_samples as i64 {

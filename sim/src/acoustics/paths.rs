@@ -81,21 +81,14 @@ struct State {
 
 /// All paths from the robot at `site` back to it, within `limits`, sorted by delay.
 /// `on_route[s]` says whether segment `s` belongs to the route (to tell laterals apart).
-pub fn enumerate(
-    graph: &AcousticGraph,
-    site: RobotSite,
-    on_route: &[bool],
-    limits: SearchLimits,
-) -> Vec<Path> {
+pub fn enumerate(graph: &AcousticGraph, site: RobotSite, on_route: &[bool], limits: SearchLimits) -> Vec<Path> {
     let c = graph.speed_of_sound_mps;
     let nominal = graph
         .vertices
         .iter()
         .map(|v| {
             let n = v.scatter.ports();
-            (0..n * n)
-                .map(|k| v.scatter.nominal(k / n, k % n, limits.reference_hz, c))
-                .collect()
+            (0..n * n).map(|k| v.scatter.nominal(k / n, k % n, limits.reference_hz, c)).collect()
         })
         .collect();
     let mut walk = Walk {
@@ -111,11 +104,7 @@ pub fn enumerate(
     };
     let seg = &graph.segments[site.segment];
     for end in 0..2 {
-        let d = if end == 0 {
-            site.from_end0_m
-        } else {
-            seg.length_m - site.from_end0_m
-        };
+        let d = if end == 0 { site.from_end0_m } else { seg.length_m - site.from_end0_m };
         let st = State {
             length_m: d,
             bulk_delay_s: 0.0,
@@ -129,9 +118,7 @@ pub fn enumerate(
         walk.arrive(seg.ends[end], seg.port[end], st);
     }
     let mut out = walk.out;
-    out.sort_by(|a, b| {
-        (a.length_m / c + a.bulk_delay_s).total_cmp(&(b.length_m / c + b.bulk_delay_s))
-    });
+    out.sort_by(|a, b| (a.length_m / c + a.bulk_delay_s).total_cmp(&(b.length_m / c + b.bulk_delay_s)));
     out
 }
 
@@ -164,15 +151,9 @@ impl Walk<'_> {
                 off_route: st.off_route || !self.on_route[s],
             };
             // The wave reaches the robot (if it is on this segment) before the segment's end.
-            let to_robot = (s == self.site.segment).then(|| {
-                if end == 0 {
-                    self.site.from_end0_m
-                } else {
-                    seg.length_m - self.site.from_end0_m
-                }
-            });
-            let amplitude =
-                |loss_length: f64| (next.nominal_gain * (-loss_length * self.loss_k).exp()).abs();
+            let to_robot =
+                (s == self.site.segment).then(|| if end == 0 { self.site.from_end0_m } else { seg.length_m - self.site.from_end0_m });
+            let amplitude = |loss_length: f64| (next.nominal_gain * (-loss_length * self.loss_k).exp()).abs();
             let arrival_loss = st.loss_length + to_robot.unwrap_or(0.0) * seg.loss_per_m;
             if amplitude(arrival_loss) < self.limits.amplitude_floor {
                 continue;
@@ -205,9 +186,7 @@ impl Walk<'_> {
                 }
                 next.passes += 1;
             }
-            if next.length_m <= self.limits.max_length_m
-                && amplitude(next.loss_length) >= self.limits.amplitude_floor
-            {
+            if next.length_m <= self.limits.max_length_m && amplitude(next.loss_length) >= self.limits.amplitude_floor {
                 self.arrive(seg.ends[1 - end], seg.port[1 - end], next);
             }
             if mark {

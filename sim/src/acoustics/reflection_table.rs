@@ -30,10 +30,7 @@ impl ReflectionTable {
             }
             if !header_seen {
                 if line.replace(' ', "") != "frequency_hz,magnitude,phase_rad" {
-                    return Err(err(format!(
-                        "line {}: expected the header `frequency_hz,magnitude,phase_rad`, got `{line}`",
-                        n + 1
-                    )));
+                    return Err(err(format!("line {}: expected the header `frequency_hz,magnitude,phase_rad`, got `{line}`", n + 1)));
                 }
                 header_seen = true;
                 continue;
@@ -41,14 +38,9 @@ impl ReflectionTable {
             let cols: Vec<&str> = line.split(',').map(str::trim).collect();
             let parsed: Option<Vec<f64>> = cols.iter().map(|c| c.parse::<f64>().ok()).collect();
             match parsed {
-                Some(v) if v.len() == 3 && v.iter().all(|x| x.is_finite()) => {
-                    rows.push((v[0], v[1], v[2]))
-                }
+                Some(v) if v.len() == 3 && v.iter().all(|x| x.is_finite()) => rows.push((v[0], v[1], v[2])),
                 _ => {
-                    return Err(err(format!(
-                        "line {}: expected three finite numbers, got `{line}`",
-                        n + 1
-                    )));
+                    return Err(err(format!("line {}: expected three finite numbers, got `{line}`", n + 1)));
                 }
             }
         }
@@ -57,17 +49,11 @@ impl ReflectionTable {
         }
         for w in rows.windows(2) {
             if w[1].0 <= w[0].0 {
-                return Err(err(format!(
-                    "frequencies must increase, but {} follows {}",
-                    w[1].0, w[0].0
-                )));
+                return Err(err(format!("frequencies must increase, but {} follows {}", w[1].0, w[0].0)));
             }
         }
         if let Some(r) = rows.iter().find(|r| !(0.0..=1.0).contains(&r.1)) {
-            return Err(err(format!(
-                "magnitude must lie in [0, 1], got {} at {} Hz",
-                r.1, r.0
-            )));
+            return Err(err(format!("magnitude must lie in [0, 1], got {} at {} Hz", r.1, r.0)));
         }
         Ok(Self {
             source: source.to_string(),
@@ -102,13 +88,9 @@ mod tests {
 
     #[test]
     fn interpolates_and_holds_ends() {
-        let t = ReflectionTable::parse(
-            "# demo\nfrequency_hz,magnitude,phase_rad\n100,1.0,0\n200,0.5,1.0\n",
-            "t.csv",
-            "nodes",
-            "reflection",
-        )
-        .unwrap();
+        let t =
+            ReflectionTable::parse("# demo\nfrequency_hz,magnitude,phase_rad\n100,1.0,0\n200,0.5,1.0\n", "t.csv", "nodes", "reflection")
+                .unwrap();
         assert!((t.eval(150.0) - Complex64::from_polar(0.75, 0.5)).norm() < 1e-12);
         assert!((t.eval(10.0) - Complex64::new(1.0, 0.0)).norm() < 1e-12);
         assert!((t.eval(1e4) - Complex64::from_polar(0.5, 1.0)).norm() < 1e-12);
@@ -116,23 +98,11 @@ mod tests {
 
     #[test]
     fn rejects_bad_tables_with_the_line() {
-        let e = ReflectionTable::parse(
-            "frequency_hz,magnitude,phase_rad\n100,1.5,0\n",
-            "t.csv",
-            "nodes",
-            "reflection",
-        )
-        .unwrap_err();
+        let e = ReflectionTable::parse("frequency_hz,magnitude,phase_rad\n100,1.5,0\n", "t.csv", "nodes", "reflection").unwrap_err();
         assert!(e.to_string().contains("[0, 1]"), "{e}");
         let e = ReflectionTable::parse("f,m\n", "t.csv", "nodes", "reflection").unwrap_err();
         assert!(e.to_string().contains("header"), "{e}");
-        let e = ReflectionTable::parse(
-            "frequency_hz,magnitude,phase_rad\n200,1,0\n100,1,0\n",
-            "t.csv",
-            "nodes",
-            "reflection",
-        )
-        .unwrap_err();
+        let e = ReflectionTable::parse("frequency_hz,magnitude,phase_rad\n200,1,0\n100,1,0\n", "t.csv", "nodes", "reflection").unwrap_err();
         assert!(e.to_string().contains("increase"), "{e}");
     }
 }

@@ -112,9 +112,7 @@ impl Scatter {
     /// Number of ports.
     pub fn ports(&self) -> usize {
         match self {
-            Scatter::Junction { areas_m2, .. } | Scatter::Override { areas_m2, .. } => {
-                areas_m2.len()
-            }
+            Scatter::Junction { areas_m2, .. } | Scatter::Override { areas_m2, .. } => areas_m2.len(),
             Scatter::ClosedEnd | Scatter::OpenEnd { .. } => 1,
             Scatter::Segment { .. } | Scatter::Inertance { .. } => 2,
         }
@@ -122,15 +120,7 @@ impl Scatter {
 
     /// True when no entry depends on frequency (it is then [`Scatter::constant`]).
     pub fn is_constant(&self) -> bool {
-        matches!(
-            self,
-            Scatter::Junction { .. }
-                | Scatter::ClosedEnd
-                | Scatter::Override {
-                    reflection: Reflection::Constant(_),
-                    ..
-                }
-        )
+        matches!(self, Scatter::Junction { .. } | Scatter::ClosedEnd | Scatter::Override { reflection: Reflection::Constant(_), .. })
     }
 
     /// The value of a frequency-independent entry.
@@ -142,11 +132,7 @@ impl Scatter {
     pub fn response(&self, i: usize, j: usize, frequency_hz: f64, c: f64) -> Complex64 {
         let k = 2.0 * std::f64::consts::PI * frequency_hz / c;
         match self {
-            Scatter::Junction {
-                areas_m2,
-                shunt_area_m2,
-                ..
-            } => {
+            Scatter::Junction { areas_m2, shunt_area_m2, .. } => {
                 let total: f64 = areas_m2.iter().sum::<f64>() + shunt_area_m2;
                 let s = 2.0 * areas_m2[i] / total - if i == j { 1.0 } else { 0.0 };
                 Complex64::new(s, 0.0)
@@ -154,48 +140,25 @@ impl Scatter {
             Scatter::ClosedEnd => Complex64::new(1.0, 0.0),
             Scatter::OpenEnd { radius_m, flanged } => {
                 let ka = k * radius_m;
-                let mag = if *flanged {
-                    flanged_open_end_magnitude(ka)
-                } else {
-                    unflanged_open_end_magnitude(ka)
-                };
+                let mag = if *flanged { flanged_open_end_magnitude(ka) } else { unflanged_open_end_magnitude(ka) };
                 Complex64::new(-mag, 0.0)
             }
-            Scatter::Segment {
-                area_ratio: m,
-                length_m,
-            } => {
+            Scatter::Segment { area_ratio: m, length_m } => {
                 let kl = k * length_m;
                 let d = Complex64::new(2.0 * kl.cos(), (m + 1.0 / m) * kl.sin());
                 let centre = Complex64::from_polar(1.0, kl);
-                if i == j {
-                    Complex64::new(0.0, (m - 1.0 / m) * kl.sin()) / d * centre
-                } else {
-                    Complex64::new(2.0, 0.0) / d * centre
-                }
+                if i == j { Complex64::new(0.0, (m - 1.0 / m) * kl.sin()) / d * centre } else { Complex64::new(2.0, 0.0) / d * centre }
             }
             Scatter::Inertance { effective_length_m } => {
                 let z = Complex64::new(0.0, k * effective_length_m);
-                if i == j {
-                    z / (z + 2.0)
-                } else {
-                    Complex64::new(2.0, 0.0) / (z + 2.0)
-                }
+                if i == j { z / (z + 2.0) } else { Complex64::new(2.0, 0.0) / (z + 2.0) }
             }
-            Scatter::Override {
-                reflection,
-                areas_m2,
-            } => {
+            Scatter::Override { reflection, areas_m2 } => {
                 let r = reflection.eval(frequency_hz);
                 if i == j {
                     r
                 } else {
-                    let others: f64 = areas_m2
-                        .iter()
-                        .enumerate()
-                        .filter(|&(n, _)| n != i)
-                        .map(|(_, a)| a / areas_m2[i])
-                        .sum();
+                    let others: f64 = areas_m2.iter().enumerate().filter(|&(n, _)| n != i).map(|(_, a)| a / areas_m2[i]).sum();
                     let passive = ((1.0 - r.norm_sqr()) / others).sqrt();
                     Complex64::new((1.0 - r.norm()).min(passive), 0.0)
                 }
@@ -208,16 +171,10 @@ impl Scatter {
     pub fn bulk_delay_s(&self, i: usize, j: usize, c: f64) -> f64 {
         match self {
             Scatter::OpenEnd { radius_m, flanged } => {
-                let delta = if *flanged {
-                    FLANGED_END_CORRECTION
-                } else {
-                    UNFLANGED_END_CORRECTION
-                } * radius_m;
+                let delta = if *flanged { FLANGED_END_CORRECTION } else { UNFLANGED_END_CORRECTION } * radius_m;
                 2.0 * delta / c
             }
-            Scatter::Junction {
-                reflection_delay_s, ..
-            } if i == j => reflection_delay_s[i],
+            Scatter::Junction { reflection_delay_s, .. } if i == j => reflection_delay_s[i],
             _ => 0.0,
         }
     }
@@ -228,9 +185,7 @@ impl Scatter {
     pub fn nominal(&self, i: usize, j: usize, reference_hz: f64, c: f64) -> f64 {
         match self {
             Scatter::Segment { area_ratio: m, .. } if i == j => (m - 1.0) / (m + 1.0),
-            Scatter::Segment { .. } | Scatter::Inertance { .. } => {
-                self.response(i, j, reference_hz, c).norm()
-            }
+            Scatter::Segment { .. } | Scatter::Inertance { .. } => self.response(i, j, reference_hz, c).norm(),
             _ => {
                 let r = self.response(i, j, reference_hz, c);
                 if r.re < 0.0 { -r.norm() } else { r.norm() }
@@ -254,21 +209,14 @@ mod tests {
             for j in 0..s.ports() {
                 energy += areas[j] / areas[i] * s.response(i, j, f, 343.0).norm_sqr();
             }
-            assert!(
-                (energy - 1.0).abs() < 1e-12,
-                "{s:?} port {i} at {f} Hz: {energy}"
-            );
+            assert!((energy - 1.0).abs() < 1e-12, "{s:?} port {i} at {f} Hz: {energy}");
         }
     }
 
     #[test]
     fn equal_area_tee_reflects_minus_one_third_and_transmits_two_thirds() {
         let a = area(0.15);
-        let s = Scatter::Junction {
-            areas_m2: vec![a, a, a],
-            shunt_area_m2: 0.0,
-            reflection_delay_s: vec![0.0; 3],
-        };
+        let s = Scatter::Junction { areas_m2: vec![a, a, a], shunt_area_m2: 0.0, reflection_delay_s: vec![0.0; 3] };
         assert!((s.constant(0, 0) + 1.0 / 3.0).abs() < 1e-15);
         assert!((s.constant(0, 1) - 2.0 / 3.0).abs() < 1e-15);
         // Pressure continuity: 1 + S_ii = S_ji.
@@ -279,50 +227,12 @@ mod tests {
     fn energy_is_conserved_at_every_lossless_element() {
         let (a, b, c) = (area(0.15), area(0.1), area(0.3));
         let elements = [
-            (
-                Scatter::Junction {
-                    areas_m2: vec![a, a, a],
-                    shunt_area_m2: 0.0,
-                    reflection_delay_s: vec![0.0; 3],
-                },
-                vec![a, a, a],
-            ),
-            (
-                Scatter::Junction {
-                    areas_m2: vec![a, b, c, b],
-                    shunt_area_m2: 0.0,
-                    reflection_delay_s: vec![0.0; 4],
-                },
-                vec![a, b, c, b],
-            ),
-            (
-                Scatter::Junction {
-                    areas_m2: vec![c, a],
-                    shunt_area_m2: 0.0,
-                    reflection_delay_s: vec![0.0; 2],
-                },
-                vec![c, a],
-            ),
-            (
-                Scatter::Segment {
-                    area_ratio: 4.0,
-                    length_m: 0.2,
-                },
-                vec![a, a],
-            ),
-            (
-                Scatter::Segment {
-                    area_ratio: 1.05,
-                    length_m: 0.02,
-                },
-                vec![a, a],
-            ),
-            (
-                Scatter::Inertance {
-                    effective_length_m: 0.01,
-                },
-                vec![a, a],
-            ),
+            (Scatter::Junction { areas_m2: vec![a, a, a], shunt_area_m2: 0.0, reflection_delay_s: vec![0.0; 3] }, vec![a, a, a]),
+            (Scatter::Junction { areas_m2: vec![a, b, c, b], shunt_area_m2: 0.0, reflection_delay_s: vec![0.0; 4] }, vec![a, b, c, b]),
+            (Scatter::Junction { areas_m2: vec![c, a], shunt_area_m2: 0.0, reflection_delay_s: vec![0.0; 2] }, vec![c, a]),
+            (Scatter::Segment { area_ratio: 4.0, length_m: 0.2 }, vec![a, a]),
+            (Scatter::Segment { area_ratio: 1.05, length_m: 0.02 }, vec![a, a]),
+            (Scatter::Inertance { effective_length_m: 0.01 }, vec![a, a]),
         ];
         for (s, areas) in &elements {
             for f in [50.0, 400.0, 800.0, 1200.0, 3000.0] {
@@ -334,19 +244,11 @@ mod tests {
     #[test]
     fn manhole_reflects_strongly_and_tends_to_minus_one() {
         let a = area(0.15);
-        let mh = Scatter::Junction {
-            areas_m2: vec![a, a],
-            shunt_area_m2: area(1.2),
-            reflection_delay_s: vec![0.0; 2],
-        };
+        let mh = Scatter::Junction { areas_m2: vec![a, a], shunt_area_m2: area(1.2), reflection_delay_s: vec![0.0; 2] };
         // Physics brief §2: 150 mm through a 1.2 m shaft: R = −0.970, T = 0.030.
         assert!((mh.constant(0, 0) + 0.970).abs() < 1e-3);
         assert!((mh.constant(0, 1) - 0.030).abs() < 1e-3);
-        let huge = Scatter::Junction {
-            areas_m2: vec![a, a],
-            shunt_area_m2: area(100.0),
-            reflection_delay_s: vec![0.0; 2],
-        };
+        let huge = Scatter::Junction { areas_m2: vec![a, a], shunt_area_m2: area(100.0), reflection_delay_s: vec![0.0; 2] };
         assert!(huge.constant(0, 0) < -0.9999);
     }
 
@@ -354,10 +256,7 @@ mod tests {
     fn open_end_magnitude_falls_with_ka_and_matches_the_low_frequency_limit() {
         for ka in [0.01, 0.02, 0.05] {
             let lf = 1.0 - ka * ka / 2.0;
-            assert!(
-                (unflanged_open_end_magnitude(ka) - lf).abs() < 0.05 * ka * ka,
-                "ka={ka}"
-            );
+            assert!((unflanged_open_end_magnitude(ka) - lf).abs() < 0.05 * ka * ka, "ka={ka}");
         }
         let mut prev = 1.0;
         for n in 1..100 {
@@ -369,19 +268,13 @@ mod tests {
         let c = 343.0;
         for (f, expected) in [(500.0, 0.82), (1000.0, 0.54), (2000.0, 0.20)] {
             let ka = 2.0 * std::f64::consts::PI * f / c * 0.075;
-            assert!(
-                (unflanged_open_end_magnitude(ka) - expected).abs() < 0.015,
-                "{f} Hz"
-            );
+            assert!((unflanged_open_end_magnitude(ka) - expected).abs() < 0.015, "{f} Hz");
         }
     }
 
     #[test]
     fn blockage_tends_to_transparent_as_area_ratio_tends_to_one() {
-        let s = Scatter::Segment {
-            area_ratio: 1.0 + 1e-9,
-            length_m: 0.3,
-        };
+        let s = Scatter::Segment { area_ratio: 1.0 + 1e-9, length_m: 0.3 };
         assert!(s.response(0, 0, 800.0, 343.0).norm() < 1e-8);
         assert!((s.response(0, 1, 800.0, 343.0).norm() - 1.0).abs() < 1e-8);
     }

@@ -37,26 +37,14 @@ impl<'a> Synthesizer<'a> {
     pub fn new(net: &'a Network, route: Route, settings: SynthesisSettings) -> Self {
         let graph = AcousticGraph::new(net);
         let renderer = Renderer::new(&graph, settings.sample_rate_hz as f64, DEFAULT_KERNEL_LEN);
-        let on_route = graph
-            .segments
-            .iter()
-            .map(|s| route.contains(s.pipe))
-            .collect();
+        let on_route = graph.segments.iter().map(|s| route.contains(s.pipe)).collect();
         let limits = SearchLimits {
             max_order: settings.max_order,
             amplitude_floor: settings.amplitude_floor,
             max_length_m: settings.duration_s * net.speed_of_sound_mps,
             reference_hz: settings.reference_frequency_hz,
         };
-        Self {
-            net,
-            route,
-            graph,
-            renderer,
-            on_route,
-            limits,
-            settings,
-        }
+        Self { net, route, graph, renderer, on_route, limits, settings }
     }
 
     /// The route.
@@ -100,11 +88,7 @@ impl<'a> Synthesizer<'a> {
                     amplitude: p.nominal_gain * (-p.loss_length * k).exp(),
                     order: p.order,
                     kind,
-                    path: p
-                        .visited
-                        .iter()
-                        .map(|&v| self.graph.vertices[v as usize].label.clone())
-                        .collect(),
+                    path: p.visited.iter().map(|&v| self.graph.vertices[v as usize].label.clone()).collect(),
                     is_static: p.order == 2 && p.passes == 1,
                 }
             })
@@ -114,10 +98,6 @@ impl<'a> Synthesizer<'a> {
     /// The impulse response at route position `x_m`.
     pub fn impulse_response(&self, x_m: f64) -> Result<ImpulseResponse> {
         let paths = self.paths(x_m)?;
-        Ok(ImpulseResponse {
-            position_m: x_m,
-            samples: self.renderer.render(&paths, self.n_samples()),
-            arrivals: self.arrivals(&paths),
-        })
+        Ok(ImpulseResponse { position_m: x_m, samples: self.renderer.render(&paths, self.n_samples()), arrivals: self.arrivals(&paths) })
     }
 }

@@ -52,13 +52,7 @@ pub struct SynthesisSettings {
 
 impl Default for SynthesisSettings {
     fn default() -> Self {
-        Self {
-            max_order: 4,
-            amplitude_floor: 1e-3,
-            sample_rate_hz: 16_000,
-            duration_s: 0.5,
-            reference_frequency_hz: 800.0,
-        }
+        Self { max_order: 4, amplitude_floor: 1e-3, sample_rate_hz: 16_000, duration_s: 0.5, reference_frequency_hz: 800.0 }
     }
 }
 
@@ -158,39 +152,23 @@ impl Network {
     /// Parses and validates layout text; `source` names it in errors and `base_dir` resolves
     /// table files.
     pub fn from_toml(text: &str, source: &str, base_dir: &Path) -> Result<Self> {
-        let layout: Layout = toml::from_str(text).map_err(|e| SimError::Parse {
-            file: source.to_string(),
-            message: e.to_string(),
-        })?;
+        let layout: Layout = toml::from_str(text).map_err(|e| SimError::Parse { file: source.to_string(), message: e.to_string() })?;
         Self::from_layout(layout, source, base_dir)
     }
 
     /// Validates a parsed layout.
     pub fn from_layout(layout: Layout, source: &str, base_dir: &Path) -> Result<Self> {
-        let err = |table: String, field: &str, msg: String| {
-            SimError::from(ConfigError::new(source, table, field, msg))
-        };
-        let speed = match (
-            layout.medium.speed_of_sound_mps,
-            layout.medium.temperature_c,
-        ) {
+        let err = |table: String, field: &str, msg: String| SimError::from(ConfigError::new(source, table, field, msg));
+        let speed = match (layout.medium.speed_of_sound_mps, layout.medium.temperature_c) {
             (Some(c), _) => {
                 if !(c.is_finite() && c > 0.0) {
-                    return Err(err(
-                        "medium".into(),
-                        "speed_of_sound_mps",
-                        format!("must be a positive number of m/s, got {c}"),
-                    ));
+                    return Err(err("medium".into(), "speed_of_sound_mps", format!("must be a positive number of m/s, got {c}")));
                 }
                 c
             }
             (None, Some(t)) => {
                 if !(t.is_finite() && t > -273.15) {
-                    return Err(err(
-                        "medium".into(),
-                        "temperature_c",
-                        format!("must be a temperature above −273.15 °C, got {t}"),
-                    ));
+                    return Err(err("medium".into(), "temperature_c", format!("must be a temperature above −273.15 °C, got {t}")));
                 }
                 speed_of_sound_from_temperature(t)
             }
@@ -205,11 +183,7 @@ impl Network {
                 return Err(err(table, "id", "must not be empty".into()));
             }
             if let Some(first) = ids_seen.insert(id.to_string(), table.clone()) {
-                return Err(err(
-                    table,
-                    "id",
-                    format!("duplicate id `{id}` (already used in [{first}])"),
-                ));
+                return Err(err(table, "id", format!("duplicate id `{id}` (already used in [{first}])")));
             }
             Ok(())
         };
@@ -218,50 +192,26 @@ impl Network {
             claim(&n.id, table.clone())?;
             if let Some(p) = n.position {
                 if !p.iter().all(|v| v.is_finite()) {
-                    return Err(err(
-                        table,
-                        "position",
-                        "must be two finite numbers [x_m, y_m]".into(),
-                    ));
+                    return Err(err(table, "position", "must be two finite numbers [x_m, y_m]".into()));
                 }
             }
             let diameter_m = match (n.kind, n.diameter_m) {
                 (NodeKind::Manhole, None) => DEFAULT_MANHOLE_DIAMETER_M,
                 (NodeKind::Manhole, Some(d)) => positive(d, &table, "diameter_m", source)?,
                 (_, Some(_)) => {
-                    return Err(err(
-                        table,
-                        "diameter_m",
-                        "only manholes take a diameter (a pipe's diameter belongs to the pipe)"
-                            .into(),
-                    ));
+                    return Err(err(table, "diameter_m", "only manholes take a diameter (a pipe's diameter belongs to the pipe)".into()));
                 }
                 (_, None) => 0.0,
             };
             if n.flanged.is_some() && n.kind != NodeKind::OpenEnd {
-                return Err(err(
-                    table,
-                    "flanged",
-                    "only open ends can be flanged".into(),
-                ));
+                return Err(err(table, "flanged", "only open ends can be flanged".into()));
             }
             if let Some(s) = &n.shape {
                 if n.kind != NodeKind::Junction || !(s == "T" || s == "Y") {
-                    return Err(err(
-                        table,
-                        "shape",
-                        format!(
-                            "a junction's shape is \"T\" or \"Y\", got \"{s}\" on a {:?}",
-                            n.kind
-                        ),
-                    ));
+                    return Err(err(table, "shape", format!("a junction's shape is \"T\" or \"Y\", got \"{s}\" on a {:?}", n.kind)));
                 }
             }
-            let reflection = n
-                .reflection
-                .as_ref()
-                .map(|r| reflection(r, &table, source, base_dir))
-                .transpose()?;
+            let reflection = n.reflection.as_ref().map(|r| reflection(r, &table, source, base_dir)).transpose()?;
             let idx = graph.add_node(Node {
                 id: n.id.clone(),
                 kind: n.kind,
@@ -279,48 +229,23 @@ impl Network {
             claim(&p.id, table.clone())?;
             let node = |field: &str, id: &str| {
                 nodes_by_id.get(id).copied().ok_or_else(|| {
-                    err(
-                        table.clone(),
-                        field,
-                        format!(
-                            "unknown node `{id}`; the [[nodes]] ids are: {}",
-                            sorted_keys(&nodes_by_id)
-                        ),
-                    )
+                    err(table.clone(), field, format!("unknown node `{id}`; the [[nodes]] ids are: {}", sorted_keys(&nodes_by_id)))
                 })
             };
             let (from, to) = (node("from", &p.from)?, node("to", &p.to)?);
             if from == to {
-                return Err(err(
-                    table,
-                    "to",
-                    format!(
-                        "a pipe must join two different nodes, both ends are `{}`",
-                        p.from
-                    ),
-                ));
+                return Err(err(table, "to", format!("a pipe must join two different nodes, both ends are `{}`", p.from)));
             }
             let length_m = positive(p.length_m, &table, "length_m", source)?;
-            let diameter_m = positive(
-                p.diameter_m.unwrap_or(DEFAULT_PIPE_DIAMETER_M),
-                &table,
-                "diameter_m",
-                source,
-            )?;
+            let diameter_m = positive(p.diameter_m.unwrap_or(DEFAULT_PIPE_DIAMETER_M), &table, "diameter_m", source)?;
             let loss_multiplier = p.loss_multiplier.unwrap_or(1.0);
             if !(loss_multiplier.is_finite() && loss_multiplier >= 0.0) {
-                return Err(err(
-                    table,
-                    "loss_multiplier",
-                    format!("must be a number ≥ 0, got {loss_multiplier}"),
-                ));
+                return Err(err(table, "loss_multiplier", format!("must be a number ≥ 0, got {loss_multiplier}")));
             }
             let mut features = Vec::new();
             for (n, f) in p.features.iter().enumerate() {
                 let ftable = format!("{table}.features[{n}]");
-                let id =
-                    f.id.clone()
-                        .unwrap_or_else(|| format!("{}.{}{}", p.id, kind_name(f.kind), n + 1));
+                let id = f.id.clone().unwrap_or_else(|| format!("{}.{}{}", p.id, kind_name(f.kind), n + 1));
                 claim(&id, ftable.clone())?;
                 features.push(feature(
                     f.kind,
@@ -341,44 +266,17 @@ impl Network {
                 while (k as f64) * s < length_m - 1e-9 {
                     let id = format!("{}.joint@{:.2}", p.id, k as f64 * s);
                     claim(&id, table.clone())?;
-                    features.push(feature(
-                        FeatureKind::Joint,
-                        id,
-                        k as f64 * s,
-                        None,
-                        None,
-                        None,
-                        length_m,
-                        &table,
-                        source,
-                        base_dir,
-                    )?);
+                    features.push(feature(FeatureKind::Joint, id, k as f64 * s, None, None, None, length_m, &table, source, base_dir)?);
                     k += 1;
                 }
             }
             features.sort_by(|a, b| a.at_m.total_cmp(&b.at_m));
             for w in features.windows(2) {
                 if w[1].at_m - w[1].length_m / 2.0 < w[0].at_m + w[0].length_m / 2.0 {
-                    return Err(err(
-                        table,
-                        "features",
-                        format!("features `{}` and `{}` overlap", w[0].id, w[1].id),
-                    ));
+                    return Err(err(table, "features", format!("features `{}` and `{}` overlap", w[0].id, w[1].id)));
                 }
             }
-            let e = graph.add_edge(
-                from,
-                to,
-                Pipe {
-                    id: p.id.clone(),
-                    from,
-                    to,
-                    length_m,
-                    diameter_m,
-                    loss_multiplier,
-                    features,
-                },
-            );
+            let e = graph.add_edge(from, to, Pipe { id: p.id.clone(), from, to, length_m, diameter_m, loss_multiplier, features });
             pipes_by_id.insert(p.id.clone(), e);
         }
         for idx in graph.node_indices() {
@@ -447,13 +345,7 @@ fn positive(v: f64, table: &str, field: &str, source: &str) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(ConfigError::new(
-            source,
-            table,
-            field,
-            format!("must be a positive number, got {v}"),
-        )
-        .into())
+        Err(ConfigError::new(source, table, field, format!("must be a positive number, got {v}")).into())
     }
 }
 
@@ -470,74 +362,36 @@ fn check_synthesis(s: &layout::SynthesisSpec, source: &str) -> Result<SynthesisS
     if out.max_order == 0 {
         return Err(e("max_order", "must be at least 1".into()));
     }
-    if !(out.amplitude_floor.is_finite() && out.amplitude_floor > 0.0 && out.amplitude_floor < 1.0)
-    {
-        return Err(e(
-            "amplitude_floor",
-            format!("must lie in (0, 1), got {}", out.amplitude_floor),
-        ));
+    if !(out.amplitude_floor.is_finite() && out.amplitude_floor > 0.0 && out.amplitude_floor < 1.0) {
+        return Err(e("amplitude_floor", format!("must lie in (0, 1), got {}", out.amplitude_floor)));
     }
     if !(1000..=384_000).contains(&out.sample_rate_hz) {
-        return Err(e(
-            "sample_rate_hz",
-            format!("must lie in 1000..=384000 Hz, got {}", out.sample_rate_hz),
-        ));
+        return Err(e("sample_rate_hz", format!("must lie in 1000..=384000 Hz, got {}", out.sample_rate_hz)));
     }
     if !(out.duration_s.is_finite() && out.duration_s > 0.0 && out.duration_s <= 60.0) {
-        return Err(e(
-            "duration_s",
-            format!("must lie in (0, 60] s, got {}", out.duration_s),
-        ));
+        return Err(e("duration_s", format!("must lie in (0, 60] s, got {}", out.duration_s)));
     }
     let nyquist = out.sample_rate_hz as f64 / 2.0;
     if !(out.reference_frequency_hz > 0.0 && out.reference_frequency_hz < nyquist) {
-        return Err(e(
-            "reference_frequency_hz",
-            format!(
-                "must lie in (0, {nyquist}) Hz, got {}",
-                out.reference_frequency_hz
-            ),
-        ));
+        return Err(e("reference_frequency_hz", format!("must lie in (0, {nyquist}) Hz, got {}", out.reference_frequency_hz)));
     }
     Ok(out)
 }
 
-fn reflection(
-    r: &ReflectionSpec,
-    table: &str,
-    source: &str,
-    base_dir: &Path,
-) -> Result<Reflection> {
+fn reflection(r: &ReflectionSpec, table: &str, source: &str, base_dir: &Path) -> Result<Reflection> {
     match r {
         ReflectionSpec::Value(v) => {
             if v.is_finite() && v.abs() <= 1.0 {
                 Ok(Reflection::Constant(*v))
             } else {
-                Err(ConfigError::new(
-                    source,
-                    table,
-                    "reflection",
-                    format!("a reflection coefficient must lie in [−1, 1], got {v}"),
-                )
-                .into())
+                Err(ConfigError::new(source, table, "reflection", format!("a reflection coefficient must lie in [−1, 1], got {v}")).into())
             }
         }
         ReflectionSpec::Table(file) => {
             let path: PathBuf = base_dir.join(file);
-            let text = std::fs::read_to_string(&path).map_err(|e| {
-                ConfigError::new(
-                    source,
-                    table,
-                    "reflection",
-                    format!("cannot read table {}: {e}", path.display()),
-                )
-            })?;
-            Ok(Reflection::Table(Arc::new(ReflectionTable::parse(
-                &text,
-                &path.display().to_string(),
-                table,
-                "reflection",
-            )?)))
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| ConfigError::new(source, table, "reflection", format!("cannot read table {}: {e}", path.display())))?;
+            Ok(Reflection::Table(Arc::new(ReflectionTable::parse(&text, &path.display().to_string(), table, "reflection")?)))
         }
     }
 }
@@ -555,55 +409,33 @@ fn feature(
     source: &str,
     base_dir: &Path,
 ) -> Result<Feature> {
-    let err =
-        |field: &str, m: String| -> SimError { ConfigError::new(source, table, field, m).into() };
+    let err = |field: &str, m: String| -> SimError { ConfigError::new(source, table, field, m).into() };
     let (default_open, default_len) = match kind {
         FeatureKind::Joint => (DEFAULT_JOINT_OPEN_AREA, DEFAULT_JOINT_LENGTH_M),
         FeatureKind::Blockage => (DEFAULT_BLOCKAGE_OPEN_AREA, DEFAULT_BLOCKAGE_LENGTH_M),
         FeatureKind::Bend => {
             if open_area_ratio.is_some() || length.is_some() {
-                return Err(err(
-                    "open_area_ratio",
-                    "a bend has no open_area_ratio or length_m".into(),
-                ));
+                return Err(err("open_area_ratio", "a bend has no open_area_ratio or length_m".into()));
             }
             (1.0, 0.0)
         }
     };
     let open = open_area_ratio.unwrap_or(default_open);
     if !(open.is_finite() && open > 0.0 && open <= 1.0) {
-        return Err(err(
-            "open_area_ratio",
-            format!("must lie in (0, 1], got {open}"),
-        ));
+        return Err(err("open_area_ratio", format!("must lie in (0, 1], got {open}")));
     }
     let length_m = length.unwrap_or(default_len);
-    if !(length_m.is_finite() && length_m >= 0.0) || (kind != FeatureKind::Bend && length_m == 0.0)
-    {
-        return Err(err(
-            "length_m",
-            format!("must be a positive number of m, got {length_m}"),
-        ));
+    if !(length_m.is_finite() && length_m >= 0.0) || (kind != FeatureKind::Bend && length_m == 0.0) {
+        return Err(err("length_m", format!("must be a positive number of m, got {length_m}")));
     }
     if !(at_m.is_finite() && at_m - length_m / 2.0 > 0.0 && at_m + length_m / 2.0 < pipe_length_m) {
         return Err(err(
             "at_m",
-            format!(
-                "the feature `{id}` (centre {at_m} m, length {length_m} m) must lie inside its pipe, which is {pipe_length_m} m long"
-            ),
+            format!("the feature `{id}` (centre {at_m} m, length {length_m} m) must lie inside its pipe, which is {pipe_length_m} m long"),
         ));
     }
-    let reflection = refl
-        .map(|r| reflection(r, table, source, base_dir))
-        .transpose()?;
-    Ok(Feature {
-        id,
-        kind,
-        at_m,
-        open_area_ratio: open,
-        length_m,
-        reflection,
-    })
+    let reflection = refl.map(|r| reflection(r, table, source, base_dir)).transpose()?;
+    Ok(Feature { id, kind, at_m, open_area_ratio: open, length_m, reflection })
 }
 
 fn check_degree(graph: &UnGraph<Node, Pipe>, idx: NodeIndex, source: &str) -> Result<()> {
@@ -627,17 +459,23 @@ fn check_degree(graph: &UnGraph<Node, Pipe>, idx: NodeIndex, source: &str) -> Re
             source,
             table,
             "kind",
-            format!(
-                "a {:?} node takes {expected}, but {degree} pipe(s) meet `{}`",
-                node.kind, node.id
-            ),
+            format!("a {:?} node takes {expected}, but {degree} pipe(s) meet `{}`", node.kind, node.id),
         )
         .into());
     }
     if node.kind == NodeKind::Bend {
         let d: Vec<f64> = graph.edges(idx).map(|e| e.weight().diameter_m).collect();
         if (d[0] - d[1]).abs() > 1e-9 {
-            return Err(ConfigError::new(source, table, "kind", format!("a bend joins two pipes of equal diameter, got {} m and {} m (use a junction for a change of diameter)", d[0], d[1])).into());
+            return Err(ConfigError::new(
+                source,
+                table,
+                "kind",
+                format!(
+                    "a bend joins two pipes of equal diameter, got {} m and {} m (use a junction for a change of diameter)",
+                    d[0], d[1]
+                ),
+            )
+            .into());
         }
     }
     Ok(())

@@ -71,34 +71,16 @@ impl Route {
             .split_once(": [")
             .map(|(f, t)| (f.to_string(), t.trim_end_matches(']').to_string()))
             .unwrap_or((net.source.clone(), "route".into()));
-        let err = |field: &str, m: String| -> SimError {
-            ConfigError::new(&file, table.clone(), field, m).into()
-        };
+        let err = |field: &str, m: String| -> SimError { ConfigError::new(&file, table.clone(), field, m).into() };
         match (&spec.from, &spec.to, &spec.pipes) {
             (Some(from), Some(to), None) => {
-                let a = net.node(from).ok_or_else(|| {
-                    err(
-                        "from",
-                        format!("unknown node `{from}`; the nodes are: {}", net.node_ids()),
-                    )
-                })?;
-                let b = net.node(to).ok_or_else(|| {
-                    err(
-                        "to",
-                        format!("unknown node `{to}`; the nodes are: {}", net.node_ids()),
-                    )
-                })?;
+                let a = net.node(from).ok_or_else(|| err("from", format!("unknown node `{from}`; the nodes are: {}", net.node_ids())))?;
+                let b = net.node(to).ok_or_else(|| err("to", format!("unknown node `{to}`; the nodes are: {}", net.node_ids())))?;
                 if a == b {
                     return Err(err("to", "a route needs two different end nodes".into()));
                 }
-                Self::shortest(net, a, b).ok_or_else(|| {
-                    err(
-                        "to",
-                        format!(
-                            "the route is not connected: no pipes lead from `{from}` to `{to}`"
-                        ),
-                    )
-                })
+                Self::shortest(net, a, b)
+                    .ok_or_else(|| err("to", format!("the route is not connected: no pipes lead from `{from}` to `{to}`")))
             }
             (None, None, Some(pipes)) => {
                 if pipes.is_empty() {
@@ -106,31 +88,21 @@ impl Route {
                 }
                 let mut edges = Vec::new();
                 for p in pipes {
-                    edges.push(
-                        net.pipe(p)
-                            .ok_or_else(|| err("pipes", format!("unknown pipe `{p}`")))?,
-                    );
+                    edges.push(net.pipe(p).ok_or_else(|| err("pipes", format!("unknown pipe `{p}`")))?);
                 }
                 Self::from_pipes(net, &edges).map_err(|m| err("pipes", m))
             }
-            _ => Err(err(
-                "from",
-                "give either `from` and `to`, or `pipes`".into(),
-            )),
+            _ => Err(err("from", "give either `from` and `to`, or `pipes`".into())),
         }
     }
 
     /// The shortest route between two nodes, by length.
     pub fn shortest(net: &Network, a: NodeIndex, b: NodeIndex) -> Option<Self> {
-        let (_, nodes) =
-            petgraph::algo::astar(&net.graph, a, |n| n == b, |e| e.weight().length_m, |_| 0.0)?;
+        let (_, nodes) = petgraph::algo::astar(&net.graph, a, |n| n == b, |e| e.weight().length_m, |_| 0.0)?;
         let edges: Vec<EdgeIndex> = nodes
             .windows(2)
             .map(|w| {
-                net.graph
-                    .edges_connecting(w[0], w[1])
-                    .min_by(|x, y| x.weight().length_m.total_cmp(&y.weight().length_m))
-                    .map(|e| e.id())
+                net.graph.edges_connecting(w[0], w[1]).min_by(|x, y| x.weight().length_m.total_cmp(&y.weight().length_m)).map(|e| e.id())
             })
             .collect::<Option<_>>()?;
         Self::build(net, a, &edges).ok()
@@ -143,20 +115,12 @@ impl Route {
             first.from
         } else {
             let second = &net.graph[edges[1]];
-            if first.to == second.from || first.to == second.to {
-                first.from
-            } else {
-                first.to
-            }
+            if first.to == second.from || first.to == second.to { first.from } else { first.to }
         };
         Self::build(net, start, edges)
     }
 
-    fn build(
-        net: &Network,
-        start: NodeIndex,
-        edges: &[EdgeIndex],
-    ) -> std::result::Result<Self, String> {
+    fn build(net: &Network, start: NodeIndex, edges: &[EdgeIndex]) -> std::result::Result<Self, String> {
         let mut nodes = vec![start];
         let mut legs = Vec::new();
         let mut pos = 0.0;
@@ -168,50 +132,26 @@ impl Route {
             } else if pipe.to == here {
                 (false, pipe.from)
             } else {
-                return Err(format!(
-                    "the route is not connected: pipe `{}` does not touch node `{}`",
-                    pipe.id, net.graph[here].id
-                ));
+                return Err(format!("the route is not connected: pipe `{}` does not touch node `{}`", pipe.id, net.graph[here].id));
             };
             if nodes.contains(&next) {
-                return Err(format!(
-                    "the route visits node `{}` twice",
-                    net.graph[next].id
-                ));
+                return Err(format!("the route visits node `{}` twice", net.graph[next].id));
             }
-            legs.push(Leg {
-                pipe: e,
-                forward,
-                start_m: pos,
-                length_m: pipe.length_m,
-            });
+            legs.push(Leg { pipe: e, forward, start_m: pos, length_m: pipe.length_m });
             pos += pipe.length_m;
             nodes.push(next);
         }
-        Ok(Self {
-            legs,
-            nodes,
-            length_m: pos,
-        })
+        Ok(Self { legs, nodes, length_m: pos })
     }
 
     /// The longest of the shortest routes between two manholes (or, with fewer than two
     /// manholes, between any two nodes that end pipes). This is the default route.
     pub fn longest_between_manholes(net: &Network) -> Result<Self> {
-        let pick = |pred: &dyn Fn(NodeKind) -> bool| -> Vec<NodeIndex> {
-            net.graph
-                .node_indices()
-                .filter(|&n| pred(net.graph[n].kind))
-                .collect()
-        };
+        let pick =
+            |pred: &dyn Fn(NodeKind) -> bool| -> Vec<NodeIndex> { net.graph.node_indices().filter(|&n| pred(net.graph[n].kind)).collect() };
         let mut ends = pick(&|k| k == NodeKind::Manhole);
         if ends.len() < 2 {
-            ends = pick(&|k| {
-                matches!(
-                    k,
-                    NodeKind::Manhole | NodeKind::ClosedEnd | NodeKind::OpenEnd
-                )
-            });
+            ends = pick(&|k| matches!(k, NodeKind::Manhole | NodeKind::ClosedEnd | NodeKind::OpenEnd));
         }
         let mut best: Option<Route> = None;
         for (i, &a) in ends.iter().enumerate() {
@@ -223,42 +163,31 @@ impl Route {
                 }
             }
         }
-        best.ok_or_else(|| SimError::from(ConfigError::new(&net.source, "route", "from", "no route given and no two manholes or pipe ends are connected; add a [route] table")))
+        best.ok_or_else(|| {
+            SimError::from(ConfigError::new(
+                &net.source,
+                "route",
+                "from",
+                "no route given and no two manholes or pipe ends are connected; add a [route] table",
+            ))
+        })
     }
 
     /// Where route position `x_m` is: (pipe, distance from the pipe's `from` node).
     pub fn locate(&self, net: &Network, x_m: f64) -> Result<(EdgeIndex, f64)> {
         if !(x_m.is_finite() && (0.0..=self.length_m).contains(&x_m)) {
-            return Err(SimError::Request(format!(
-                "position {x_m} m is off the route, which runs from 0 to {} m",
-                self.length_m
-            )));
+            return Err(SimError::Request(format!("position {x_m} m is off the route, which runs from 0 to {} m", self.length_m)));
         }
-        let leg = self
-            .legs
-            .iter()
-            .find(|l| x_m <= l.start_m + l.length_m)
-            .unwrap_or(&self.legs[self.legs.len() - 1]);
+        let leg = self.legs.iter().find(|l| x_m <= l.start_m + l.length_m).unwrap_or(&self.legs[self.legs.len() - 1]);
         let along = x_m - leg.start_m;
-        let offset = if leg.forward {
-            along
-        } else {
-            net.graph[leg.pipe].length_m - along
-        };
+        let offset = if leg.forward { along } else { net.graph[leg.pipe].length_m - along };
         Ok((leg.pipe, offset))
     }
 
     /// Route position of a point `offset_m` along `pipe` (from its `from` node), if on the route.
     pub fn position_of(&self, net: &Network, pipe: EdgeIndex, offset_m: f64) -> Option<f64> {
         let leg = self.legs.iter().find(|l| l.pipe == pipe)?;
-        Some(
-            leg.start_m
-                + if leg.forward {
-                    offset_m
-                } else {
-                    net.graph[pipe].length_m - offset_m
-                },
-        )
+        Some(leg.start_m + if leg.forward { offset_m } else { net.graph[pipe].length_m - offset_m })
     }
 
     /// Whether `pipe` is part of the route.
@@ -268,11 +197,7 @@ impl Route {
 
     /// `FROM..TO` by node ids.
     pub fn label(&self, net: &Network) -> String {
-        format!(
-            "{}..{}",
-            net.graph[self.nodes[0]].id,
-            net.graph[self.nodes[self.nodes.len() - 1]].id
-        )
+        format!("{}..{}", net.graph[self.nodes[0]].id, net.graph[self.nodes[self.nodes.len() - 1]].id)
     }
 
     /// The map along the route: the end nodes and manholes on the route (lateral length 0), each
@@ -284,26 +209,11 @@ impl Route {
         let mut features = Vec::new();
         for (k, &n) in self.nodes.iter().enumerate() {
             let node = &net.graph[n];
-            let pos = if k == 0 {
-                0.0
-            } else {
-                self.legs[k - 1].start_m + self.legs[k - 1].length_m
-            };
-            let branches: Vec<_> = net
-                .graph
-                .edges(n)
-                .filter(|e| !self.contains(e.id()))
-                .collect();
+            let pos = if k == 0 { 0.0 } else { self.legs[k - 1].start_m + self.legs[k - 1].length_m };
+            let branches: Vec<_> = net.graph.edges(n).filter(|e| !self.contains(e.id())).collect();
             let is_end = k == 0 || k == self.nodes.len() - 1;
-            if is_end
-                || node.kind == NodeKind::Manhole
-                || (branches.is_empty() && node.kind != NodeKind::Bend)
-            {
-                features.push(MapFeature {
-                    id: node.id.clone(),
-                    position_m: pos,
-                    lateral_length_m: 0.0,
-                });
+            if is_end || node.kind == NodeKind::Manhole || (branches.is_empty() && node.kind != NodeKind::Bend) {
+                features.push(MapFeature { id: node.id.clone(), position_m: pos, lateral_length_m: 0.0 });
             } else {
                 for e in branches {
                     features.push(MapFeature {
@@ -315,28 +225,13 @@ impl Route {
             }
         }
         for leg in &self.legs {
-            for f in net.graph[leg.pipe]
-                .features
-                .iter()
-                .filter(|f| f.kind == FeatureKind::Blockage)
-            {
+            for f in net.graph[leg.pipe].features.iter().filter(|f| f.kind == FeatureKind::Blockage) {
                 if let Some(p) = self.position_of(net, leg.pipe, f.at_m) {
-                    features.push(MapFeature {
-                        id: f.id.clone(),
-                        position_m: p,
-                        lateral_length_m: 0.0,
-                    });
+                    features.push(MapFeature { id: f.id.clone(), position_m: p, lateral_length_m: 0.0 });
                 }
             }
         }
-        features.sort_by(|a, b| {
-            a.position_m
-                .total_cmp(&b.position_m)
-                .then(a.lateral_length_m.total_cmp(&b.lateral_length_m))
-        });
-        RouteMap {
-            route_length_m: self.length_m,
-            features,
-        }
+        features.sort_by(|a, b| a.position_m.total_cmp(&b.position_m).then(a.lateral_length_m.total_cmp(&b.lateral_length_m)));
+        RouteMap { route_length_m: self.length_m, features }
     }
 }

@@ -15,9 +15,7 @@ pub fn chirp(s: &ChirpSettings, sample_rate_hz: u32) -> Vec<f64> {
         .map(|i| {
             let t = i as f64 / fs;
             let phase = match s.kind {
-                SweepKind::Linear => {
-                    2.0 * PI * (s.start_hz * t + (s.end_hz - s.start_hz) * t * t / (2.0 * t_end))
-                }
+                SweepKind::Linear => 2.0 * PI * (s.start_hz * t + (s.end_hz - s.start_hz) * t * t / (2.0 * t_end)),
                 SweepKind::Exponential => {
                     let r = (s.end_hz / s.start_hz).ln();
                     2.0 * PI * s.start_hz * t_end / r * ((t * r / t_end).exp() - 1.0)
@@ -44,18 +42,10 @@ mod tests {
     /// The instantaneous frequency (from zero crossings) follows the sweep law.
     #[test]
     fn linear_sweep_frequency_rises_linearly() {
-        let s = ChirpSettings {
-            fade_s: 0.0,
-            ..ChirpSettings::default()
-        };
+        let s = ChirpSettings { fade_s: 0.0, ..ChirpSettings::default() };
         let x = chirp(&s, 16000);
         assert_eq!(x.len(), 16000);
-        let crossings = |a: usize, b: usize| {
-            x[a..b]
-                .windows(2)
-                .filter(|w| w[0] < 0.0 && w[1] >= 0.0)
-                .count() as f64
-        };
+        let crossings = |a: usize, b: usize| x[a..b].windows(2).filter(|w| w[0] < 0.0 && w[1] >= 0.0).count() as f64;
         // Over the middle 0.1 s the mean frequency is f(0.5 s) = 1050 Hz.
         let f_mid = crossings(7200, 8800) / 0.1;
         assert!((f_mid - 1050.0).abs() < 15.0, "{f_mid}");

@@ -49,10 +49,7 @@ fn rec_name(i: usize) -> String {
 /// Refuses a path that is a file, or a folder that already holds a dataset (unless `force`).
 pub fn prepare_output(dir: &Path, force: bool) -> Result<()> {
     if dir.exists() && !dir.is_dir() {
-        return Err(SimError::Request(format!(
-            "{}: the output folder is a file; give a folder",
-            dir.display()
-        )));
+        return Err(SimError::Request(format!("{}: the output folder is a file; give a folder", dir.display())));
     }
     for marker in ["survey.toml", "truth.json", "echoes.json"] {
         if dir.join(marker).exists() && !force {
@@ -70,19 +67,8 @@ fn io(e: localize::LocalizeError) -> SimError {
 }
 
 fn survey_manifest(s: &SurveySettings, c: f64, route: &Route, traj: &Trajectory) -> Survey {
-    let mut recordings = vec![RecordingEntry {
-        file: rec_name(0),
-        odometry_m: 0.0,
-    }];
-    recordings.extend(
-        traj.odometry_m
-            .iter()
-            .enumerate()
-            .map(|(i, &u)| RecordingEntry {
-                file: rec_name(i + 1),
-                odometry_m: u,
-            }),
-    );
+    let mut recordings = vec![RecordingEntry { file: rec_name(0), odometry_m: 0.0 }];
+    recordings.extend(traj.odometry_m.iter().enumerate().map(|(i, &u)| RecordingEntry { file: rec_name(i + 1), odometry_m: u }));
     Survey {
         sample_rate_hz: s.sample_rate_hz,
         speed_of_sound_mps: c,
@@ -137,18 +123,10 @@ pub fn write_dataset(
             Ok((ir, rec))
         })
         .collect::<Result<_>>()?;
-    let peak = results
-        .iter()
-        .flat_map(|(_, r)| r.samples.iter())
-        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    let peak = results.iter().flat_map(|(_, r)| r.samples.iter()).fold(0.0_f64, |m, v| m.max(v.abs()));
     let gain = if peak > 0.0 { 0.9 / peak } else { 1.0 };
     let fs = s.sample_rate_hz;
-    write_wav_f32(
-        &dir.join("chirp.wav"),
-        &emitted.iter().map(|&v| v as f32).collect::<Vec<_>>(),
-        fs,
-    )
-    .map_err(io)?;
+    write_wav_f32(&dir.join("chirp.wav"), &emitted.iter().map(|&v| v as f32).collect::<Vec<_>>(), fs).map_err(io)?;
     results
         .par_iter()
         .enumerate()
@@ -165,33 +143,19 @@ pub fn write_dataset(
     remove_stale(dir, results.len())?;
     let truth = Truth {
         route_length_m: map.route_length_m,
-        map: TruthMap {
-            positions_m: map.positions_m(),
-            lateral_lengths_m: map.lateral_lengths_m(),
-        },
+        map: TruthMap { positions_m: map.positions_m(), lateral_lengths_m: map.lateral_lengths_m() },
         poses: results
             .iter()
             .enumerate()
-            .map(|(i, (ir, _))| TruthPose {
-                recording: rec_name(i),
-                x_m: ir.position_m,
-                arrivals: ir.arrivals.clone(),
-            })
+            .map(|(i, (ir, _))| TruthPose { recording: rec_name(i), x_m: ir.position_m, arrivals: ir.arrivals.clone() })
             .collect(),
         seed: s.seed,
     };
     write_json_atomic(&dir.join("truth.json"), &truth).map_err(io)?;
     write_bytes_atomic(&dir.join("survey.toml"), manifest.to_toml().as_bytes()).map_err(io)?;
-    let mean_snr_db = results
-        .iter()
-        .map(|(_, r)| 10.0 * (r.signal_power / r.noise_power.max(1e-300)).log10())
-        .sum::<f64>()
-        / results.len() as f64;
-    Ok(DatasetSummary {
-        recordings: results.len(),
-        mean_snr_db,
-        recorder_gain: gain,
-    })
+    let mean_snr_db =
+        results.iter().map(|(_, r)| 10.0 * (r.signal_power / r.noise_power.max(1e-300)).log10()).sum::<f64>() / results.len() as f64;
+    Ok(DatasetSummary { recordings: results.len(), mean_snr_db, recorder_gain: gain })
 }
 
 /// Removes recordings and impulse responses left from an earlier, longer dataset (`--force`).
@@ -223,17 +187,8 @@ pub fn write_measurements(
     force: bool,
 ) -> Result<()> {
     prepare_output(dir, force)?;
-    let s = SurveySettings {
-        sigma_u_m: 0.0,
-        sigma_z_m,
-        seed,
-        ..SurveySettings::default()
-    };
-    let route_stub = Route {
-        legs: Vec::new(),
-        nodes: Vec::new(),
-        length_m: route_length_m,
-    };
+    let s = SurveySettings { sigma_u_m: 0.0, sigma_z_m, seed, ..SurveySettings::default() };
+    let route_stub = Route { legs: Vec::new(), nodes: Vec::new(), length_m: route_length_m };
     let mut manifest = survey_manifest(&s, c, &route_stub, &run.trajectory);
     manifest.chirp = None;
     let echoes = Echoes {
@@ -242,29 +197,18 @@ pub fn write_measurements(
             .echoes
             .iter()
             .enumerate()
-            .map(|(i, z)| RecordingEchoes {
-                file: rec_name(i),
-                distances_m: z.clone(),
-                amplitudes: vec![1.0; z.len()],
-            })
+            .map(|(i, z)| RecordingEchoes { file: rec_name(i), distances_m: z.clone(), amplitudes: vec![1.0; z.len()] })
             .collect(),
     };
     let truth = Truth {
         route_length_m,
-        map: TruthMap {
-            positions_m: run.map.positions_m.clone(),
-            lateral_lengths_m: run.map.lateral_lengths_m.clone(),
-        },
+        map: TruthMap { positions_m: run.map.positions_m.clone(), lateral_lengths_m: run.map.lateral_lengths_m.clone() },
         poses: run
             .trajectory
             .positions_m
             .iter()
             .enumerate()
-            .map(|(i, &x)| TruthPose {
-                recording: rec_name(i),
-                x_m: x,
-                arrivals: Vec::new(),
-            })
+            .map(|(i, &x)| TruthPose { recording: rec_name(i), x_m: x, arrivals: Vec::new() })
             .collect(),
         seed,
     };

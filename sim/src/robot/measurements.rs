@@ -80,22 +80,12 @@ pub struct MeasurementRun {
 
 /// The map actually used for a setting: without laterals, only the route's two ends remain.
 pub fn effective_map(map: &PipeMap, route_length_m: f64, with_laterals: bool) -> PipeMap {
-    if with_laterals {
-        map.clone()
-    } else {
-        PipeMap::new(vec![0.0, route_length_m], vec![0.0, 0.0])
-    }
+    if with_laterals { map.clone() } else { PipeMap::new(vec![0.0, route_length_m], vec![0.0, 0.0]) }
 }
 
 /// Simulates trial `trial` of a setting. Each trial has its own random stream derived from
 /// (seed, trial), so results do not depend on thread count or order.
-pub fn simulate(
-    map: &PipeMap,
-    route_length_m: f64,
-    s: &MeasurementSettings,
-    seed: u64,
-    trial: u64,
-) -> MeasurementRun {
+pub fn simulate(map: &PipeMap, route_length_m: f64, s: &MeasurementSettings, seed: u64, trial: u64) -> MeasurementRun {
     let map = effective_map(map, route_length_m, s.with_laterals);
     let drive_settings = SurveySettings {
         step_m: s.step_m,
@@ -110,8 +100,7 @@ pub fn simulate(
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(trial.wrapping_add(1 << 40));
     let range = s.max_range_m.unwrap_or(route_length_m);
-    let noise = Normal::new(0.0, s.sigma_z_m)
-        .unwrap_or_else(|_| Normal::new(0.0, 0.0).expect("zero σ is valid"));
+    let noise = Normal::new(0.0, s.sigma_z_m).unwrap_or_else(|_| Normal::new(0.0, 0.0).expect("zero σ is valid"));
     let (mut echoes, mut tp, mut fp, mut fneg) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for &x in &trajectory.positions_m {
         let mut z: Vec<f64> = map
@@ -136,14 +125,7 @@ pub fn simulate(
         fp.push(n_fp);
         fneg.push(n_fn);
     }
-    MeasurementRun {
-        trajectory,
-        echoes,
-        true_positives: tp,
-        false_positives: fp,
-        false_negatives: fneg,
-        map,
-    }
+    MeasurementRun { trajectory, echoes, true_positives: tp, false_positives: fp, false_negatives: fneg, map }
 }
 
 /// Expected precision, eq. 12: N_tp / (N_tp + θfp/2).
@@ -161,17 +143,13 @@ mod tests {
     use super::*;
 
     fn long_map() -> PipeMap {
-        PipeMap::new(
-            vec![0.0, 11.0, 24.5, 38.0, 52.5, 64.0, 75.0],
-            vec![0.0, 2.0, 3.5, 1.5, 5.0, 2.5, 0.0],
-        )
+        PipeMap::new(vec![0.0, 11.0, 24.5, 38.0, 52.5, 64.0, 75.0], vec![0.0, 2.0, 3.5, 1.5, 5.0, 2.5, 0.0])
     }
 
     #[test]
     fn counts_and_precision_follow_the_paper_equations() {
         let s = MeasurementSettings::default();
-        let (mut tp, mut fp, mut fneg, mut poses, mut expected_true) =
-            (0usize, 0usize, 0usize, 0usize, 0usize);
+        let (mut tp, mut fp, mut fneg, mut poses, mut expected_true) = (0usize, 0usize, 0usize, 0usize, 0usize);
         for trial in 0..400 {
             let run = simulate(&long_map(), 75.0, &s, 11, trial);
             poses += run.echoes.len();
@@ -182,33 +160,15 @@ mod tests {
                 .trajectory
                 .positions_m
                 .iter()
-                .map(|&x| {
-                    run.map
-                        .expected(x, true)
-                        .into_iter()
-                        .filter(|&d| d > 0.0 && d <= 75.0)
-                        .count()
-                })
+                .map(|&x| run.map.expected(x, true).into_iter().filter(|&d| d > 0.0 && d <= 75.0).count())
                 .sum::<usize>();
-            for (z, (&t, &f)) in run
-                .echoes
-                .iter()
-                .zip(run.true_positives.iter().zip(&run.false_positives))
-            {
+            for (z, (&t, &f)) in run.echoes.iter().zip(run.true_positives.iter().zip(&run.false_positives)) {
                 assert_eq!(z.len(), t + f);
             }
         }
         let p = poses as f64;
-        assert!(
-            (fp as f64 / p - 4.0).abs() < 0.1,
-            "mean FP {}",
-            fp as f64 / p
-        );
-        assert!(
-            (fneg as f64 / p - 1.0).abs() < 0.05,
-            "mean FN {}",
-            fneg as f64 / p
-        );
+        assert!((fp as f64 / p - 4.0).abs() < 0.1, "mean FP {}", fp as f64 / p);
+        assert!((fneg as f64 / p - 1.0).abs() < 0.05, "mean FN {}", fneg as f64 / p);
         assert_eq!(tp + fneg, expected_true);
         let n_tp = expected_true as f64 / p;
         let precision = tp as f64 / (tp + fp) as f64;
@@ -216,20 +176,12 @@ mod tests {
         let eq12 = expected_precision(tp as f64 / p, s.theta_fp);
         assert!((precision - eq12).abs() < 0.01, "{precision} vs {eq12}");
         let recall = tp as f64 / expected_true as f64;
-        assert!(
-            (recall - expected_recall(n_tp, s.theta_fn)).abs() < 0.01,
-            "{recall}"
-        );
+        assert!((recall - expected_recall(n_tp, s.theta_fn)).abs() < 0.01, "{recall}");
     }
 
     #[test]
     fn noise_free_sets_are_the_measurement_model() {
-        let s = MeasurementSettings {
-            sigma_z_m: 0.0,
-            theta_fp: 0,
-            theta_fn: 0,
-            ..MeasurementSettings::default()
-        };
+        let s = MeasurementSettings { sigma_z_m: 0.0, theta_fp: 0, theta_fn: 0, ..MeasurementSettings::default() };
         let run = simulate(&long_map(), 75.0, &s, 3, 0);
         for (x, z) in run.trajectory.positions_m.iter().zip(&run.echoes) {
             let mut e = long_map().expected(*x, true);
@@ -241,22 +193,9 @@ mod tests {
     #[test]
     fn same_seed_same_run_and_cases_switch_sets() {
         let s = MeasurementSettings::default();
-        assert_eq!(
-            simulate(&long_map(), 75.0, &s, 9, 4),
-            simulate(&long_map(), 75.0, &s, 9, 4)
-        );
-        assert_ne!(
-            simulate(&long_map(), 75.0, &s, 9, 4).echoes,
-            simulate(&long_map(), 75.0, &s, 9, 5).echoes
-        );
-        let a = MeasurementSettings {
-            with_static: false,
-            with_laterals: false,
-            theta_fp: 0,
-            theta_fn: 0,
-            sigma_z_m: 0.0,
-            ..s
-        };
+        assert_eq!(simulate(&long_map(), 75.0, &s, 9, 4), simulate(&long_map(), 75.0, &s, 9, 4));
+        assert_ne!(simulate(&long_map(), 75.0, &s, 9, 4).echoes, simulate(&long_map(), 75.0, &s, 9, 5).echoes);
+        let a = MeasurementSettings { with_static: false, with_laterals: false, theta_fp: 0, theta_fn: 0, sigma_z_m: 0.0, ..s };
         let run = simulate(&long_map(), 75.0, &a, 9, 0);
         for (x, z) in run.trajectory.positions_m.iter().zip(&run.echoes) {
             let mut e = vec![*x, 75.0 - x];

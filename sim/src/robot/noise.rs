@@ -42,37 +42,19 @@ pub fn coloured_noise(n: usize, colour: NoiseColour, rng: &mut ChaCha8Rng) -> Ve
 }
 
 /// Motor hum: `harmonics` sinusoids at k·f₀ with amplitudes 1/k and random phases.
-pub fn hum(
-    n: usize,
-    fundamental_hz: f64,
-    harmonics: u32,
-    sample_rate_hz: f64,
-    rng: &mut ChaCha8Rng,
-) -> Vec<f64> {
-    let phases: Vec<f64> = (0..harmonics)
-        .map(|_| rng.random::<f64>() * 2.0 * PI)
-        .collect();
+pub fn hum(n: usize, fundamental_hz: f64, harmonics: u32, sample_rate_hz: f64, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    let phases: Vec<f64> = (0..harmonics).map(|_| rng.random::<f64>() * 2.0 * PI).collect();
     (0..n)
         .map(|i| {
             let t = i as f64 / sample_rate_hz;
-            phases
-                .iter()
-                .enumerate()
-                .map(|(k, p)| {
-                    ((k + 1) as f64 * 2.0 * PI * fundamental_hz * t + p).sin() / (k + 1) as f64
-                })
-                .sum()
+            phases.iter().enumerate().map(|(k, p)| ((k + 1) as f64 * 2.0 * PI * fundamental_hz * t + p).sin() / (k + 1) as f64).sum()
         })
         .collect()
 }
 
 /// Mean power.
 pub fn power(x: &[f64]) -> f64 {
-    if x.is_empty() {
-        0.0
-    } else {
-        x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64
-    }
+    if x.is_empty() { 0.0 } else { x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64 }
 }
 
 #[cfg(test)]
@@ -84,19 +66,14 @@ mod tests {
     #[test]
     fn colours_have_the_right_spectral_slope() {
         let n = 1 << 16;
-        for (colour, slope) in [
-            (NoiseColour::White, 0.0),
-            (NoiseColour::Pink, -1.0),
-            (NoiseColour::Brown, -2.0),
-        ] {
+        for (colour, slope) in [(NoiseColour::White, 0.0), (NoiseColour::Pink, -1.0), (NoiseColour::Brown, -2.0)] {
             let mut rng = ChaCha8Rng::seed_from_u64(5);
             let mut x = coloured_noise(n, colour, &mut rng);
             let mut planner = RealFftPlanner::<f64>::new();
             let fwd = planner.plan_fft_forward(n);
             let mut spec = fwd.make_output_vec();
             fwd.process(&mut x, &mut spec).unwrap();
-            let band =
-                |lo: usize| spec[lo..2 * lo].iter().map(|c| c.norm_sqr()).sum::<f64>() / lo as f64;
+            let band = |lo: usize| spec[lo..2 * lo].iter().map(|c| c.norm_sqr()).sum::<f64>() / lo as f64;
             // Power per bin in [k, 2k) against [8k, 16k): ratio 8^slope.
             let ratio = (band(8000) / band(1000)).log2() / 3.0;
             assert!((ratio - slope).abs() < 0.1, "{colour:?}: slope {ratio}");

@@ -17,9 +17,7 @@ impl Convolver {
     /// Prepares linear convolution of `signal` with responses up to `max_ir_len` samples.
     pub fn new(signal: &[f64], max_ir_len: usize) -> Self {
         let n_fft = (signal.len() + max_ir_len).next_power_of_two();
-        Self {
-            filter: SpectralFilter::new(n_fft, n_fft - signal.len(), signal, <[_]>::to_vec),
-        }
+        Self { filter: SpectralFilter::new(n_fft, n_fft - signal.len(), signal, <[_]>::to_vec) }
     }
 
     /// The first `out_len` samples of signal ∗ ir (linear, not circular: the FFT is long enough).
@@ -55,29 +53,14 @@ pub fn record(conv: &Convolver, ir: &[f64], s: &SurveySettings, index: usize) ->
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
     rng.set_stream(super::trajectory::RECORDING_STREAM + index as u64);
     let noise = coloured_noise(n, s.noise, &mut rng);
-    let noise_gain =
-        (signal_power / 10f64.powf(s.snr_db / 10.0) / power(&noise).max(1e-300)).sqrt();
-    let mut samples: Vec<f64> = clean
-        .iter()
-        .zip(&noise)
-        .map(|(c, w)| c + noise_gain * w)
-        .collect();
+    let noise_gain = (signal_power / 10f64.powf(s.snr_db / 10.0) / power(&noise).max(1e-300)).sqrt();
+    let mut samples: Vec<f64> = clean.iter().zip(&noise).map(|(c, w)| c + noise_gain * w).collect();
     if s.hum_harmonics > 0 {
-        let m = hum(
-            n,
-            s.hum_hz,
-            s.hum_harmonics,
-            s.sample_rate_hz as f64,
-            &mut rng,
-        );
+        let m = hum(n, s.hum_hz, s.hum_harmonics, s.sample_rate_hz as f64, &mut rng);
         let g = (signal_power * 10f64.powf(s.hum_db / 10.0) / power(&m).max(1e-300)).sqrt();
         for (x, v) in samples.iter_mut().zip(&m) {
             *x += g * v;
         }
     }
-    RawRecording {
-        samples,
-        signal_power,
-        noise_power: noise_gain * noise_gain * power(&noise),
-    }
+    RawRecording { samples, signal_power, noise_power: noise_gain * noise_gain * power(&noise) }
 }

@@ -47,14 +47,7 @@ pub struct ChirpSettings {
 
 impl Default for ChirpSettings {
     fn default() -> Self {
-        Self {
-            kind: SweepKind::Linear,
-            start_hz: 100.0,
-            end_hz: 2000.0,
-            duration_s: 1.0,
-            amplitude: 0.5,
-            fade_s: 0.01,
-        }
+        Self { kind: SweepKind::Linear, start_hz: 100.0, end_hz: 2000.0, duration_s: 1.0, amplitude: 0.5, fade_s: 0.01 }
     }
 }
 
@@ -127,10 +120,7 @@ impl SurveySettings {
             Some(t) => t
                 .clone()
                 .try_into()
-                .map_err(|e: toml::de::Error| SimError::Parse {
-                    file: file.to_string(),
-                    message: format!("[survey]: {e}"),
-                })?,
+                .map_err(|e: toml::de::Error| SimError::Parse { file: file.to_string(), message: format!("[survey]: {e}") })?,
         };
         Ok(s)
     }
@@ -139,10 +129,7 @@ impl SurveySettings {
     pub fn from_file(path: &std::path::Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
         let file = path.display().to_string();
-        let mut t: toml::Table = toml::from_str(&text).map_err(|e| SimError::Parse {
-            file: file.clone(),
-            message: e.to_string(),
-        })?;
+        let mut t: toml::Table = toml::from_str(&text).map_err(|e| SimError::Parse { file: file.clone(), message: e.to_string() })?;
         let table = match t.remove("survey") {
             Some(toml::Value::Table(s)) => s,
             _ => t,
@@ -154,123 +141,71 @@ impl SurveySettings {
     pub fn check(&self, route_length_m: f64, file: &str) -> Result<()> {
         let e = |f: &str, m: String| -> SimError { ConfigError::new(file, "survey", f, m).into() };
         let finite_nonneg = |v: f64, f: &str| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(e(f, format!("must be a number ≥ 0, got {v}")))
-            }
+            if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(e(f, format!("must be a number ≥ 0, got {v}"))) }
         };
         if !(self.step_m.is_finite() && self.step_m > 0.0) {
-            return Err(e(
-                "step_m",
-                format!("must be a positive number of m, got {}", self.step_m),
-            ));
+            return Err(e("step_m", format!("must be a positive number of m, got {}", self.step_m)));
         }
         finite_nonneg(self.step_jitter_m, "step_jitter_m")?;
         finite_nonneg(self.start_offset_m, "start_offset_m")?;
         finite_nonneg(self.end_offset_m, "end_offset_m")?;
         finite_nonneg(self.sigma_u_m, "sigma_u_m")?;
         if !(self.sigma_z_m.is_finite() && self.sigma_z_m > 0.0) {
-            return Err(e(
-                "sigma_z_m",
-                format!("must be a positive number of m, got {}", self.sigma_z_m),
-            ));
+            return Err(e("sigma_z_m", format!("must be a positive number of m, got {}", self.sigma_z_m)));
         }
         let span = route_length_m - self.start_offset_m - self.end_offset_m;
         if span <= 0.0 {
             return Err(e(
                 "start_offset_m",
-                format!(
-                    "the offsets ({} m + {} m) leave nothing of the {route_length_m} m route",
-                    self.start_offset_m, self.end_offset_m
-                ),
+                format!("the offsets ({} m + {} m) leave nothing of the {route_length_m} m route", self.start_offset_m, self.end_offset_m),
             ));
         }
         if self.step_m > span {
             return Err(e(
                 "step_m",
-                format!(
-                    "a step of {} m is longer than the {span:.2} m the robot can drive on this route",
-                    self.step_m
-                ),
+                format!("a step of {} m is longer than the {span:.2} m the robot can drive on this route", self.step_m),
             ));
         }
         if !(1000..=384_000).contains(&self.sample_rate_hz) {
-            return Err(e(
-                "sample_rate_hz",
-                format!("must lie in 1000..=384000 Hz, got {}", self.sample_rate_hz),
-            ));
+            return Err(e("sample_rate_hz", format!("must lie in 1000..=384000 Hz, got {}", self.sample_rate_hz)));
         }
         let nyq = self.sample_rate_hz as f64 / 2.0;
         let c = &self.chirp;
         if !(c.start_hz.is_finite() && c.start_hz > 0.0 && c.start_hz < nyq) {
-            return Err(e(
-                "chirp.start_hz",
-                format!(
-                    "must lie in (0, {nyq}) Hz (below Nyquist), got {}",
-                    c.start_hz
-                ),
-            ));
+            return Err(e("chirp.start_hz", format!("must lie in (0, {nyq}) Hz (below Nyquist), got {}", c.start_hz)));
         }
         if !(c.end_hz.is_finite() && c.end_hz > 0.0 && c.end_hz < nyq) {
             return Err(e(
                 "chirp.end_hz",
-                format!(
-                    "must lie in (0, {nyq}) Hz (below Nyquist at {} Hz sampling), got {}",
-                    self.sample_rate_hz, c.end_hz
-                ),
+                format!("must lie in (0, {nyq}) Hz (below Nyquist at {} Hz sampling), got {}", self.sample_rate_hz, c.end_hz),
             ));
         }
         if c.kind == SweepKind::Exponential && c.start_hz == c.end_hz {
-            return Err(e(
-                "chirp.end_hz",
-                "an exponential sweep needs different start and end frequencies".into(),
-            ));
+            return Err(e("chirp.end_hz", "an exponential sweep needs different start and end frequencies".into()));
         }
         if !(c.duration_s.is_finite() && c.duration_s > 0.0) {
-            return Err(e(
-                "chirp.duration_s",
-                format!("must be a positive number of s, got {}", c.duration_s),
-            ));
+            return Err(e("chirp.duration_s", format!("must be a positive number of s, got {}", c.duration_s)));
         }
         if !(c.amplitude.is_finite() && c.amplitude > 0.0 && c.amplitude <= 1.0) {
-            return Err(e(
-                "chirp.amplitude",
-                format!("must lie in (0, 1], got {}", c.amplitude),
-            ));
+            return Err(e("chirp.amplitude", format!("must lie in (0, 1], got {}", c.amplitude)));
         }
         if !(c.fade_s.is_finite() && c.fade_s >= 0.0 && 2.0 * c.fade_s <= c.duration_s) {
-            return Err(e(
-                "chirp.fade_s",
-                format!("must lie in [0, duration_s/2], got {}", c.fade_s),
-            ));
+            return Err(e("chirp.fade_s", format!("must lie in [0, duration_s/2], got {}", c.fade_s)));
         }
         if !(self.recording_s.is_finite() && self.recording_s > c.duration_s) {
             return Err(e(
                 "recording_s",
-                format!(
-                    "the recording ({} s) must be longer than the chirp ({} s)",
-                    self.recording_s, c.duration_s
-                ),
+                format!("the recording ({} s) must be longer than the chirp ({} s)", self.recording_s, c.duration_s),
             ));
         }
         if !self.snr_db.is_finite() {
-            return Err(e(
-                "snr_db",
-                format!("must be a number of dB, got {}", self.snr_db),
-            ));
+            return Err(e("snr_db", format!("must be a number of dB, got {}", self.snr_db)));
         }
         if !(self.hum_hz.is_finite() && self.hum_hz > 0.0) || !self.hum_db.is_finite() {
-            return Err(e(
-                "hum_hz",
-                "hum_hz must be positive and hum_db a number".into(),
-            ));
+            return Err(e("hum_hz", "hum_hz must be positive and hum_db a number".into()));
         }
         if !(self.direct_coupling.is_finite() && self.direct_coupling >= 0.0) {
-            return Err(e(
-                "direct_coupling",
-                format!("must be a number ≥ 0, got {}", self.direct_coupling),
-            ));
+            return Err(e("direct_coupling", format!("must be a number ≥ 0, got {}", self.direct_coupling)));
         }
         Ok(())
     }

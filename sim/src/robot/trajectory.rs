@@ -28,10 +28,8 @@ pub fn drive(s: &SurveySettings, route_length_m: f64) -> Trajectory {
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
     rng.set_stream(TRAJECTORY_STREAM);
     let end = route_length_m - s.end_offset_m;
-    let step = Normal::new(s.step_m, s.step_jitter_m)
-        .unwrap_or_else(|_| Normal::new(s.step_m, 0.0).expect("zero σ is valid"));
-    let odo = Normal::new(0.0, s.sigma_u_m)
-        .unwrap_or_else(|_| Normal::new(0.0, 0.0).expect("zero σ is valid"));
+    let step = Normal::new(s.step_m, s.step_jitter_m).unwrap_or_else(|_| Normal::new(s.step_m, 0.0).expect("zero σ is valid"));
+    let odo = Normal::new(0.0, s.sigma_u_m).unwrap_or_else(|_| Normal::new(0.0, 0.0).expect("zero σ is valid"));
     let mut positions = vec![s.start_offset_m];
     loop {
         let d = step.sample(&mut rng).max(0.1 * s.step_m);
@@ -47,12 +45,6 @@ pub fn drive(s: &SurveySettings, route_length_m: f64) -> Trajectory {
     } else {
         positions[last] = end;
     }
-    let odometry = positions
-        .windows(2)
-        .map(|w| w[1] - w[0] + odo.sample(&mut rng))
-        .collect();
-    Trajectory {
-        positions_m: positions,
-        odometry_m: odometry,
-    }
+    let odometry = positions.windows(2).map(|w| w[1] - w[0] + odo.sample(&mut rng)).collect();
+    Trajectory { positions_m: positions, odometry_m: odometry }
 }
