@@ -181,6 +181,8 @@ pub struct Estimate {
 const DEFAULT_MAX_LATERAL_M: f64 = 10.0;
 /// Standard deviation of a known position, m.
 const PRIOR_SIGMA_M: f64 = 1e-3;
+/// How far beyond the driven span the map reaches, m.
+const MAP_MARGIN_M: f64 = 2.0;
 /// Echoes two poses share within this many σz are left out of their correlation (see
 /// [`relations::View::Lateral`]).
 const COMMON_GATE_SIGMAS: f64 = 3.0;
@@ -295,12 +297,10 @@ pub fn localize(input: &Input, algorithm: Algorithm, s: &Settings, truth: Option
             let view = View::Lateral { max_lateral_m: max_lateral, common_gate_m: COMMON_GATE_SIGMAS * input.sigma_z_m };
             (est.x, est.sigma, est.constraints) = echo_pose_graph(input, &classified.first_order, view, s, &mut warnings);
             let feats: Vec<Vec<Hypothesis>> = classified.first_order.iter().map(|z| hypotheses(z, max_lateral)).collect();
-            let (lo, hi) = (
-                input.start_m.min(est.x.iter().copied().fold(f64::INFINITY, f64::min)) - 2.0,
-                est.x.iter().copied().fold(f64::NEG_INFINITY, f64::max).max(input.end_m.unwrap_or(f64::MIN)) + 2.0,
-            );
-            let lo = lo.min(input.start_m - 2.0).max(input.start_m - input.range_m);
-            let map = estimate_map(&est.x, &feats, &sections, input.sigma_z_m, lo, (hi + input.range_m * 0.0).max(lo + 1.0), max_lateral);
+            // The map covers the driven span and MAP_MARGIN_M beyond it (the end manholes).
+            let lo = est.x.iter().copied().fold(f64::INFINITY, f64::min) - MAP_MARGIN_M;
+            let hi = est.x.iter().copied().fold(f64::NEG_INFINITY, f64::max) + MAP_MARGIN_M;
+            let map = estimate_map(&est.x, &feats, &sections, input.sigma_z_m, lo, hi, max_lateral);
             est.features = map_features(&map, 0.3);
             est.map = Some(map);
             est.sections = sections;

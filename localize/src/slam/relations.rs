@@ -125,7 +125,9 @@ pub enum View {
     /// their relative position: it is a static echo of a section both poses lie in (static
     /// echoes mostly survive a lateral, since most feature pairs stay on either side of the
     /// robot), or a chance coincidence. Left in, static echoes pile up at δ = 0 and outvote
-    /// the true shift.
+    /// the true shift. The removal is done only when δ = 0 lies in the search window: echo
+    /// sets are dense, so it also removes real echoes that happen to coincide, and where
+    /// δ = 0 is not searched the static echoes cannot win.
     Lateral {
         /// Longest lateral considered, m.
         max_lateral_m: f64,
@@ -134,9 +136,11 @@ pub enum View {
     },
 }
 
-fn pair_features(view: View, a: &[f64], b: &[f64]) -> (Vec<Hypothesis>, Vec<Hypothesis>) {
+/// Hypotheses of a pair; `zero_in_window` says whether δ = 0 is among the shifts searched.
+fn pair_features(view: View, a: &[f64], b: &[f64], zero_in_window: bool) -> (Vec<Hypothesis>, Vec<Hypothesis>) {
     match view {
         View::Mirrored => (mirrored(a), mirrored(b)),
+        View::Lateral { max_lateral_m, .. } if !zero_in_window => (hypotheses(a, max_lateral_m), hypotheses(b, max_lateral_m)),
         View::Lateral { max_lateral_m, common_gate_m } => {
             let only = |x: &[f64], y: &[f64]| -> Vec<f64> {
                 x.iter().copied().filter(|&v| !y.iter().any(|&w| (v - w).abs() <= common_gate_m)).collect()
@@ -151,7 +155,11 @@ fn pair_features(view: View, a: &[f64], b: &[f64]) -> (Vec<Hypothesis>, Vec<Hypo
 pub fn relation(a: &[f64], b: &[f64], view: View, sigma_z_m: f64, pred: f64, sd: f64, s: &RelationSettings) -> Option<Match> {
     let sigma_c = std::f64::consts::SQRT_2 * sigma_z_m;
     let half = (s.window_sigmas * sd).max(s.min_window_m);
-    let (fa, fb) = pair_features(view, a, b);
+    let gate = match view {
+        View::Lateral { common_gate_m, .. } => common_gate_m,
+        View::Mirrored => 0.0,
+    };
+    let (fa, fb) = pair_features(view, a, b, pred - half <= gate && pred + half >= -gate);
     let m = best_shift(&fa, &fb, sigma_c, pred - half, pred + half)?;
     (m.score >= s.min_score && m.score >= s.min_ratio * m.runner_up).then_some(m)
 }
