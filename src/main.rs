@@ -40,6 +40,8 @@ enum Command {
     Study(commands::study::Args),
     /// Reproduce the paper's Figures 7 and 8 and the journal's Table II (error rates).
     Sweep(commands::sweep::Args),
+    /// Localize the robot along the pipe from a survey's echoes and odometry.
+    Localize(commands::localize::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -53,6 +55,7 @@ fn main() -> std::process::ExitCode {
         Command::PlotIr(a) => commands::detect::run_plot(a),
         Command::Study(a) => commands::study::run(a),
         Command::Sweep(a) => commands::sweep::run(a),
+        Command::Localize(a) => commands::localize::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -3,6 +3,7 @@
 pub mod demo;
 pub mod detect;
 pub mod ir;
+pub mod localize;
 pub mod network;
 pub mod simulate;
 pub mod study;

@@ -84,7 +84,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         };
         anyhow::ensure!(a.sigma_z.is_finite() && a.sigma_z > 0.0, "--sigma-z must be a positive number of m, got {}", a.sigma_z);
         let run = simulate(&PipeMap::new(map.positions_m(), map.lateral_lengths_m()), route.length_m, &ms, s.seed, 0);
-        write_measurements(&run, route.length_m, net.speed_of_sound_mps, a.sigma_z, s.seed, &a.out, a.force)?;
+        write_measurements(&run, route.length_m, net.speed_of_sound_mps, &ms, s.seed, &a.out, a.force)?;
         println!("{} poses of echo sets written to {}/echoes.json (seed {})", run.echoes.len(), a.out.display(), s.seed);
         return Ok(());
     }

@@ -5,6 +5,7 @@
 //! into place when complete.
 
 pub mod ir;
+pub mod trajectory;
 pub mod layout;
 
 use std::path::{Path, PathBuf};

@@ -180,7 +180,7 @@ pub struct Estimate {
 
 const DEFAULT_MAX_LATERAL_M: f64 = 10.0;
 /// Standard deviation of a known position, m.
-const PRIOR_SIGMA_M: f64 = 1e-3;
+const PRIOR_SIGMA_M: f64 = 1e-6;
 /// How far beyond the driven span the map reaches, m.
 const MAP_MARGIN_M: f64 = 2.0;
 /// Echoes two poses share within this many σz are left out of their correlation (see
@@ -308,4 +308,78 @@ pub fn localize(input: &Input, algorithm: Algorithm, s: &Settings, truth: Option
     }
     est.warnings = warnings;
     Ok(est)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::measurement_model::PipeMap;
+
+    fn long_map() -> PipeMap {
+        PipeMap::new(vec![0.0, 11.0, 24.5, 38.0, 52.5, 64.0, 75.0], vec![0.0, 2.0, 3.5, 1.5, 5.0, 2.5, 0.0])
+    }
+
+    /// Positions 0.5, 3.0, … with an irregular step, and odometry off by ±0.4 m per step.
+    fn drive() -> (Vec<f64>, Vec<f64>) {
+        let x: Vec<f64> = (0..29).map(|t| 0.5 + 2.5 * t as f64 + 0.3 * ((t * 7 % 5) as f64 - 2.0) / 2.0).collect();
+        let u = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + if t % 2 == 0 { 0.4 } else { -0.35 }).collect();
+        (x, u)
+    }
+
+    fn input(echoes: Vec<Vec<f64>>, u: Vec<f64>, start: f64) -> Input {
+        Input { echoes, odometry: u, sigma_z_m: 1e-4, sigma_u_m: 0.5, start_m: start, end_m: None, range_m: 75.0 }
+    }
+
+    #[test]
+    fn noise_free_measurements_give_the_true_trajectory() {
+        let (x, u) = drive();
+        let echoes: Vec<Vec<f64>> = x.iter().map(|&p| long_map().expected(p, true)).collect();
+        let est = localize(&input(echoes, u, x[0]), Algorithm::Advanced, &Settings::default(), None).unwrap();
+        for (t, (a, b)) in est.x.iter().zip(&x).enumerate() {
+            assert!((a - b).abs() < 1e-6, "pose {t}: {a} vs {b}");
+        }
+        assert!(est.warnings.is_empty(), "{:?}", est.warnings);
+        // The map finds the laterals at their (x, l).
+        for (&m, &l) in long_map().positions_m.iter().zip(&long_map().lateral_lengths_m).filter(|(_, l)| **l > 0.0) {
+            assert!(est.features.iter().any(|f| (f.x_m - m).abs() < 0.2 && (f.l_m - l).abs() < 0.2), "lateral at {m} m ({l} m) not mapped: {:?}", est.features);
+        }
+    }
+
+    #[test]
+    fn odometry_baselines_by_hand() {
+        let (x, u) = drive();
+        let mut inp = input(vec![Vec::new(); x.len()], u.clone(), x[0]);
+        let odo = localize(&inp, Algorithm::Odometry, &Settings::default(), None).unwrap();
+        assert!((odo.x[3] - (x[0] + u[0] + u[1] + u[2])).abs() < 1e-12);
+        inp.end_m = Some(x[x.len() - 1]);
+        let ends = localize(&inp, Algorithm::OdometryEnds, &Settings::default(), None).unwrap();
+        assert!((ends.x[x.len() - 1] - x[x.len() - 1]).abs() < 1e-9);
+        let lc = baselines::LoopClosureTruth { positions_m: x.clone(), features_m: long_map().positions_m, range_m: 1.5 };
+        let e = localize(&inp, Algorithm::LoopClosure, &Settings::default(), Some(&lc)).unwrap();
+        assert_eq!(e.x.len(), x.len());
+        assert!(localize(&inp, Algorithm::LoopClosure, &Settings::default(), None).unwrap_err().to_string().contains("truth"));
+    }
+
+    #[test]
+    fn bad_input_is_an_error_or_a_documented_fallback() {
+        let (x, u) = drive();
+        // No echoes at all: odometry, with a warning.
+        let none = localize(&input(vec![Vec::new(); x.len()], u.clone(), x[0]), Algorithm::Advanced, &Settings::default(), None).unwrap();
+        assert!(none.warnings.iter().any(|w| w.contains("falling back to odometry")), "{:?}", none.warnings);
+        assert!((none.x[1] - (x[0] + u[0])).abs() < 1e-9);
+        // A single pose: the known start.
+        let one = localize(&input(vec![vec![3.0]], Vec::new(), 0.5), Algorithm::Advanced, &Settings::default(), None).unwrap();
+        assert_eq!(one.x, vec![0.5]);
+        // All echoes false: no panic, a trajectory of the right length.
+        let junk: Vec<Vec<f64>> = (0..x.len()).map(|t| (0..6).map(|k| ((t * 31 + k * 17) % 73) as f64 + 0.37).collect()).collect();
+        let e = localize(&input(junk, u.clone(), x[0]), Algorithm::Advanced, &Settings::default(), None).unwrap();
+        assert_eq!(e.x.len(), x.len());
+        // Odometry of the wrong length, and NaN.
+        let e = localize(&input(vec![Vec::new(); x.len()], u[1..].to_vec(), x[0]), Algorithm::Advanced, &Settings::default(), None).unwrap_err().to_string();
+        assert!(e.contains("odometry has 27 steps") && e.contains("29 poses"), "{e}");
+        let mut bad = vec![vec![1.0]; x.len()];
+        bad[4] = vec![f64::NAN];
+        let e = localize(&input(bad, u, x[0]), Algorithm::Simple, &Settings::default(), None).unwrap_err().to_string();
+        assert!(e.contains("pose 4") && e.contains("not a finite number"), "{e}");
+    }
 }

@@ -203,6 +203,7 @@ mod tests {
         };
         let m = best_shift(&feats(3.0), &feats(5.5), 0.14, 0.0, 6.0).unwrap();
         assert!((m.shift_m - 2.5).abs() < 1e-6, "{m:?}");
-        assert!(m.score >= 3.0 && m.score > 1.5 * m.runner_up, "{m:?}");
+        // All six echoes match (plus consistent pairs); the best other shift scores lower.
+        assert!(m.score >= 6.0 && m.score > m.runner_up, "{m:?}");
     }
 }

@@ -8,7 +8,7 @@
 //! marks a complete dataset.
 
 use super::chirp::chirp;
-use super::measurements::MeasurementRun;
+use super::measurements::{MeasurementRun, MeasurementSettings};
 use super::recording::{Convolver, record};
 use super::settings::SurveySettings;
 use super::trajectory::{Trajectory, drive};
@@ -176,18 +176,11 @@ fn remove_stale(dir: &Path, count: usize) -> Result<()> {
 }
 
 /// Writes a measurement-level dataset: survey.toml (no WAVs), echoes.json and truth.json
-/// (its arrivals are empty: there is no acoustics at this level).
-pub fn write_measurements(
-    run: &MeasurementRun,
-    route_length_m: f64,
-    c: f64,
-    sigma_z_m: f64,
-    seed: u64,
-    dir: &Path,
-    force: bool,
-) -> Result<()> {
+/// (its arrivals are empty: there is no acoustics at this level). `ms` are the settings the run
+/// was made with; its σu and σz go into survey.toml.
+pub fn write_measurements(run: &MeasurementRun, route_length_m: f64, c: f64, ms: &MeasurementSettings, seed: u64, dir: &Path, force: bool) -> Result<()> {
     prepare_output(dir, force)?;
-    let s = SurveySettings { sigma_u_m: 0.0, sigma_z_m, seed, ..SurveySettings::default() };
+    let s = SurveySettings { sigma_u_m: ms.sigma_u_m, sigma_z_m: ms.sigma_z_m, seed, ..SurveySettings::default() };
     let route_stub = Route { legs: Vec::new(), nodes: Vec::new(), length_m: route_length_m };
     let mut manifest = survey_manifest(&s, c, &route_stub, &run.trajectory);
     manifest.chirp = None;

@@ -1,0 +1,169 @@
+//! `echopipe localize`: the pose-graph algorithms on a survey folder.
+
+use localize::dataset::echoes::Echoes;
+use localize::dataset::survey::Survey;
+use localize::dataset::truth::Truth;
+use localize::files::{read_json, write_json_atomic};
+use localize::slam::baselines::{LoopClosureTruth, DEFAULT_RECOGNITION_RANGE_M};
+use localize::slam::map::MappedFeature;
+use localize::slam::metrics::{metrics, Metrics};
+use localize::slam::{localize, Algorithm, Estimate, Input, Settings};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `echopipe localize`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Survey folder (survey.toml and recordings, or echoes).
+    pub dir: PathBuf,
+    /// advanced, simple, odometry, odometry-ends or loop-closure (needs truth.json).
+    #[arg(long, default_value = "advanced")]
+    pub algorithm: String,
+    /// Echoes to use instead of running detection on the recordings.
+    #[arg(long)]
+    pub echoes: Option<PathBuf>,
+    /// Also use the known far end (survey.toml's end_position_m) as a prior, as the preprint
+    /// does; by default only the start is known, as in the journal version.
+    #[arg(long)]
+    pub end_known: bool,
+    /// Output folder (default DIR/localize_ALGORITHM).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Serialize)]
+struct PoseOut<'a> {
+    recording: &'a str,
+    x_m: f64,
+    sigma_m: f64,
+}
+
+#[derive(Serialize)]
+struct MapOut<'a> {
+    features: &'a [MappedFeature],
+}
+
+/// The `result.json` document.
+#[derive(Serialize)]
+struct ResultFile<'a> {
+    algorithm: &'a str,
+    poses: Vec<PoseOut<'a>>,
+    sections: Vec<Vec<usize>>,
+    map: MapOut<'a>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    metrics: Option<Metrics>,
+    constraints_used: usize,
+    constraints_rejected: usize,
+    warnings: &'a [String],
+}
+
+/// Everything a run produced, for the demo and the pictures.
+pub struct Run {
+    /// The survey manifest.
+    pub survey: Survey,
+    /// The estimate.
+    pub estimate: Estimate,
+    /// Dead reckoning from the start.
+    pub dead_reckoning: Vec<f64>,
+    /// Truth, if the folder has it.
+    pub truth: Option<Truth>,
+    /// Metrics against the truth.
+    pub metrics: Option<Metrics>,
+}
+
+/// The localizer's input from a survey and its echoes.
+pub fn input_of(survey: &Survey, echoes: &Echoes, end_known: bool) -> anyhow::Result<Input> {
+    anyhow::ensure!(
+        echoes.recordings.len() == survey.recordings.len(),
+        "the echoes list {} recordings but survey.toml lists {}",
+        echoes.recordings.len(),
+        survey.recordings.len()
+    );
+    Ok(Input {
+        echoes: echoes.distance_sets(),
+        odometry: survey.odometry(),
+        sigma_z_m: survey.sigma_z_m,
+        sigma_u_m: survey.sigma_u_m,
+        start_m: survey.start_position_m,
+        end_m: if end_known { survey.end_position_m } else { None },
+        range_m: survey.route_length_m + 5.0,
+    })
+}
+
+/// Runs `algorithm` on a folder with the given echoes.
+pub fn run_on(dir: &Path, echoes: &Echoes, algorithm: Algorithm, end_known: bool) -> anyhow::Result<Run> {
+    let survey = Survey::from_file(&dir.join("survey.toml"))?;
+    let input = input_of(&survey, echoes, end_known)?;
+    let truth: Option<Truth> = dir.join("truth.json").exists().then(|| read_json(&dir.join("truth.json"))).transpose()?;
+    let lc = truth.as_ref().map(|t| LoopClosureTruth {
+        positions_m: t.poses.iter().map(|p| p.x_m).collect(),
+        features_m: t.map.positions_m.clone(),
+        range_m: DEFAULT_RECOGNITION_RANGE_M,
+    });
+    let estimate = localize(&input, algorithm, &Settings::default(), lc.as_ref())?;
+    let metrics = truth.as_ref().map(|t| metrics(&estimate.x, &t.poses.iter().map(|p| p.x_m).collect::<Vec<_>>()));
+    Ok(Run { dead_reckoning: input.dead_reckoning(), survey, estimate, truth, metrics })
+}
+
+/// Writes result.json and the pictures of a run into `out`.
+pub fn write_run(run: &Run, out: &Path) -> anyhow::Result<()> {
+    super::ensure_dir(out)?;
+    let mut features = run.estimate.features.clone();
+    if let Some(t) = &run.truth {
+        for f in &mut features {
+            f.matched = Some(t.map.positions_m.iter().zip(&t.map.lateral_lengths_m).any(|(&x, &l)| (f.x_m - x).abs() <= 0.5 && (f.l_m - l).abs() <= 0.5));
+        }
+    }
+    let doc = ResultFile {
+        algorithm: run.estimate.algorithm.name(),
+        poses: run
+            .survey
+            .recordings
+            .iter()
+            .zip(run.estimate.x.iter().zip(&run.estimate.sigma))
+            .map(|(r, (&x, &s))| PoseOut { recording: &r.file, x_m: x, sigma_m: s })
+            .collect(),
+        sections: run.estimate.sections.iter().map(|r| r.clone().collect()).collect(),
+        map: MapOut { features: &features },
+        metrics: run.metrics,
+        constraints_used: run.estimate.constraints.0,
+        constraints_rejected: run.estimate.constraints.1,
+        warnings: &run.estimate.warnings,
+    };
+    write_json_atomic(&out.join("result.json"), &doc)?;
+    let truth_x: Option<Vec<f64>> = run.truth.as_ref().map(|t| t.poses.iter().map(|p| p.x_m).collect());
+    crate::plot::trajectory::draw(&run.estimate, &run.dead_reckoning, truth_x.as_deref(), &out.join("trajectory.svg"))?;
+    if let Some(map) = &run.estimate.map {
+        let truth_map = run.truth.as_ref().map(|t| (t.map.positions_m.clone(), t.map.lateral_lengths_m.clone()));
+        for ext in ["svg", "png"] {
+            crate::plot::trajectory::draw_map(map, &features, truth_map.as_ref(), &out.join(format!("map.{ext}")))?;
+        }
+    }
+    Ok(())
+}
+
+/// Runs the command.
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let algorithm = Algorithm::from_name(&a.algorithm).ok_or_else(|| {
+        anyhow::anyhow!("unknown algorithm `{}`; the algorithms are: {}", a.algorithm, Algorithm::ALL.map(|x| x.name()).join(", "))
+    })?;
+    let echoes: Echoes = match &a.echoes {
+        Some(p) => read_json(p)?,
+        None => super::detect::run_front_end(&a.dir, localize::sensing::FrontEndSettings::default().threshold)?.0,
+    };
+    let run = run_on(&a.dir, &echoes, algorithm, a.end_known)?;
+    for w in &run.estimate.warnings {
+        eprintln!("warning: {w}");
+    }
+    let out = a.out.unwrap_or_else(|| a.dir.join(format!("localize_{}", algorithm.name())));
+    write_run(&run, &out)?;
+    println!("{}: {} poses, {} sections, {} mapped features", algorithm.name(), run.estimate.x.len(), run.estimate.sections.len(), run.estimate.features.len());
+    if let Some(m) = run.metrics {
+        println!(
+            "error rate {:.3}, median error {:.3} m, mean {:.3} m, max {:.3} m",
+            m.error_rate, m.median_error_m, m.mean_error_m, m.max_error_m
+        );
+    }
+    println!("wrote {}/result.json, trajectory.svg{}", out.display(), if run.estimate.map.is_some() { ", map.svg/.png" } else { "" });
+    Ok(())
+}

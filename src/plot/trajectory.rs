@@ -1,0 +1,80 @@
+//! Localization pictures: the estimate against the truth with the pipe sections, and the
+//! (x, l) probability map as a heat map (the paper's Fig. 5(g)).
+
+use localize::slam::map::{MappedFeature, ProbabilityMap};
+use localize::slam::Estimate;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Position against pose index: estimate (with ±2σ), dead reckoning and truth; the estimate's
+/// points are coloured by pipe section.
+pub fn draw(est: &Estimate, dead_reckoning: &[f64], truth: Option<&[f64]>, path: &Path) -> anyhow::Result<()> {
+    let n = est.x.len();
+    let all = est.x.iter().chain(dead_reckoning).chain(truth.unwrap_or(&[]));
+    let (lo, hi) = all.fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
+    let pad = 0.05 * (hi - lo).max(1.0);
+    crate::draw_to!(path, (1000, 550), |root| {
+        root.fill(&WHITE).map_err(super::pe)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(format!("Localization: {}", est.algorithm.name()), ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(35)
+            .y_label_area_size(55)
+            .build_cartesian_2d(-0.5..(n as f64 - 0.5), (lo - pad)..(hi + pad))
+            .map_err(super::pe)?;
+        chart.configure_mesh().x_desc("pose").y_desc("position along the pipe (m)").draw().map_err(super::pe)?;
+        let line = |v: &[f64]| v.iter().enumerate().map(|(t, &x)| (t as f64, x)).collect::<Vec<_>>();
+        chart
+            .draw_series(LineSeries::new(line(dead_reckoning), super::colour(4).stroke_width(1)))
+            .map_err(super::pe)?
+            .label("odometry")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], super::colour(4)));
+        if let Some(t) = truth {
+            chart
+                .draw_series(LineSeries::new(line(t), BLACK.stroke_width(2)))
+                .map_err(super::pe)?
+                .label("truth")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+        }
+        for (k, r) in est.sections.iter().enumerate() {
+            let col = super::colour(k % 2 * 2);
+            chart.draw_series(r.clone().map(|t| Circle::new((t as f64, est.x[t]), 4, col.filled()))).map_err(super::pe)?;
+        }
+        chart
+            .draw_series(est.x.iter().zip(&est.sigma).enumerate().map(|(t, (&x, &s))| PathElement::new(vec![(t as f64, x - 2.0 * s), (t as f64, x + 2.0 * s)], super::colour(0))))
+            .map_err(super::pe)?
+            .label("estimate ± 2σ (colour: pipe section)")
+            .legend(|(x, y)| Circle::new((x + 10, y), 4, super::colour(0).filled()));
+        chart.configure_series_labels().position(SeriesLabelPosition::UpperLeft).background_style(WHITE).border_style(BLACK).draw().map_err(super::pe)?;
+    })
+}
+
+/// The (x, l) map as a heat map, mapped features as circles, true features as crosses.
+pub fn draw_map(map: &ProbabilityMap, features: &[MappedFeature], truth: Option<&(Vec<f64>, Vec<f64>)>, path: &Path) -> anyhow::Result<()> {
+    let x1 = map.x0_m + map.nx as f64 * map.cell_m;
+    let l1 = map.nl as f64 * map.cell_m;
+    crate::draw_to!(path, (1100, 450), |root| {
+        root.fill(&WHITE).map_err(super::pe)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption("(x, l) feature map", ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(map.x0_m..x1, 0.0..l1)
+            .map_err(super::pe)?;
+        chart.configure_mesh().x_desc("x along the pipe (m)").y_desc("l, lateral length (m)").disable_mesh().draw().map_err(super::pe)?;
+        let c = map.cell_m;
+        chart
+            .draw_series((0..map.nl).flat_map(|il| (0..map.nx).map(move |ix| (ix, il))).filter(|&(ix, il)| map.at(ix, il) > 0.06).map(|(ix, il)| {
+                let v = map.at(ix, il);
+                let x = map.x0_m + ix as f64 * c;
+                let l = il as f64 * c;
+                Rectangle::new([(x, l), (x + c, l + c)], ViridisRGB::get_color(v).filled())
+            }))
+            .map_err(super::pe)?;
+        if let Some((xs, ls)) = truth {
+            chart.draw_series(xs.iter().zip(ls).map(|(&x, &l)| Cross::new((x, l), 6, RED.stroke_width(2)))).map_err(super::pe)?;
+        }
+        chart.draw_series(features.iter().map(|f| Circle::new((f.x_m, f.l_m), 6, WHITE.stroke_width(2)))).map_err(super::pe)?;
+    })
+}
