@@ -4,7 +4,8 @@
 //! threshold relative to the strongest peak → ξ = c·κ/2 up to a maximum range.
 //!
 //! The direct speaker-to-microphone sound is suppressed by blanking echo distances below
-//! `blank_m` (default 0.6 m: the band-passed direct pulse lasts about ±2 ms, 0.34 m of ξ).
+//! `blank_m` (default 0.4 m: the band-passed direct pulse lasts about ±2 ms, 0.34 m of ξ).
+//! Keeping echoes from 0.4 m on lets a robot that starts next to a manhole hear it.
 
 use crate::dataset::echoes::{Echoes, RecordingEchoes};
 use crate::dataset::survey::Survey;
@@ -49,7 +50,7 @@ pub struct FrontEndSettings {
     /// the noise floor (default 3; 0 turns it off). The relative threshold alone would let
     /// noise through at low SNR.
     pub noise_factor: f64,
-    /// Echo distances below this are the direct sound and are dropped, in m (default 0.6).
+    /// Echo distances below this are the direct sound and are dropped, in m (default 0.4).
     pub blank_m: f64,
     /// Largest echo distance in m (default: route length + 5 m).
     pub max_range_m: Option<f64>,
@@ -67,7 +68,7 @@ impl Default for FrontEndSettings {
             min_separation_m: 0.2,
             prominence: 0.2,
             noise_factor: 0.0,
-            blank_m: 0.6,
+            blank_m: 0.4,
             max_range_m: None,
         }
     }

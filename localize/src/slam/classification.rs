@@ -22,11 +22,14 @@ pub struct ClassSettings {
     pub min_share: f64,
     /// Match gate in σz (default 2).
     pub gate: f64,
+    /// Echoes closer than this come from a reflector next to the robot, whose multiples are
+    /// removed (default 2 m; see [`without_near_multiples`]).
+    pub near_m: f64,
 }
 
 impl Default for ClassSettings {
     fn default() -> Self {
-        Self { window: 2, min_share: 0.75, gate: 2.0 }
+        Self { window: 2, min_share: 0.75, gate: 2.0, near_m: 2.0 }
     }
 }
 
@@ -37,6 +40,20 @@ pub struct Classified {
     pub static_per_section: Vec<Vec<f64>>,
     /// ξ^z per pose.
     pub first_order: Vec<Vec<f64>>,
+}
+
+/// Removes reverberation between the robot and a reflector close to it: with an echo at a
+/// small distance d (below `near_m`), every echo ξ also returns as ξ + 2d (robot → feature →
+/// robot → near reflector → robot → …), a ghost copy that moves with the robot like a real
+/// echo but at the wrong distance. Echoes that are another echo plus 2d (within `gate`) are
+/// dropped. This matters most at the start and end of a survey, next to a manhole.
+pub fn without_near_multiples(echoes: Vec<f64>, near_m: f64, gate: f64) -> Vec<f64> {
+    let near: Vec<f64> = echoes.iter().copied().filter(|&d| d < near_m).collect();
+    echoes
+        .iter()
+        .copied()
+        .filter(|&xi| !near.iter().any(|&d| echoes.iter().any(|&o| o < xi && (xi - (o + 2.0 * d)).abs() <= gate)))
+        .collect()
 }
 
 /// Classifies the echoes of each section.
@@ -54,7 +71,7 @@ pub fn classify(echoes: &[Vec<f64>], sections: &[Range<usize>], sigma_z_m: f64, 
             let (stat, moving): (Vec<f64>, Vec<f64>) =
                 echoes[t].iter().partition(|&&xi| !neighbours.is_empty() && neighbours.iter().filter(|&&u| has(u, xi)).count() >= need);
             statics.extend(stat);
-            first_order.push(moving);
+            first_order.push(without_near_multiples(moving, s.near_m, gate));
         }
         statics.sort_by(f64::total_cmp);
         statics.dedup_by(|a, b| (*a - *b).abs() <= gate);
@@ -77,7 +94,8 @@ mod tests {
             (PipeMap::new(vec![0.0, 21.6, 27.6], vec![0.0, 2.2, 0.0]), [4.0, 6.5, 9.1, 11.9, 14.2]),
         ] {
             let echoes: Vec<Vec<f64>> = xs.iter().map(|&x| map.expected(x, true)).collect();
-            let c = classify(&echoes, &[0..xs.len()], 0.01, &ClassSettings::default());
+            // No multiples in the measurement model: the near-reflector rule is off here.
+            let c = classify(&echoes, &[0..xs.len()], 0.01, &ClassSettings { near_m: 0.0, ..ClassSettings::default() });
             let mut expected_static = map.static_echoes(xs[2]);
             expected_static.sort_by(f64::total_cmp);
             assert_eq!(c.static_per_section[0].len(), expected_static.len(), "{:?} vs {expected_static:?}", c.static_per_section[0]);

@@ -341,7 +341,11 @@ mod tests {
         assert!(est.warnings.is_empty(), "{:?}", est.warnings);
         // The map finds the laterals at their (x, l).
         for (&m, &l) in long_map().positions_m.iter().zip(&long_map().lateral_lengths_m).filter(|(_, l)| **l > 0.0) {
-            assert!(est.features.iter().any(|f| (f.x_m - m).abs() < 0.2 && (f.l_m - l).abs() < 0.2), "lateral at {m} m ({l} m) not mapped: {:?}", est.features);
+            assert!(
+                est.features.iter().any(|f| (f.x_m - m).abs() < 0.2 && (f.l_m - l).abs() < 0.2),
+                "lateral at {m} m ({l} m) not mapped: {:?}",
+                est.features
+            );
         }
     }
 
@@ -375,7 +379,9 @@ mod tests {
         let e = localize(&input(junk, u.clone(), x[0]), Algorithm::Advanced, &Settings::default(), None).unwrap();
         assert_eq!(e.x.len(), x.len());
         // Odometry of the wrong length, and NaN.
-        let e = localize(&input(vec![Vec::new(); x.len()], u[1..].to_vec(), x[0]), Algorithm::Advanced, &Settings::default(), None).unwrap_err().to_string();
+        let e = localize(&input(vec![Vec::new(); x.len()], u[1..].to_vec(), x[0]), Algorithm::Advanced, &Settings::default(), None)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("odometry has 27 steps") && e.contains("29 poses"), "{e}");
         let mut bad = vec![vec![1.0]; x.len()];
         bad[4] = vec![f64::NAN];
