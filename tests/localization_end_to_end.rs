@@ -1,0 +1,128 @@
+//! End to end: WAVs → echoes → localization on the lab network; the sweep's CSV and its
+//! determinism; the reduced case-d sweep.
+
+use localize::dataset::truth::Truth;
+use localize::files::read_json;
+use localize::sensing::{detect, load_survey, FrontEndSettings};
+use localize::slam::metrics::{median, metrics};
+use localize::slam::{localize, Algorithm, Input, Settings};
+use sim::network::Network;
+use sim::robot::dataset::{write_dataset, WriteOptions};
+use sim::robot::settings::SurveySettings;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("echopipe-loc-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn echopipe(args: &[&str], last: &Path, threads: &str) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_echopipe")).current_dir(env!("CARGO_MANIFEST_DIR")).env("RAYON_NUM_THREADS", threads).args(args).arg(last).output().unwrap()
+}
+
+/// Error rates of Advanced and odometry on one simulated lab survey, from its WAVs.
+fn lab_run(seed: u64) -> (f64, f64, f64) {
+    let net = Network::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/networks/lab.toml")).unwrap();
+    let dir = tmp(&format!("lab{seed}"));
+    let s = SurveySettings { seed, ..SurveySettings::from_table(net.survey.as_ref(), "lab.toml").unwrap() };
+    write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, &dir, WriteOptions::default(), &|_| {}).unwrap();
+    let loaded = load_survey(&dir).unwrap();
+    let (echoes, _) = detect(&loaded, FrontEndSettings::default()).unwrap();
+    let truth: Truth = read_json(&dir.join("truth.json")).unwrap();
+    let x: Vec<f64> = truth.poses.iter().map(|p| p.x_m).collect();
+    let sv = &loaded.survey;
+    let input = Input {
+        echoes: echoes.distance_sets(),
+        odometry: sv.odometry(),
+        sigma_z_m: sv.sigma_z_m,
+        sigma_u_m: sv.sigma_u_m,
+        start_m: sv.start_position_m,
+        end_m: sv.end_position_m,
+        range_m: sv.route_length_m + 5.0,
+    };
+    let adv = metrics(&localize(&input, Algorithm::Advanced, &Settings::default(), None).unwrap().x, &x);
+    let odo = metrics(&localize(&input, Algorithm::Odometry, &Settings::default(), None).unwrap().x, &x);
+    std::fs::remove_dir_all(dir).unwrap();
+    (adv.error_rate, odo.error_rate, adv.median_error_m)
+}
+
+/// On the lab network at its default noise (σu = 0.5 m, 20 dB), from the WAVs, with both ends
+/// known: over eight surveys Advanced is far better than odometry. (The target, an
+/// error rate of at most 0.05 on every survey, is not met: see docs/results.md.)
+#[test]
+fn lab_surveys_from_wavs_localize_better_than_odometry() {
+    let runs: Vec<(f64, f64, f64)> = (1..=8).map(lab_run).collect();
+    let adv: Vec<f64> = runs.iter().map(|r| r.0).collect();
+    let odo: Vec<f64> = runs.iter().map(|r| r.1).collect();
+    let med_err: Vec<f64> = runs.iter().map(|r| r.2).collect();
+    assert!(median(&adv) <= 0.1, "median Advanced error rate {} ({adv:?})", median(&adv));
+    assert!(median(&adv) < median(&odo) / 4.0, "Advanced {adv:?} vs odometry {odo:?}");
+    assert!(median(&med_err) < 0.05, "median of median errors {}", median(&med_err));
+}
+
+#[test]
+fn localize_command_writes_result_json_and_pictures() {
+    let out = tmp("cmd");
+    let sim = echopipe(&["simulate", "networks/long_pipe.toml", "--measurements-only", "--sigma-u", "1.0", "--out"], &out, "2");
+    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    let echoes = out.join("echoes.json");
+    let run = echopipe(&["localize", &out.display().to_string(), "--echoes"], &echoes, "2");
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("localize_advanced/result.json")).unwrap()).unwrap();
+    for key in ["algorithm", "poses", "sections", "map", "metrics"] {
+        assert!(r.get(key).is_some(), "result.json lacks {key}");
+    }
+    for key in ["recording", "x_m", "sigma_m"] {
+        assert!(r["poses"][0].get(key).is_some(), "a pose lacks {key}");
+    }
+    for key in ["error_rate", "median_error_m", "mean_error_m", "max_error_m"] {
+        assert!(r["metrics"].get(key).is_some(), "metrics lack {key}");
+    }
+    assert!(r["metrics"]["median_error_m"].as_f64().unwrap() < 0.2);
+    let feats = r["map"]["features"].as_array().unwrap();
+    assert!(feats.iter().filter(|f| f["matched"] == true && f["l_m"].as_f64().unwrap() > 1.0).count() >= 4, "{feats:?}");
+    for f in ["trajectory.svg", "map.svg", "map.png"] {
+        assert!(out.join("localize_advanced").join(f).exists(), "{f} missing");
+    }
+    let bad = echopipe(&["localize", &out.display().to_string(), "--algorithm", "magic", "--echoes"], &echoes, "2");
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("advanced, simple"));
+    std::fs::remove_dir_all(out).unwrap();
+}
+
+fn csv_rows(text: &str) -> Vec<Vec<String>> {
+    text.lines().skip(1).map(|l| l.split(',').map(String::from).collect()).collect()
+}
+
+#[test]
+fn sweep_csv_has_the_schema_and_is_deterministic_across_thread_counts() {
+    let (a, b) = (tmp("sw1"), tmp("sw2"));
+    for (dir, threads) in [(&a, "1"), (&b, "2")] {
+        let run = echopipe(&["sweep", "--figure", "table2", "--trials", "3", "--seed", "5", "--out"], dir, threads);
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    }
+    let text = std::fs::read_to_string(a.join("sweep.csv")).unwrap();
+    assert_eq!(text.lines().next().unwrap(), "figure,case,algorithm,parameter,value,trial,error_rate,median_error_m,mean_error_m");
+    assert_eq!(csv_rows(&text).len(), 4 * 3 * 3);
+    assert_eq!(text, std::fs::read_to_string(b.join("sweep.csv")).unwrap());
+    assert!(a.join("sweep.svg").exists() && a.join("summary.md").exists());
+    for d in [a, b] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// A reduced case-d sweep (the journal's settings, x₀ known only): Advanced's median error rate
+/// is 0 at σu = 1.0 m and its median error at most 0.03 m; Simple is clearly worse.
+#[test]
+fn reduced_case_d_sweep_advanced_has_zero_median_error_rate_at_one_metre() {
+    let out = tmp("cased");
+    let run = echopipe(&["sweep", "--figure", "table2", "--trials", "7", "--out"], &out, "2");
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let rows = csv_rows(&std::fs::read_to_string(out.join("sweep.csv")).unwrap());
+    let col = |alg: &str, value: &str, c: usize| -> Vec<f64> { rows.iter().filter(|r| r[2] == alg && r[4] == value).map(|r| r[c].parse().unwrap()).collect() };
+    assert_eq!(median(&col("advanced", "1", 6)), 0.0);
+    assert!(median(&col("advanced", "1", 7)) <= 0.03, "{:?}", col("advanced", "1", 7));
+    assert!(median(&col("simple", "1", 6)) > 0.3);
+    std::fs::remove_dir_all(out).unwrap();
+}
