@@ -1,11 +1,11 @@
-//! `echopipe demo`: the whole system that exists so far, on the shipped lab network —
-//! simulate a survey, detect echoes in its WAVs, score them against the truth, and draw the
-//! layout, one impulse response and the envelope stack.
-//!
-//! Localization (the pose-graph algorithms) is not built yet; when it is, the demo will run
-//! every algorithm and print their error rates here too.
+//! `echopipe demo`: the whole system on the shipped lab network — simulate a survey, detect
+//! echoes in its WAVs, score them against the truth, localize with every algorithm (both pipe
+//! ends known, as in the preprint: the lab's ends are manholes), and draw the layout, one
+//! impulse response, the envelope stack, the trajectories and the (x, l) map.
 
 use super::detect::{draw_survey_stack, run_front_end, score_against_truth};
+use super::localize::{run_on, write_run};
+use localize::slam::Algorithm;
 use localize::files::write_json_atomic;
 use sim::acoustics::synthesizer::Synthesizer;
 use sim::robot::dataset::{WriteOptions, write_dataset};
@@ -48,6 +48,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let ir = Synthesizer::new(&net, route.clone(), net.synthesis.clone()).impulse_response(mid)?;
     crate::plot::ir::draw_single(&ir.samples, net.synthesis.sample_rate_hz, net.speed_of_sound_mps, &ir.arrivals, &a.out.join("ir.svg"))?;
     draw_survey_stack(&data, &processed, &a.out.join("ir_stack"))?;
+    let mut table = Vec::new();
+    for alg in Algorithm::ALL {
+        let run = run_on(&data, &echoes, alg, true)?;
+        write_run(&run, &a.out.join(format!("localize_{}", alg.name())))?;
+        table.push((alg, run.metrics.ok_or_else(|| anyhow::anyhow!("{}: the demo survey has no truth.json", data.display()))?));
+    }
     let detected: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();
     println!("EchoPipe demo on {} ({}), route {} of {:.1} m", net.name, a.network.display(), route.label(&net), route.length_m);
     println!();
@@ -58,8 +64,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     println!("| detection precision | {:.3} |", score.precision());
     println!("| detection recall (first/second order) | {:.3} |", score.recall());
     println!();
-    println!("wrote {}: network.svg, ir.svg, ir_stack.svg/.png, survey/ (WAVs, survey.toml, truth.json, echoes.json)", a.out.display());
-    println!("localization (pose-graph SLAM) is not implemented yet; see the open issues");
+    println!("| algorithm | error rate | median error (m) | max error (m) |");
+    println!("|---|---|---|---|");
+    for (alg, m) in &table {
+        println!("| {} | {:.3} | {:.3} | {:.3} |", alg.name(), m.error_rate, m.median_error_m, m.max_error_m);
+    }
+    println!();
+    println!("wrote {}: network.svg, ir.svg, ir_stack.svg/.png, localize_*/ (result.json, trajectory.svg, map.svg/.png), survey/", a.out.display());
     println!("done in {:.1} s", started.elapsed().as_secs_f64());
     Ok(())
 }
+

@@ -4,10 +4,10 @@ use localize::dataset::echoes::Echoes;
 use localize::dataset::survey::Survey;
 use localize::dataset::truth::Truth;
 use localize::files::{read_json, write_json_atomic};
-use localize::slam::baselines::{LoopClosureTruth, DEFAULT_RECOGNITION_RANGE_M};
+use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
 use localize::slam::map::MappedFeature;
-use localize::slam::metrics::{metrics, Metrics};
-use localize::slam::{localize, Algorithm, Estimate, Input, Settings};
+use localize::slam::metrics::{Metrics, metrics};
+use localize::slam::{Algorithm, Estimate, Input, Settings, localize};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -111,7 +111,9 @@ pub fn write_run(run: &Run, out: &Path) -> anyhow::Result<()> {
     let mut features = run.estimate.features.clone();
     if let Some(t) = &run.truth {
         for f in &mut features {
-            f.matched = Some(t.map.positions_m.iter().zip(&t.map.lateral_lengths_m).any(|(&x, &l)| (f.x_m - x).abs() <= 0.5 && (f.l_m - l).abs() <= 0.5));
+            f.matched = Some(
+                t.map.positions_m.iter().zip(&t.map.lateral_lengths_m).any(|(&x, &l)| (f.x_m - x).abs() <= 0.5 && (f.l_m - l).abs() <= 0.5),
+            );
         }
     }
     let doc = ResultFile {
@@ -157,7 +159,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let out = a.out.unwrap_or_else(|| a.dir.join(format!("localize_{}", algorithm.name())));
     write_run(&run, &out)?;
-    println!("{}: {} poses, {} sections, {} mapped features", algorithm.name(), run.estimate.x.len(), run.estimate.sections.len(), run.estimate.features.len());
+    println!(
+        "{}: {} poses, {} sections, {} mapped features",
+        algorithm.name(),
+        run.estimate.x.len(),
+        run.estimate.sections.len(),
+        run.estimate.features.len()
+    );
     if let Some(m) = run.metrics {
         println!(
             "error rate {:.3}, median error {:.3} m, mean {:.3} m, max {:.3} m",

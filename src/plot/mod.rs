@@ -5,8 +5,8 @@
 //! into place when complete.
 
 pub mod ir;
-pub mod trajectory;
 pub mod layout;
+pub mod trajectory;
 
 use std::path::{Path, PathBuf};
 

@@ -1,8 +1,8 @@
 //! Localization pictures: the estimate against the truth with the pipe sections, and the
 //! (x, l) probability map as a heat map (the paper's Fig. 5(g)).
 
-use localize::slam::map::{MappedFeature, ProbabilityMap};
 use localize::slam::Estimate;
+use localize::slam::map::{MappedFeature, ProbabilityMap};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -41,11 +41,23 @@ pub fn draw(est: &Estimate, dead_reckoning: &[f64], truth: Option<&[f64]>, path:
             chart.draw_series(r.clone().map(|t| Circle::new((t as f64, est.x[t]), 4, col.filled()))).map_err(super::pe)?;
         }
         chart
-            .draw_series(est.x.iter().zip(&est.sigma).enumerate().map(|(t, (&x, &s))| PathElement::new(vec![(t as f64, x - 2.0 * s), (t as f64, x + 2.0 * s)], super::colour(0))))
+            .draw_series(
+                est.x
+                    .iter()
+                    .zip(&est.sigma)
+                    .enumerate()
+                    .map(|(t, (&x, &s))| PathElement::new(vec![(t as f64, x - 2.0 * s), (t as f64, x + 2.0 * s)], super::colour(0))),
+            )
             .map_err(super::pe)?
             .label("estimate ± 2σ (colour: pipe section)")
             .legend(|(x, y)| Circle::new((x + 10, y), 4, super::colour(0).filled()));
-        chart.configure_series_labels().position(SeriesLabelPosition::UpperLeft).background_style(WHITE).border_style(BLACK).draw().map_err(super::pe)?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE)
+            .border_style(BLACK)
+            .draw()
+            .map_err(super::pe)?;
     })
 }
 
@@ -65,12 +77,14 @@ pub fn draw_map(map: &ProbabilityMap, features: &[MappedFeature], truth: Option<
         chart.configure_mesh().x_desc("x along the pipe (m)").y_desc("l, lateral length (m)").disable_mesh().draw().map_err(super::pe)?;
         let c = map.cell_m;
         chart
-            .draw_series((0..map.nl).flat_map(|il| (0..map.nx).map(move |ix| (ix, il))).filter(|&(ix, il)| map.at(ix, il) > 0.06).map(|(ix, il)| {
-                let v = map.at(ix, il);
-                let x = map.x0_m + ix as f64 * c;
-                let l = il as f64 * c;
-                Rectangle::new([(x, l), (x + c, l + c)], ViridisRGB::get_color(v).filled())
-            }))
+            .draw_series((0..map.nl).flat_map(|il| (0..map.nx).map(move |ix| (ix, il))).filter(|&(ix, il)| map.at(ix, il) > 0.06).map(
+                |(ix, il)| {
+                    let v = map.at(ix, il);
+                    let x = map.x0_m + ix as f64 * c;
+                    let l = il as f64 * c;
+                    Rectangle::new([(x, l), (x + c, l + c)], ViridisRGB::get_color(v).filled())
+                },
+            ))
             .map_err(super::pe)?;
         if let Some((xs, ls)) = truth {
             chart.draw_series(xs.iter().zip(ls).map(|(&x, &l)| Cross::new((x, l), 6, RED.stroke_width(2)))).map_err(super::pe)?;

@@ -37,8 +37,9 @@ pub struct RobustSolution {
     pub weights: Vec<f64>,
 }
 
-/// Runs GNC-TLS on `graph`; None if the graph is singular.
-pub fn solve_robust(graph: &PoseGraph, s: GncSettings) -> Option<RobustSolution> {
+/// Runs GNC-TLS on `graph`; None if the graph is singular. Marginal σ are computed only when
+/// `with_sigma` (they cost one solve per pose).
+pub fn solve_robust(graph: &PoseGraph, s: GncSettings, with_sigma: bool) -> Option<RobustSolution> {
     let m = graph.robust.len();
     let mut w = vec![1.0; m];
     let mut sol = graph.solve(&w, false)?;
@@ -68,7 +69,7 @@ pub fn solve_robust(graph: &PoseGraph, s: GncSettings) -> Option<RobustSolution>
             *wk = if graph.residual(k, &sol.x).powi(2) <= c2 { 1.0 } else { 0.0 };
         }
     }
-    let solution = graph.solve(&w, true)?;
+    let solution = graph.solve(&w, with_sigma)?;
     Some(RobustSolution { solution, weights: w })
 }
 
@@ -100,7 +101,7 @@ mod tests {
                 g.robust.push(Edge { i, j, value, sigma: 0.05 });
             }
         }
-        let r = solve_robust(&g, GncSettings::default()).unwrap();
+        let r = solve_robust(&g, GncSettings::default(), false).unwrap();
         for (k, &w) in r.weights.iter().enumerate() {
             assert_eq!(w == 0.0, outliers.contains(&k), "edge {k} weight {w}");
         }

@@ -217,6 +217,7 @@ fn echo_pose_graph(
     let mut current: Option<(Vec<f64>, Vec<f64>, (usize, usize))> = None;
     let rounds =
         [(None, s.relations.max_gap), (Some(REFINE_SIGMAS_M[0]), s.relations.max_gap), (Some(REFINE_SIGMAS_M[1]), 2 * s.relations.max_gap)];
+    let rounds_len = rounds.len();
     for (pass, (sd, gap)) in rounds.into_iter().enumerate() {
         let prior = x.clone();
         // First round: the odometry's own uncertainty, σu·√(j − i); then a fixed σ around the estimate.
@@ -224,7 +225,7 @@ fn echo_pose_graph(
         let rel = relations(echoes, view, input.sigma_z_m, &pred, &RelationSettings { max_gap: gap, ..s.relations });
         let mut g = base_graph(input, true);
         g.robust = rel.iter().map(|r| Edge { i: r.i, j: r.j, value: r.shift_m, sigma: r.sigma_m }).collect();
-        match solve_robust(&g, s.gnc) {
+        match solve_robust(&g, s.gnc, pass + 1 == rounds_len) {
             Some(sol) => {
                 let rejected = sol.weights.iter().filter(|&&w| w == 0.0).count();
                 x = sol.solution.x.clone();
@@ -237,7 +238,13 @@ fn echo_pose_graph(
         }
     }
     match current {
-        Some(c) if c.2.0 > 0 => c,
+        Some(mut c) if c.2.0 > 0 => {
+            if c.1.len() != c.0.len() {
+                // A later round failed before the marginals were computed: report dead-reckoning σ.
+                c.1 = (0..c.0.len()).map(|t| su * (t as f64).sqrt()).collect();
+            }
+            c
+        }
         _ => {
             warnings.push("no echo constraint passed the tests: falling back to odometry with the known ends".into());
             let b = baselines::odometry_with_ends(input);

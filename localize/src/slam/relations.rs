@@ -53,18 +53,19 @@ pub struct Match {
 pub fn best_shift(a: &[Hypothesis], b: &[Hypothesis], sigma_c: f64, lo: f64, hi: f64) -> Option<Match> {
     let reach = 3.0 * sigma_c;
     let mut cands: Vec<(f64, f64)> = Vec::new();
+    // Candidate shifts d = r₁ − r₂ in the window: with b sorted by r, each hypothesis of a
+    // meets only the few of b whose r lies in [r₁ − hi, r₁ − lo] (± reach).
     let mut bs: Vec<&Hypothesis> = b.iter().collect();
-    bs.sort_by(|p, q| p.l.total_cmp(&q.l));
+    bs.sort_by(|p, q| p.r.total_cmp(&q.r));
     for p in a {
-        let start = bs.partition_point(|q| q.l < p.l - reach);
+        let start = bs.partition_point(|q| q.r < p.r - hi - reach);
         for q in &bs[start..] {
-            if q.l > p.l + reach {
+            if q.r > p.r - lo + reach {
                 break;
             }
-            let d = p.r - q.r;
-            if d >= lo - reach && d <= hi + reach {
-                let dl = p.l - q.l;
-                cands.push((d, (-0.5 * dl * dl / (sigma_c * sigma_c)).exp()));
+            let dl = p.l - q.l;
+            if dl.abs() <= reach {
+                cands.push((p.r - q.r, (-0.5 * dl * dl / (sigma_c * sigma_c)).exp()));
             }
         }
     }
