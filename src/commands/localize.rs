@@ -134,7 +134,9 @@ pub fn write_run(run: &Run, out: &Path) -> anyhow::Result<()> {
     };
     write_json_atomic(&out.join("result.json"), &doc)?;
     let truth_x: Option<Vec<f64>> = run.truth.as_ref().map(|t| t.poses.iter().map(|p| p.x_m).collect());
-    crate::plot::trajectory::draw(&run.estimate, &run.dead_reckoning, truth_x.as_deref(), &out.join("trajectory.svg"))?;
+    for ext in ["svg", "png"] {
+        crate::plot::trajectory::draw(&run.estimate, &run.dead_reckoning, truth_x.as_deref(), &out.join(format!("trajectory.{ext}")))?;
+    }
     if let Some(map) = &run.estimate.map {
         let truth_map = run.truth.as_ref().map(|t| (t.map.positions_m.clone(), t.map.lateral_lengths_m.clone()));
         for ext in ["svg", "png"] {
@@ -172,6 +174,6 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             m.error_rate, m.median_error_m, m.mean_error_m, m.max_error_m
         );
     }
-    println!("wrote {}/result.json, trajectory.svg{}", out.display(), if run.estimate.map.is_some() { ", map.svg/.png" } else { "" });
+    println!("wrote {}/result.json, trajectory.svg/.png{}", out.display(), if run.estimate.map.is_some() { ", map.svg/.png" } else { "" });
     Ok(())
 }

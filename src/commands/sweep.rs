@@ -192,10 +192,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     write_bytes_atomic(&a.out.join("sweep.csv"), csv(&settings, &rows).as_bytes())?;
     let text = summary(&settings, &rows, trials);
     write_bytes_atomic(&a.out.join("summary.md"), text.as_bytes())?;
-    draw_boxes(&settings, &rows, &a.out.join("sweep.svg"))?;
+    for ext in ["svg", "png"] {
+        draw_boxes(&settings, &rows, &a.out.join(format!("sweep.{ext}")))?;
+    }
     println!("{text}");
     println!(
-        "{} trials in {:.1} s; wrote {}/sweep.csv, summary.md, sweep.svg",
+        "{} trials in {:.1} s; wrote {}/sweep.csv, summary.md, sweep.svg/.png",
         settings.len() as u64 * trials,
         started.elapsed().as_secs_f64(),
         a.out.display()
