@@ -2,9 +2,9 @@
 //! with a lateral about every 12 m, echoes from the measurement model within 75 m (σz = 0.1 m,
 //! up to 4 false positives and 1 missing echo per pose) and σu = 0.5 m.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use localize::measurement_model::PipeMap;
-use localize::slam::{localize, Algorithm, Input, Settings};
+use localize::slam::{Algorithm, Input, Settings, localize};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -36,7 +36,8 @@ fn scenario(poses: usize) -> Input {
             // The features within range, as a local map.
             let near: Vec<usize> = (0..m.len()).filter(|&k| (m[k] - p).abs() <= RANGE_M).collect();
             let local = PipeMap::new(near.iter().map(|&k| m[k]).collect(), near.iter().map(|&k| l[k]).collect());
-            let mut e: Vec<f64> = local.expected(p, true).into_iter().filter(|&d| d <= RANGE_M).map(|d| (d + z.sample(&mut rng)).abs()).collect();
+            let mut e: Vec<f64> =
+                local.expected(p, true).into_iter().filter(|&d| d <= RANGE_M).map(|d| (d + z.sample(&mut rng)).abs()).collect();
             if !e.is_empty() {
                 let k = rng.random_range(0..e.len());
                 e.swap_remove(k);
@@ -56,7 +57,9 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     for poses in [30usize, 300, 3000] {
         let input = scenario(poses);
-        g.bench_with_input(BenchmarkId::from_parameter(poses), &input, |b, inp| b.iter(|| black_box(localize(inp, Algorithm::Advanced, &Settings::default(), None).expect("valid input"))));
+        g.bench_with_input(BenchmarkId::from_parameter(poses), &input, |b, inp| {
+            b.iter(|| black_box(localize(inp, Algorithm::Advanced, &Settings::default(), None).expect("valid input")))
+        });
     }
     g.finish();
 }

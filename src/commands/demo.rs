@@ -5,8 +5,8 @@
 
 use super::detect::{draw_survey_stack, run_front_end, score_against_truth};
 use super::localize::{run_on, write_run};
-use localize::slam::Algorithm;
 use localize::files::write_json_atomic;
+use localize::slam::Algorithm;
 use sim::acoustics::synthesizer::Synthesizer;
 use sim::robot::dataset::{WriteOptions, write_dataset};
 use sim::robot::settings::SurveySettings;
@@ -70,8 +70,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         println!("| {} | {:.3} | {:.3} | {:.3} |", alg.name(), m.error_rate, m.median_error_m, m.max_error_m);
     }
     println!();
-    println!("wrote {}: network.svg, ir.svg, ir_stack.svg/.png, localize_*/ (result.json, trajectory.svg, map.svg/.png), survey/", a.out.display());
+    println!(
+        "wrote {}: network.svg, ir.svg, ir_stack.svg/.png, localize_*/ (result.json, trajectory.svg, map.svg/.png), survey/",
+        a.out.display()
+    );
     println!("done in {:.1} s", started.elapsed().as_secs_f64());
     Ok(())
 }
-

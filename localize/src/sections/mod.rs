@@ -73,12 +73,36 @@ pub struct SectionGraph {
 }
 
 impl SectionGraph {
+    fn weight(&self, i: usize, j: usize) -> f64 {
+        let (a, b) = (i.min(j), i.max(j));
+        if a == b { 0.0 } else { self.p[a].get(b - a - 1).copied().unwrap_or(0.0) }
+    }
+
+    /// The boundary b (relative to `r.start`, at least `margin` poses from either end) whose
+    /// split of `r` has the smallest normalised cut, in O(n·band²) from the banded weights.
+    fn weakest_time_cut(&self, r: Range<usize>, margin: usize) -> usize {
+        let band = self.p.iter().map(Vec::len).max().unwrap_or(0);
+        let deg: Vec<f64> =
+            r.clone().map(|i| (i.saturating_sub(band).max(r.start)..(i + band + 1).min(r.end)).map(|j| self.weight(i, j)).sum()).collect();
+        let mut prefix = vec![0.0];
+        for d in &deg {
+            prefix.push(prefix[prefix.len() - 1] + d);
+        }
+        let total = prefix[prefix.len() - 1];
+        let ncut = |b: usize| {
+            let at = r.start + b;
+            let cut: f64 = (at.saturating_sub(band).max(r.start)..at)
+                .map(|i| (at..(i + band + 1).min(r.end)).map(|j| self.weight(i, j)).sum::<f64>())
+                .sum();
+            let (a, bb) = (prefix[b], total - prefix[b]);
+            if a <= 0.0 || bb <= 0.0 { 2.0 } else { cut / a + cut / bb }
+        };
+        (margin..r.len() - margin).min_by(|&a, &b| ncut(a).total_cmp(&ncut(b))).unwrap_or(r.len() / 2)
+    }
+
     fn dense(&self, r: Range<usize>) -> DMatrix<f64> {
         let n = r.len();
-        DMatrix::from_fn(n, n, |i, j| {
-            let (a, b) = (r.start + i.min(j), r.start + i.max(j));
-            if a == b { 0.0 } else { self.p[a].get(b - a - 1).copied().unwrap_or(0.0) }
-        })
+        DMatrix::from_fn(n, n, |i, j| self.weight(r.start + i, r.start + j))
     }
 }
 
@@ -122,9 +146,7 @@ pub fn partition(graph: &SectionGraph, s: &SectionSettings) -> Vec<Range<usize>>
     let mut stack = vec![0..n];
     while let Some(r) = stack.pop() {
         if r.len() > s.max_dense {
-            let w = graph.dense(r.clone());
-            let (lo, hi) = (s.max_dense / 4, r.len() - s.max_dense / 4);
-            let b = (lo..hi).min_by(|&a, &b| normalised_cut(&w, a).total_cmp(&normalised_cut(&w, b))).unwrap_or(r.len() / 2);
+            let b = graph.weakest_time_cut(r.clone(), s.max_dense / 4);
             stack.push(r.start + b..r.end);
             stack.push(r.start..r.start + b);
             continue;
@@ -140,4 +162,24 @@ pub fn partition(graph: &SectionGraph, s: &SectionSettings) -> Vec<Range<usize>>
     }
     out.sort_by_key(|r| r.start);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The banded time-cut scan agrees with the dense normalised cut.
+    #[test]
+    fn banded_time_cut_matches_the_dense_scan() {
+        let n = 40;
+        let band = 4;
+        let p: Vec<Vec<f64>> = (0..n)
+            .map(|t| (1..=band).take_while(|k| t + k < n).map(|k| if (t < 17) == (t + k < 17) { 0.9 / k as f64 } else { 0.05 }).collect())
+            .collect();
+        let g = SectionGraph { p };
+        let w = g.dense(0..n);
+        let dense = (5..n - 5).min_by(|&a, &b| normalised_cut(&w, a).total_cmp(&normalised_cut(&w, b))).unwrap();
+        assert_eq!(g.weakest_time_cut(0..n, 5), dense);
+        assert_eq!(dense, 17);
+    }
 }

@@ -5,8 +5,9 @@
 //! sections. A true feature is seen consistently from every section, while mirror images and
 //! chance pairings move between sections, so the product keeps the features. To keep the
 //! product in [0, 1] and let one section's blind spot not erase a feature, each section's sum
-//! is scaled to a maximum of 1 and floored at `floor` (default 0.05), and the product is
-//! replaced by the geometric mean. Mapped features are the local maxima above `min_probability`.
+//! is scaled to a maximum of 1 and floored at 0.05, and the product is replaced by the
+//! geometric mean over the sections within sensing range of the cell. Mapped features are the
+//! local maxima above `min_probability`.
 
 use super::features::Hypothesis;
 use serde::{Deserialize, Serialize};
@@ -37,18 +38,22 @@ pub struct ProbabilityMap {
     pub nx: usize,
     /// Rows (l).
     pub nl: usize,
-    /// Values, row-major by l then x.
-    pub values: Vec<f64>,
+    /// Values, row-major by l then x (single precision: a long survey's map is large).
+    pub values: Vec<f32>,
 }
 
 impl ProbabilityMap {
     /// Value at (ix, il).
     pub fn at(&self, ix: usize, il: usize) -> f64 {
-        self.values[il * self.nx + ix]
+        f64::from(self.values[il * self.nx + ix])
     }
 }
 
 /// Builds the map from poses `x`, per-pose hypotheses and sections, over x ∈ [x_lo, x_hi].
+/// A section only speaks for the cells within `range_m` (the sensing range) of its poses: the
+/// geometric mean at a cell is over the sections that can hear it, so a long survey's map is
+/// not erased by sections far away, and the cost grows with the survey, not with its square.
+#[allow(clippy::too_many_arguments)]
 pub fn estimate_map(
     x: &[f64],
     features: &[Vec<Hypothesis>],
@@ -57,36 +62,58 @@ pub fn estimate_map(
     x_lo: f64,
     x_hi: f64,
     max_lateral_m: f64,
+    range_m: f64,
 ) -> ProbabilityMap {
     let cell = (sigma_z_m / 2.0).max(0.05);
     let nx = ((x_hi - x_lo) / cell).ceil() as usize + 1;
     let nl = (max_lateral_m / cell).ceil() as usize + 1;
-    let floor = 0.05;
-    let mut log_sum = vec![0.0; nx * nl];
+    let floor = 0.05_f64;
+    // Per cell: Σ ln(p/floor) over the sections that hear it where p > floor, and how many hear it.
+    let mut excess = vec![0.0_f32; nx * nl];
+    let mut count = vec![0_u16; nx];
     let reach = (3.0 * sigma_z_m / cell).ceil() as i64;
-    for r in sections {
-        let mut m = vec![0.0; nx * nl];
+    let col = |v: f64| ((v - x_lo) / cell).round() as i64;
+    for r in sections.iter().filter(|r| !r.is_empty()) {
+        let (lo, hi) = r.clone().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), t| (l.min(x[t]), h.max(x[t])));
+        let c0 = col(lo - range_m).clamp(0, nx as i64 - 1) as usize;
+        let c1 = (col(hi + range_m).clamp(0, nx as i64 - 1) + 1) as usize;
+        let w = c1 - c0;
+        let mut m = vec![0.0_f64; w * nl];
         for t in r.clone() {
             for h in &features[t] {
                 let (fx, fl) = (x[t] + h.r, h.l);
-                let (cx, cl) = (((fx - x_lo) / cell).round() as i64, (fl / cell).round() as i64);
+                let (cx, cl) = (col(fx), (fl / cell).round() as i64);
                 for il in (cl - reach).max(0)..=(cl + reach).min(nl as i64 - 1) {
-                    for ix in (cx - reach).max(0)..=(cx + reach).min(nx as i64 - 1) {
+                    for ix in (cx - reach).max(c0 as i64)..=(cx + reach).min(c1 as i64 - 1) {
                         let dx = x_lo + ix as f64 * cell - fx;
                         let dl = il as f64 * cell - fl;
-                        m[il as usize * nx + ix as usize] += (-(dx * dx + dl * dl) / (2.0 * sigma_z_m * sigma_z_m)).exp();
+                        m[il as usize * w + ix as usize - c0] += (-(dx * dx + dl * dl) / (2.0 * sigma_z_m * sigma_z_m)).exp();
                     }
                 }
             }
         }
         let top = m.iter().fold(0.0_f64, |a, &b| a.max(b));
-        for (acc, v) in log_sum.iter_mut().zip(&m) {
-            let p = if top > 0.0 { v / top } else { 0.0 };
-            *acc += p.max(floor).ln();
+        for c in &mut count[c0..c1] {
+            *c = c.saturating_add(1);
+        }
+        if top > 0.0 {
+            for il in 0..nl {
+                for ix in 0..w {
+                    let p = m[il * w + ix] / top;
+                    if p > floor {
+                        excess[il * nx + c0 + ix] += (p / floor).ln() as f32;
+                    }
+                }
+            }
         }
     }
-    let j = sections.len().max(1) as f64;
-    ProbabilityMap { x0_m: x_lo, cell_m: cell, nx, nl, values: log_sum.iter().map(|v| (v / j).exp()).collect() }
+    let values = (0..nx * nl)
+        .map(|k| {
+            let c = count[k % nx];
+            if c == 0 { 0.0 } else { (floor.ln() + excess[k] as f64 / c as f64).exp() as f32 }
+        })
+        .collect();
+    ProbabilityMap { x0_m: x_lo, cell_m: cell, nx, nl, values }
 }
 
 /// Local maxima (3×3) of the map above `min_probability`.

@@ -307,7 +307,7 @@ pub fn localize(input: &Input, algorithm: Algorithm, s: &Settings, truth: Option
             // The map covers the driven span and MAP_MARGIN_M beyond it (the end manholes).
             let lo = est.x.iter().copied().fold(f64::INFINITY, f64::min) - MAP_MARGIN_M;
             let hi = est.x.iter().copied().fold(f64::NEG_INFINITY, f64::max) + MAP_MARGIN_M;
-            let map = estimate_map(&est.x, &feats, &sections, input.sigma_z_m, lo, hi, max_lateral);
+            let map = estimate_map(&est.x, &feats, &sections, input.sigma_z_m, lo, hi, max_lateral, input.range_m);
             est.features = map_features(&map, 0.3);
             est.map = Some(map);
             est.sections = sections;

@@ -6,8 +6,9 @@
 //! satisfies r₁ − r₂ = x₂ − x₁ = δ. The correlation is a sum of Gaussian kernels of width
 //! σ_c = √2·σz over all hypothesis pairs with matching lateral length:
 //! C(δ) = Σ exp(−((r₁ − r₂ − δ)² + (l₁ − l₂)²)/(2σ_c²)).
-//! Its maximum is found among the candidate shifts r₁ − r₂ (the kernel sum peaks near them),
-//! then refined by one mean-shift step.
+//! Its maximum is found on a grid of σ_c/2 over the search window (the kernel sum is smooth
+//! at that scale), then refined by three mean-shift steps. Only hypothesis pairs whose shift
+//! r₁ − r₂ falls in the window contribute, so the cost is that of the matches, not of all pairs.
 //!
 //! The correlation is multimodal (features repeat, mirror images), so the search is restricted
 //! to shifts the odometry allows, predicted ± `window_sigmas`·σ_pred with
@@ -49,17 +50,18 @@ pub struct Match {
     pub runner_up: f64,
 }
 
-/// Maximises C(δ) over δ ∈ [lo, hi].
+/// Most grid points of the correlation search.
+const MAX_GRID: usize = 2000;
+
+/// Maximises C(δ) over δ ∈ [lo, hi]; `b` must be sorted by r.
 pub fn best_shift(a: &[Hypothesis], b: &[Hypothesis], sigma_c: f64, lo: f64, hi: f64) -> Option<Match> {
     let reach = 3.0 * sigma_c;
     let mut cands: Vec<(f64, f64)> = Vec::new();
     // Candidate shifts d = r₁ − r₂ in the window: with b sorted by r, each hypothesis of a
     // meets only the few of b whose r lies in [r₁ − hi, r₁ − lo] (± reach).
-    let mut bs: Vec<&Hypothesis> = b.iter().collect();
-    bs.sort_by(|p, q| p.r.total_cmp(&q.r));
     for p in a {
-        let start = bs.partition_point(|q| q.r < p.r - hi - reach);
-        for q in &bs[start..] {
+        let start = b.partition_point(|q| q.r < p.r - hi - reach);
+        for q in &b[start..] {
             if q.r > p.r - lo + reach {
                 break;
             }
@@ -81,25 +83,36 @@ pub fn best_shift(a: &[Hypothesis], b: &[Hypothesis], sigma_c: f64, lo: f64, hi:
             .map(|c| c.1 * (-0.5 * (c.0 - delta).powi(2) / (sigma_c * sigma_c)).exp())
             .sum()
     };
-    let mut scored: Vec<(f64, f64)> = cands.iter().filter(|c| c.0 >= lo && c.0 <= hi).map(|c| (c.0, density(c.0))).collect();
-    if scored.is_empty() {
+    // C(δ) on a grid of σ_c/2 over the window, then mean-shift steps from its maximum.
+    let step = sigma_c / 2.0;
+    let n_grid = ((hi - lo) / step).ceil().max(0.0) as usize + 1;
+    // (With a window of more than MAX_GRID steps — a tiny σz — the candidates themselves are
+    // the grid: the kernel sum peaks next to them.)
+    let points: Vec<f64> = if n_grid <= MAX_GRID {
+        (0..n_grid).map(|k| (lo + k as f64 * step).min(hi)).collect()
+    } else {
+        cands.iter().map(|c| c.0).filter(|&d| d >= lo && d <= hi).collect()
+    };
+    let grid: Vec<(f64, f64)> = points.into_iter().map(|g| (g, density(g))).collect();
+    let &(start, top) = grid.iter().max_by(|x, y| x.1.total_cmp(&y.1))?;
+    if top <= 0.0 {
         return None;
     }
-    scored.sort_by(|x, y| y.1.total_cmp(&x.1));
-    let (mut best, _) = scored[0];
-    // One mean-shift step.
-    let s = cands.partition_point(|c| c.0 < best - reach);
-    let (mut num, mut den) = (0.0, 0.0);
-    for c in cands[s..].iter().take_while(|c| c.0 <= best + reach) {
-        let k = c.1 * (-0.5 * (c.0 - best).powi(2) / (sigma_c * sigma_c)).exp();
-        num += k * c.0;
-        den += k;
-    }
-    if den > 0.0 {
-        best = num / den;
+    let mut best = start;
+    for _ in 0..3 {
+        let s = cands.partition_point(|c| c.0 < best - reach);
+        let (mut num, mut den) = (0.0, 0.0);
+        for c in cands[s..].iter().take_while(|c| c.0 <= best + reach) {
+            let k = c.1 * (-0.5 * (c.0 - best).powi(2) / (sigma_c * sigma_c)).exp();
+            num += k * c.0;
+            den += k;
+        }
+        if den > 0.0 {
+            best = (num / den).clamp(lo, hi);
+        }
     }
     let score = density(best);
-    let runner_up = scored.iter().find(|c| (c.0 - best).abs() > 4.0 * sigma_c).map(|c| c.1).unwrap_or(0.0);
+    let runner_up = grid.iter().filter(|c| (c.0 - best).abs() > 4.0 * sigma_c).map(|c| c.1).fold(0.0, f64::max);
     Some(Match { shift_m: best, score, runner_up })
 }
 
@@ -137,36 +150,20 @@ pub enum View {
     },
 }
 
-/// Hypotheses of a pair; `zero_in_window` says whether δ = 0 is among the shifts searched.
-fn pair_features(view: View, a: &[f64], b: &[f64], zero_in_window: bool) -> (Vec<Hypothesis>, Vec<Hypothesis>) {
-    match view {
-        View::Mirrored => (mirrored(a), mirrored(b)),
-        View::Lateral { max_lateral_m, .. } if !zero_in_window => (hypotheses(a, max_lateral_m), hypotheses(b, max_lateral_m)),
-        View::Lateral { max_lateral_m, common_gate_m } => {
-            let only = |x: &[f64], y: &[f64]| -> Vec<f64> {
-                x.iter().copied().filter(|&v| !y.iter().any(|&w| (v - w).abs() <= common_gate_m)).collect()
-            };
-            (hypotheses(&only(a, b), max_lateral_m), hypotheses(&only(b, a), max_lateral_m))
-        }
-    }
-}
-
-/// The relation of one pose pair, if its correlation peak in the window pred ± window passes
-/// the tests.
-pub fn relation(a: &[f64], b: &[f64], view: View, sigma_z_m: f64, pred: f64, sd: f64, s: &RelationSettings) -> Option<Match> {
-    let sigma_c = std::f64::consts::SQRT_2 * sigma_z_m;
-    let half = (s.window_sigmas * sd).max(s.min_window_m);
-    let gate = match view {
-        View::Lateral { common_gate_m, .. } => common_gate_m,
-        View::Mirrored => 0.0,
+/// The hypotheses of one echo set under `view`, sorted by r (as [`best_shift`] expects).
+fn features_of(view: View, echoes: &[f64]) -> Vec<Hypothesis> {
+    let mut f = match view {
+        View::Mirrored => mirrored(echoes),
+        View::Lateral { max_lateral_m, .. } => hypotheses(echoes, max_lateral_m),
     };
-    let (fa, fb) = pair_features(view, a, b, pred - half <= gate && pred + half >= -gate);
-    let m = best_shift(&fa, &fb, sigma_c, pred - half, pred + half)?;
-    (m.score >= s.min_score && m.score >= s.min_ratio * m.runner_up).then_some(m)
+    f.sort_by(|p, q| p.r.total_cmp(&q.r));
+    f
 }
 
-/// Relations between all pose pairs at most `max_gap` apart whose correlation peak passes the
-/// tests. `predicted(i, j)` gives the predicted shift and its standard deviation.
+/// Relations between all pose pairs at most `max_gap` apart whose correlation peak in the
+/// window predicted ± `window_sigmas`·σ passes the tests. `predicted(i, j)` gives the predicted
+/// shift and its standard deviation. Each pose's hypotheses are built once; a pair whose window
+/// contains δ = 0 (Advanced) gets its own, without the shared echoes.
 pub fn relations(
     echoes: &[Vec<f64>],
     view: View,
@@ -177,16 +174,34 @@ pub fn relations(
     use rayon::prelude::*;
     let sigma_c = std::f64::consts::SQRT_2 * sigma_z_m;
     let n = echoes.len();
-    (0..n)
-        .into_par_iter()
-        .flat_map_iter(|i| {
-            (i + 1..(i + 1 + s.max_gap).min(n)).filter_map(move |j| {
-                let (pred, sd) = predicted(i, j);
-                let m = relation(&echoes[i], &echoes[j], view, sigma_z_m, pred, sd, s)?;
-                Some(Relation { i, j, shift_m: m.shift_m, sigma_m: sigma_c / m.score.sqrt() })
-            })
+    let cache: Vec<Vec<Hypothesis>> = echoes.par_iter().map(|z| features_of(view, z)).collect();
+    let pair = |i: usize, j: usize| -> Option<Relation> {
+        let (pred, sd) = predicted(i, j);
+        let half = (s.window_sigmas * sd).max(s.min_window_m);
+        let (lo, hi) = (pred - half, pred + half);
+        let m = match view {
+            View::Lateral { common_gate_m, .. } if lo <= common_gate_m && hi >= -common_gate_m => {
+                let only = |x: &[f64], y: &[f64]| -> Vec<f64> {
+                    x.iter().copied().filter(|&v| !y.iter().any(|&w| (v - w).abs() <= common_gate_m)).collect()
+                };
+                best_shift(
+                    &features_of(view, &only(&echoes[i], &echoes[j])),
+                    &features_of(view, &only(&echoes[j], &echoes[i])),
+                    sigma_c,
+                    lo,
+                    hi,
+                )
+            }
+            _ => best_shift(&cache[i], &cache[j], sigma_c, lo, hi),
+        }?;
+        (m.score >= s.min_score && m.score >= s.min_ratio * m.runner_up).then(|| Relation {
+            i,
+            j,
+            shift_m: m.shift_m,
+            sigma_m: sigma_c / m.score.sqrt(),
         })
-        .collect()
+    };
+    (0..n).into_par_iter().flat_map_iter(|i| (i + 1..(i + 1 + s.max_gap).min(n)).filter_map(move |j| pair(i, j))).collect()
 }
 
 #[cfg(test)]
@@ -202,7 +217,9 @@ mod tests {
             z.push((15.0 - x).abs() + 2.0);
             super::super::features::hypotheses(&z, 10.0)
         };
-        let m = best_shift(&feats(3.0), &feats(5.5), 0.14, 0.0, 6.0).unwrap();
+        let mut b = feats(5.5);
+        b.sort_by(|p, q| p.r.total_cmp(&q.r));
+        let m = best_shift(&feats(3.0), &b, 0.14, 0.0, 6.0).unwrap();
         assert!((m.shift_m - 2.5).abs() < 1e-6, "{m:?}");
         // All six echoes match (plus consistent pairs); the best other shift scores lower.
         assert!(m.score >= 6.0 && m.score > m.runner_up, "{m:?}");

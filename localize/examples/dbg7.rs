@@ -1,0 +1,69 @@
+use localize::measurement_model::PipeMap;
+use localize::sections::*;
+use localize::slam::relations::*;
+use localize::slam::*;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+const RANGE_M: f64 = 75.0;
+fn scenario(poses: usize) -> Input {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let length = poses as f64 * 2.5 + 1.0;
+    let (mut m, mut l) = (vec![0.0], vec![0.0]);
+    let mut x = 0.0;
+    loop {
+        x += 8.0 + rng.random::<f64>() * 8.0;
+        if x >= length {
+            break;
+        }
+        m.push(x);
+        l.push(1.0 + rng.random::<f64>() * 4.0);
+    }
+    m.push(length);
+    l.push(0.0);
+    let z = Normal::new(0.0, 0.1).expect("valid σ");
+    let u = Normal::new(0.0, 0.5).expect("valid σ");
+    let positions: Vec<f64> = (0..poses).map(|t| 0.5 + 2.5 * t as f64 + rng.random::<f64>() * 0.4 - 0.2).collect();
+    let echoes = positions
+        .iter()
+        .map(|&p| {
+            // The features within range, as a local map.
+            let near: Vec<usize> = (0..m.len()).filter(|&k| (m[k] - p).abs() <= RANGE_M).collect();
+            let local = PipeMap::new(near.iter().map(|&k| m[k]).collect(), near.iter().map(|&k| l[k]).collect());
+            let mut e: Vec<f64> =
+                local.expected(p, true).into_iter().filter(|&d| d <= RANGE_M).map(|d| (d + z.sample(&mut rng)).abs()).collect();
+            if !e.is_empty() {
+                let k = rng.random_range(0..e.len());
+                e.swap_remove(k);
+            }
+            for _ in 0..rng.random_range(0..=4) {
+                e.push(rng.random::<f64>() * RANGE_M);
+            }
+            e
+        })
+        .collect();
+    let odometry = positions.windows(2).map(|w| w[1] - w[0] + u.sample(&mut rng)).collect();
+    Input { echoes, odometry, sigma_z_m: 0.1, sigma_u_m: 0.5, start_m: positions[0], end_m: None, range_m: RANGE_M }
+}
+fn main() {
+    let inp = scenario(300);
+    let t = std::time::Instant::now();
+    let ss = SectionSettings::default();
+    let g = section_graph(&inp.echoes, &inp.odometry, 0.1, 75.0, &ss);
+    println!("graph {:?}", t.elapsed());
+    let t = std::time::Instant::now();
+    let secs = partition(&g, &ss);
+    println!("partition {:?} {}", t.elapsed(), secs.len());
+    let t = std::time::Instant::now();
+    let c = classification::classify(&inp.echoes, &secs, 0.1, &Default::default());
+    println!("classify {:?}", t.elapsed());
+    let t = std::time::Instant::now();
+    let x = inp.dead_reckoning();
+    let pred = |i: usize, j: usize| (x[j] - x[i], 0.5 * ((j - i) as f64).sqrt());
+    let view = View::Lateral { max_lateral_m: 10.0, common_gate_m: 0.3 };
+    let r = relations(&c.first_order, view, 0.1, &pred, &Default::default());
+    println!("relations {:?} {}", t.elapsed(), r.len());
+    let t = std::time::Instant::now();
+    let e = localize(&inp, Algorithm::Advanced, &Settings::default(), None).unwrap();
+    println!("all {:?} {:?}", t.elapsed(), e.constraints);
+}
