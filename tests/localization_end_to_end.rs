@@ -3,11 +3,11 @@
 
 use localize::dataset::truth::Truth;
 use localize::files::read_json;
-use localize::sensing::{detect, load_survey, FrontEndSettings};
+use localize::sensing::{FrontEndSettings, detect, load_survey};
 use localize::slam::metrics::{median, metrics};
-use localize::slam::{localize, Algorithm, Input, Settings};
+use localize::slam::{Algorithm, Input, Settings, localize};
 use sim::network::Network;
-use sim::robot::dataset::{write_dataset, WriteOptions};
+use sim::robot::dataset::{WriteOptions, write_dataset};
 use sim::robot::settings::SurveySettings;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -19,7 +19,13 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn echopipe(args: &[&str], last: &Path, threads: &str) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_echopipe")).current_dir(env!("CARGO_MANIFEST_DIR")).env("RAYON_NUM_THREADS", threads).args(args).arg(last).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_echopipe"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("RAYON_NUM_THREADS", threads)
+        .args(args)
+        .arg(last)
+        .output()
+        .unwrap()
 }
 
 /// Error rates of Advanced and odometry on one simulated lab survey, from its WAVs.
@@ -120,7 +126,9 @@ fn reduced_case_d_sweep_advanced_has_zero_median_error_rate_at_one_metre() {
     let run = echopipe(&["sweep", "--figure", "table2", "--trials", "7", "--out"], &out, "2");
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let rows = csv_rows(&std::fs::read_to_string(out.join("sweep.csv")).unwrap());
-    let col = |alg: &str, value: &str, c: usize| -> Vec<f64> { rows.iter().filter(|r| r[2] == alg && r[4] == value).map(|r| r[c].parse().unwrap()).collect() };
+    let col = |alg: &str, value: &str, c: usize| -> Vec<f64> {
+        rows.iter().filter(|r| r[2] == alg && r[4] == value).map(|r| r[c].parse().unwrap()).collect()
+    };
     assert_eq!(median(&col("advanced", "1", 6)), 0.0);
     assert!(median(&col("advanced", "1", 7)) <= 0.03, "{:?}", col("advanced", "1", 7));
     assert!(median(&col("simple", "1", 6)) > 0.3);

@@ -178,7 +178,15 @@ fn remove_stale(dir: &Path, count: usize) -> Result<()> {
 /// Writes a measurement-level dataset: survey.toml (no WAVs), echoes.json and truth.json
 /// (its arrivals are empty: there is no acoustics at this level). `ms` are the settings the run
 /// was made with; its σu and σz go into survey.toml.
-pub fn write_measurements(run: &MeasurementRun, route_length_m: f64, c: f64, ms: &MeasurementSettings, seed: u64, dir: &Path, force: bool) -> Result<()> {
+pub fn write_measurements(
+    run: &MeasurementRun,
+    route_length_m: f64,
+    c: f64,
+    ms: &MeasurementSettings,
+    seed: u64,
+    dir: &Path,
+    force: bool,
+) -> Result<()> {
     prepare_output(dir, force)?;
     let s = SurveySettings { sigma_u_m: ms.sigma_u_m, sigma_z_m: ms.sigma_z_m, seed, ..SurveySettings::default() };
     let route_stub = Route { legs: Vec::new(), nodes: Vec::new(), length_m: route_length_m };
