@@ -147,6 +147,6 @@ fn shipped_reflection_table_loads_as_an_override() {
     let synth = Synthesizer::new(&n, n.default_route().unwrap(), n.synthesis.clone());
     let ir = synth.impulse_response(4.0).unwrap();
     // The table's R at 800 Hz is −0.94 (|R| = e^{−(ka)²}, phase ≈ π − 2k·0.8216a).
-    let a = ir.arrivals.iter().find(|a| a.path == ["A"]).unwrap();
+    let a = ir.arrivals.iter().find(|a| a.path.len() == 1 && &*a.path[0] == "A").unwrap();
     assert!((a.amplitude.abs() - (-(2.0 * std::f64::consts::PI * 800.0 / 343.0 * 0.075f64).powi(2)).exp()).abs() < 0.02, "{}", a.amplitude);
 }

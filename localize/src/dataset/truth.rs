@@ -33,7 +33,8 @@ pub struct Arrival {
     /// Path class.
     pub kind: ArrivalKind,
     /// Ids of the scatterers where the wave reflected or met a network node, in order.
-    pub path: Vec<String>,
+    /// (Shared strings: a survey labels hundreds of thousands of arrivals with a few ids.)
+    pub path: Vec<std::sync::Arc<str>>,
     /// True for a second-order echo whose two reflections lie on opposite sides of the robot:
     /// the paper's static echo, whose distance does not change while the robot moves.
     #[serde(rename = "static", default)]

@@ -16,7 +16,7 @@ use std::f64::consts::PI;
 #[derive(Debug, Clone)]
 pub struct Vertex {
     /// Id of the node or feature.
-    pub label: String,
+    pub label: std::sync::Arc<str>,
     /// True for network nodes, false for features along a pipe.
     pub is_node: bool,
     /// The physical model.
@@ -74,7 +74,7 @@ impl AcousticGraph {
         let g = &net.graph;
         let mut vertices: Vec<Vertex> = g
             .node_indices()
-            .map(|n| Vertex { label: g[n].id.clone(), is_node: true, scatter: Scatter::ClosedEnd, ports: Vec::new() })
+            .map(|n| Vertex { label: g[n].id.as_str().into(), is_node: true, scatter: Scatter::ClosedEnd, ports: Vec::new() })
             .collect();
         let mut segments: Vec<Segment> = Vec::new();
         let mut pipe_segments = vec![Vec::new(); g.edge_count()];
@@ -94,7 +94,7 @@ impl AcousticGraph {
                         Scatter::Inertance { effective_length_m: BEND_EFFECTIVE_LENGTH_PER_DIAMETER * pipe.diameter_m }
                     }
                 };
-                vertices.push(Vertex { label: f.id.clone(), is_node: false, scatter, ports: Vec::new() });
+                vertices.push(Vertex { label: f.id.as_str().into(), is_node: false, scatter, ports: Vec::new() });
                 port_area.push(Vec::new());
                 chain.push((vertices.len() - 1, f.at_m));
             }
