@@ -19,10 +19,10 @@ pub fn rms_envelope(h: &[f64], length: usize) -> Vec<f64> {
         .map(|i| {
             let mut acc = 0.0;
             for (k, wk) in w.iter().enumerate() {
-                if let Some(j) = (i + k).checked_sub(half) {
-                    if let Some(v) = sq.get(j) {
-                        acc += wk * v;
-                    }
+                if let Some(j) = (i + k).checked_sub(half)
+                    && let Some(v) = sq.get(j)
+                {
+                    acc += wk * v;
                 }
             }
             (acc / norm).sqrt()
@@ -40,7 +40,7 @@ pub fn hilbert_envelope(h: &[f64]) -> Vec<f64> {
     let mut x: Vec<rustfft::num_complex::Complex64> = h.iter().map(|&v| v.into()).collect();
     planner.plan_fft_forward(n).process(&mut x);
     for (k, v) in x.iter_mut().enumerate() {
-        let g = if k == 0 || (n % 2 == 0 && k == n / 2) {
+        let g = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
             1.0
         } else if k < n.div_ceil(2) {
             2.0

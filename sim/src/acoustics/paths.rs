@@ -152,7 +152,7 @@ impl Walk<'_> {
             };
             // The wave reaches the robot (if it is on this segment) before the segment's end.
             let to_robot =
-                (s == self.site.segment).then(|| if end == 0 { self.site.from_end0_m } else { seg.length_m - self.site.from_end0_m });
+                (s == self.site.segment).then_some(if end == 0 { self.site.from_end0_m } else { seg.length_m - self.site.from_end0_m });
             let amplitude = |loss_length: f64| (next.nominal_gain * (-loss_length * self.loss_k).exp()).abs();
             let arrival_loss = st.loss_length + to_robot.unwrap_or(0.0) * seg.loss_per_m;
             if amplitude(arrival_loss) < self.limits.amplitude_floor {

@@ -190,10 +190,10 @@ impl Network {
         for n in &layout.nodes {
             let table = format!("nodes.\"{}\"", n.id);
             claim(&n.id, table.clone())?;
-            if let Some(p) = n.position {
-                if !p.iter().all(|v| v.is_finite()) {
-                    return Err(err(table, "position", "must be two finite numbers [x_m, y_m]".into()));
-                }
+            if let Some(p) = n.position
+                && !p.iter().all(|v| v.is_finite())
+            {
+                return Err(err(table, "position", "must be two finite numbers [x_m, y_m]".into()));
             }
             let diameter_m = match (n.kind, n.diameter_m) {
                 (NodeKind::Manhole, None) => DEFAULT_MANHOLE_DIAMETER_M,
@@ -206,10 +206,10 @@ impl Network {
             if n.flanged.is_some() && n.kind != NodeKind::OpenEnd {
                 return Err(err(table, "flanged", "only open ends can be flanged".into()));
             }
-            if let Some(s) = &n.shape {
-                if n.kind != NodeKind::Junction || !(s == "T" || s == "Y") {
-                    return Err(err(table, "shape", format!("a junction's shape is \"T\" or \"Y\", got \"{s}\" on a {:?}", n.kind)));
-                }
+            if let Some(s) = &n.shape
+                && (n.kind != NodeKind::Junction || !(s == "T" || s == "Y"))
+            {
+                return Err(err(table, "shape", format!("a junction's shape is \"T\" or \"Y\", got \"{s}\" on a {:?}", n.kind)));
             }
             let reflection = n.reflection.as_ref().map(|r| reflection(r, &table, source, base_dir)).transpose()?;
             let idx = graph.add_node(Node {

@@ -156,10 +156,10 @@ impl Route {
         let mut best: Option<Route> = None;
         for (i, &a) in ends.iter().enumerate() {
             for &b in &ends[i + 1..] {
-                if let Some(r) = Self::shortest(net, a, b) {
-                    if best.as_ref().is_none_or(|x| r.length_m > x.length_m + 1e-9) {
-                        best = Some(r);
-                    }
+                if let Some(r) = Self::shortest(net, a, b)
+                    && best.as_ref().is_none_or(|x| r.length_m > x.length_m + 1e-9)
+                {
+                    best = Some(r);
                 }
             }
         }

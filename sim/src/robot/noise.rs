@@ -31,7 +31,7 @@ pub fn coloured_noise(n: usize, colour: NoiseColour, rng: &mut ChaCha8Rng) -> Ve
         };
         *v *= g;
     }
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         spec[last].im = 0.0;
     }
     let mut out = inv.make_output_vec();
