@@ -46,6 +46,34 @@ fn lab_at_20_db_detects_first_and_second_order_echoes_with_precision_and_recall_
     }
 }
 
+/// The exact solver's surveys (every order of reflection) detect the labelled echoes as well
+/// as the path synthesizer's. Its extra detections are real echoes above the labelling order:
+/// between the T and the second manhole (x > 20 m) the reverberation of orders 5 and up is
+/// strong (the path response converges to the exact one only by order 12 there), and the
+/// order-4 labels count those detections as false. Away from that stretch precision holds.
+#[test]
+fn lab_surveys_by_the_exact_solver_detect_like_the_path_synthesizer() {
+    let net = lab();
+    let mut synthesis = net.synthesis.clone();
+    synthesis.method = sim::network::SynthesisMethod::Exact;
+    let dir = tmp("lab_exact");
+    let s = SurveySettings { seed: 1, ..SurveySettings::from_table(net.survey.as_ref(), "lab.toml").unwrap() };
+    write_dataset(&net, net.default_route().unwrap(), synthesis, &s, &dir, WriteOptions::default(), &|_| {}).unwrap();
+    let loaded = load_survey(&dir).unwrap();
+    let (echoes, _) = detect(&loaded, FrontEndSettings::default()).unwrap();
+    let mut truth: Truth = read_json(&dir.join("truth.json")).unwrap();
+    let all = score_dataset(&truth, &echoes, ScoreSettings::default(), &FrontEndSettings::default()).unwrap();
+    assert!(all.recall() >= 0.95, "{all:?}");
+    let near = truth.poses.iter().take_while(|p| p.x_m < 18.0).count();
+    assert!(near >= 8);
+    truth.poses.truncate(near);
+    let mut echoes = echoes;
+    echoes.recordings.truncate(near);
+    let first = score_dataset(&truth, &echoes, ScoreSettings::default(), &FrontEndSettings::default()).unwrap();
+    assert!(first.precision() >= 0.9 && first.recall() >= 0.9, "{first:?}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
 #[test]
 fn bad_recordings_are_named_in_the_error() {
     let dir = tmp("bad");
@@ -136,4 +164,51 @@ fn sensing_study_reproduces_the_trends_of_fig_4() {
     assert!(get("snr_db", "60", 4) > get("snr_db", "-26", 4) + 0.2);
     assert!(out.join("sensing.svg").exists());
     std::fs::remove_dir_all(out).unwrap();
+}
+
+#[test]
+fn sensor_position_study_reproduces_the_trend_of_fig_4d() {
+    let out = tmp("study_sensor");
+    let run = echopipe(&["study", "sensor-position", "--out"], &out);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let csv = std::fs::read_to_string(out.join("sensor_position.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 14);
+    // [r/a, band top, precision, recall]; per position the wide band first, then the low-passed.
+    let (axis_wide, axis_low) = (&rows[0], &rows[1]);
+    let (wall_wide, wall_low) = (&rows[12], &rows[13]);
+    assert!(wall_wide[1] > wall_low[1]);
+    // Off the axis the (1,1) mode's clutter costs precision...
+    assert!(wall_wide[2] < axis_wide[2] - 0.2, "{wall_wide:?} vs {axis_wide:?}");
+    // ...much less of it once the band stops below cut-on.
+    assert!(axis_wide[2] - wall_wide[2] > 2.0 * (axis_low[2] - wall_low[2]), "{rows:?}");
+    assert!(wall_low[2] > wall_wide[2] + 0.15);
+    // On the axis the two bands see the same echoes.
+    assert!((axis_wide[3] - axis_low[3]).abs() < 0.1);
+    assert!(out.join("sensor_position.svg").exists());
+    std::fs::remove_dir_all(out).unwrap();
+}
+
+#[test]
+fn ir_command_offers_both_methods_and_rejects_a_bad_sensor_position() {
+    let exact = tmp("ir_exact");
+    let run = echopipe(&["ir", "networks/lab.toml", "--at", "9", "--method", "exact", "--out"], &exact);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(String::from_utf8_lossy(&run.stdout).contains("exact method"));
+    let paths = tmp("ir_paths");
+    assert!(echopipe(&["ir", "networks/lab.toml", "--at", "9", "--method", "paths", "--out"], &paths).status.success());
+    let read = |d: &Path| -> Vec<f32> { hound::WavReader::open(d.join("ir.wav")).unwrap().samples::<f32>().map(|s| s.unwrap()).collect() };
+    let (e, p) = (read(&exact), read(&paths));
+    assert_eq!(e.len(), p.len());
+    // The strongest echo (the manhole 9 m away, at 2·9/c) is the same in both.
+    let peak = |h: &[f32]| (0..h.len()).max_by(|&a, &b| h[a].abs().total_cmp(&h[b].abs())).unwrap();
+    assert!((peak(&e) as i64 - peak(&p) as i64).abs() <= 1);
+    assert!((peak(&e) as f64 / 16000.0 - 18.0 / 343.0).abs() < 0.002);
+    let bad = tmp("ir_bad");
+    let run = echopipe(&["ir", "networks/lab.toml", "--at", "9", "--sensor-radius-ratio", "1.5", "--out"], &bad);
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr).contains("--sensor-radius-ratio must lie in [0, 1]"));
+    for d in [exact, paths] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
 }

@@ -1,8 +1,9 @@
-//! Benches of the simulator's hot paths: impulse-response synthesis and recording synthesis.
+//! Benches of the simulator's hot paths: impulse-response synthesis (paths against order, and
+//! the exact solver) and recording synthesis.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use sim::acoustics::synthesizer::Synthesizer;
-use sim::network::Network;
+use sim::network::{Network, SynthesisMethod};
 use sim::robot::chirp::chirp;
 use sim::robot::recording::{Convolver, record};
 use sim::robot::settings::SurveySettings;
@@ -26,6 +27,29 @@ fn impulse_responses(c: &mut Criterion) {
             black_box(synth.impulse_response(x).expect("on route"))
         })
     });
+    g.finish();
+}
+
+/// The trade-off between the two methods: time per 1 s impulse response of street.toml on one
+/// core, for the path synthesizer against its maximum order and for the exact solver (whose
+/// cost does not depend on the order).
+fn methods(c: &mut Criterion) {
+    let net = network("street");
+    let route = net.default_route().expect("route");
+    let mut g = c.benchmark_group("method_1s_street_one_core");
+    g.sample_size(10);
+    for order in [2, 4, 6] {
+        let mut settings = net.synthesis.clone();
+        settings.duration_s = 1.0;
+        settings.max_order = order;
+        let synth = Synthesizer::new(&net, route.clone(), settings);
+        g.bench_function(format!("paths_order{order}"), |b| b.iter(|| black_box(synth.impulse_response(17.3).expect("on route"))));
+    }
+    let mut settings = net.synthesis.clone();
+    settings.duration_s = 1.0;
+    settings.method = SynthesisMethod::Exact;
+    let synth = Synthesizer::new(&net, route, settings);
+    g.bench_function("exact", |b| b.iter(|| black_box(synth.impulse_response(17.3).expect("on route"))));
     g.finish();
 }
 
@@ -53,5 +77,5 @@ fn recordings(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, impulse_responses, recordings);
+criterion_group!(benches, impulse_responses, methods, recordings);
 criterion_main!(benches);

@@ -57,6 +57,9 @@ pub enum SimError {
         /// What went wrong.
         message: String,
     },
+    /// The exact frequency-domain solver failed.
+    #[error(transparent)]
+    Solver(#[from] crate::acoustics::exact_solver::SolverError),
     /// A request that does not fit the network (a position off the route, say).
     #[error("{0}")]
     Request(String),

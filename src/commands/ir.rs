@@ -23,6 +23,8 @@ pub struct Args {
     /// Output folder for ir.wav, arrivals.json and ir.svg.
     #[arg(long)]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub acoustics: super::AcousticsArgs,
 }
 
 /// The `arrivals.json` document.
@@ -49,6 +51,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         anyhow::ensure!(k >= 1, "--max-order must be at least 1");
         settings.max_order = k;
     }
+    a.acoustics.apply(&mut settings)?;
     super::ensure_dir(&a.out)?;
     let route_length_m = route.length_m;
     let synth = Synthesizer::new(&net, route, settings.clone());
@@ -64,7 +67,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     write_json_atomic(&a.out.join("arrivals.json"), &doc)?;
     crate::plot::ir::draw_single(&ir.samples, settings.sample_rate_hz, net.speed_of_sound_mps, &ir.arrivals, &a.out.join("ir.svg"))?;
-    println!("{} arrivals at x = {} m; wrote {}/ir.wav, arrivals.json, ir.svg", ir.arrivals.len(), a.at, a.out.display());
+    println!(
+        "{} arrivals at x = {} m ({} method); wrote {}/ir.wav, arrivals.json, ir.svg",
+        ir.arrivals.len(),
+        a.at,
+        if settings.method == sim::network::SynthesisMethod::Exact { "exact" } else { "paths" },
+        a.out.display()
+    );
     for arr in ir.arrivals.iter().filter(|x| x.amplitude.abs() > 0.02).take(12) {
         println!(
             "  ξ = {:>7.3} m  A = {:>+7.4}  order {}  {:?}{}",

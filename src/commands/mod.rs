@@ -11,8 +11,46 @@ pub mod sweep;
 
 use anyhow::Context;
 use sim::network::layout::RouteSpec;
-use sim::network::{Network, Route};
+use sim::network::{Network, Route, SynthesisMethod, SynthesisSettings};
 use std::path::Path;
+
+/// How impulse responses are computed (see `sim::network::SynthesisMethod`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Method {
+    /// Enumerated paths up to the maximum order: fast, labelled, truncated.
+    Paths,
+    /// The exact frequency-domain network solver: every order, slower.
+    Exact,
+}
+
+/// Options of the acoustic model shared by `ir` and `simulate`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct AcousticsArgs {
+    /// Impulse-response method (default: the layout's [synthesis] method, else paths).
+    #[arg(long, value_enum)]
+    pub method: Option<Method>,
+    /// Radial sensor position as a share of the pipe radius, 0 (axis) to 1 (wall); off the
+    /// axis the (1,1) mode adds dispersive clutter above its cut-on (default: the layout's, else 0).
+    #[arg(long)]
+    pub sensor_radius_ratio: Option<f64>,
+}
+
+impl AcousticsArgs {
+    /// Applies the options to a layout's synthesis settings.
+    pub fn apply(&self, s: &mut SynthesisSettings) -> anyhow::Result<()> {
+        if let Some(m) = self.method {
+            s.method = match m {
+                Method::Paths => SynthesisMethod::Paths,
+                Method::Exact => SynthesisMethod::Exact,
+            };
+        }
+        if let Some(r) = self.sensor_radius_ratio {
+            anyhow::ensure!((0.0..=1.0).contains(&r), "--sensor-radius-ratio must lie in [0, 1] (0 on the axis, 1 at the wall), got {r}");
+            s.sensor_radius_ratio = r;
+        }
+        Ok(())
+    }
+}
 
 /// Reads a layout, with the file named in any error.
 pub fn load_network(path: &Path) -> anyhow::Result<Network> {

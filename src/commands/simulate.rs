@@ -48,6 +48,8 @@ pub struct Args {
     /// Measurement level: drop static (second-order) echoes.
     #[arg(long)]
     pub no_static: bool,
+    #[command(flatten)]
+    pub acoustics: super::AcousticsArgs,
 }
 
 /// Runs the command.
@@ -88,10 +90,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         println!("{} poses of echo sets written to {}/echoes.json (seed {})", run.echoes.len(), a.out.display(), s.seed);
         return Ok(());
     }
+    let mut synthesis = net.synthesis.clone();
+    a.acoustics.apply(&mut synthesis)?;
     let n_est = ((route.length_m - s.start_offset_m - s.end_offset_m) / s.step_m).ceil() as u64 + 1;
     let pb = progress::bar(n_est, "simulating");
     let summary =
-        write_dataset(&net, route, net.synthesis.clone(), &s, &a.out, WriteOptions { write_ir: a.write_ir, force: a.force }, &|_| {
+        write_dataset(&net, route, synthesis, &s, &a.out, WriteOptions { write_ir: a.write_ir, force: a.force }, &|_| {
             pb.inc(1)
         })?;
     pb.finish_and_clear();

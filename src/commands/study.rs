@@ -1,10 +1,18 @@
-//! `echopipe study sensing`: detection precision and recall against sensing duration and SNR
-//! on a layout (default the lab network), the trends of the paper's Fig. 4(b) and 4(f).
+//! `echopipe study`: detection precision and recall on a layout (default the lab network).
 //!
-//! Duration study: the background noise has a fixed power (set so that a 1 s chirp in a 1.5 s
-//! recording has `--snr-db`, default 0 dB); a shorter chirp carries less energy, so its
-//! recording's SNR falls as 10·log10 of its share of signal power. SNR study: a 1 s chirp at
-//! SNRs from clean (60 dB) down to −26 dB. Every setting scores all recordings of one survey.
+//! * `sensing`: against sensing duration and SNR, the trends of the paper's Fig. 4(b) and
+//!   4(f). Duration study: the background noise has a fixed power (set so that a 1 s chirp in
+//!   a 1.5 s recording has `--snr-db`, default 0 dB); a shorter chirp carries less energy, so
+//!   its recording's SNR falls as 10·log10 of its share of signal power. SNR study: a 1 s chirp
+//!   at SNRs from clean (60 dB) down to −26 dB.
+//! * `sensor-position`: against the sensor's radial position r/a, the trend of Fig. 4(d). Off
+//!   the axis the sensor excites the (1,1) mode above its cut-on (1340 Hz in the lab's 150 mm
+//!   pipe; `sim::acoustics::sensor_mode`). Each position is scored twice: with the front end's
+//!   band reaching the chirp's top frequency (higher-frequency echoes included, the paper's
+//!   light bars) and with the default band, whose upper edge lies below cut-on (the low-pass
+//!   filter, the dark bars). The survey SNR is the layout's.
+//!
+//! Every setting scores all recordings of one survey.
 
 use localize::dataset::truth::Arrival;
 use localize::files::write_bytes_atomic;
@@ -16,15 +24,27 @@ use sim::acoustics::synthesizer::Synthesizer;
 use sim::robot::chirp::chirp;
 use sim::robot::recording::{Convolver, record};
 use sim::robot::settings::SurveySettings;
+use sim::network::SynthesisSettings;
 use sim::robot::trajectory::drive;
 use std::path::PathBuf;
+
+/// The studies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Which {
+    /// Precision and recall against sensing duration and SNR (Fig. 4(b), 4(f)).
+    Sensing,
+    /// Precision and recall against the sensor's radial position, with and without the
+    /// low-pass filter (Fig. 4(d)).
+    SensorPosition,
+}
 
 /// Arguments of `echopipe study`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Which study (only `sensing` for now).
-    pub which: String,
-    /// Output folder for sensing.csv and sensing.svg.
+    /// Which study.
+    #[arg(value_enum)]
+    pub which: Which,
+    /// Output folder for <study>.csv and <study>.svg.
     #[arg(long, default_value = "out/study")]
     pub out: PathBuf,
     /// Layout.
@@ -38,17 +58,23 @@ pub struct Args {
     pub seed: u64,
 }
 
-fn score_setting(net: &sim::network::Network, s: &SurveySettings) -> anyhow::Result<Score> {
+/// Scores the detections of one simulated survey with synthesis settings `synthesis` and
+/// front-end settings `fe_settings`.
+fn score_setting(
+    net: &sim::network::Network,
+    s: &SurveySettings,
+    synthesis: &SynthesisSettings,
+    fe_settings: &FrontEndSettings,
+) -> anyhow::Result<Score> {
     let route = net.default_route()?;
     s.check(route.length_m, &net.source)?;
     let traj = drive(s, route.length_m);
-    let mut synthesis = net.synthesis.clone();
+    let mut synthesis = synthesis.clone();
     synthesis.duration_s = s.recording_s - s.chirp.duration_s;
     let synth = Synthesizer::new(net, route.clone(), synthesis);
     let x = chirp(&s.chirp, s.sample_rate_hz);
     let conv = Convolver::new(&x, synth.n_samples() + 1);
     let n = (s.recording_s * s.sample_rate_hz as f64).round() as usize;
-    let fe_settings = FrontEndSettings::default();
     let fe = FrontEnd::new(fe_settings.clone(), &x, n, s.sample_rate_hz as f64, net.speed_of_sound_mps, route.length_m)?;
     let per_pose: Vec<anyhow::Result<(Vec<f64>, Vec<Arrival>)>> = traj
         .positions_m
@@ -70,11 +96,79 @@ fn score_setting(net: &sim::network::Network, s: &SurveySettings) -> anyhow::Res
 
 /// Runs the study.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    anyhow::ensure!(a.which == "sensing", "unknown study `{}`; the studies are: sensing", a.which);
     anyhow::ensure!(a.snr_db.is_finite(), "--snr-db must be a number of dB");
     let net = super::load_network(&a.network)?;
     super::ensure_dir(&a.out)?;
     let base = SurveySettings { seed: a.seed, ..SurveySettings::from_table(net.survey.as_ref(), &net.source)? };
+    match a.which {
+        Which::Sensing => sensing(&a, &net, &base),
+        Which::SensorPosition => sensor_position(&a, &net, &base),
+    }
+}
+
+/// Radial positions r/a of the sensor-position study.
+const RADIAL_POSITIONS: [f64; 7] = [0.0, 0.15, 0.35, 0.5, 0.65, 0.8, 0.95];
+
+fn sensor_position(a: &Args, net: &sim::network::Network, base: &SurveySettings) -> anyhow::Result<()> {
+    let low_pass = FrontEndSettings { band_order: 8, ..FrontEndSettings::default() };
+    let wide = FrontEndSettings { band_hz: (low_pass.band_hz.0, base.chirp.end_hz.min(0.45 * base.sample_rate_hz as f64)), ..low_pass.clone() };
+    let pb = crate::progress::bar(RADIAL_POSITIONS.len() as u64 * 2, "study");
+    let mut rows: Vec<(f64, Score, Score)> = Vec::new();
+    for &rho in &RADIAL_POSITIONS {
+        let synthesis = SynthesisSettings { sensor_radius_ratio: rho, ..net.synthesis.clone() };
+        let with_high = score_setting(net, base, &synthesis, &wide)?;
+        pb.inc(1);
+        let filtered = score_setting(net, base, &synthesis, &low_pass)?;
+        pb.inc(1);
+        rows.push((rho, with_high, filtered));
+    }
+    pb.finish_and_clear();
+    let (lo, hi) = (low_pass.band_hz.1, wide.band_hz.1);
+    let mut csv = String::from("radius_ratio,band_top_hz,precision,recall\n");
+    println!("| r/a | precision, band to {hi:.0} Hz | recall | precision, low-passed to {lo:.0} Hz | recall |\n|---|---|---|---|---|");
+    for (rho, w, f) in &rows {
+        csv.push_str(&format!("{rho},{hi},{:.4},{:.4}\n{rho},{lo},{:.4},{:.4}\n", w.precision(), w.recall(), f.precision(), f.recall()));
+        println!("| {rho:.2} | {:.3} | {:.3} | {:.3} | {:.3} |", w.precision(), w.recall(), f.precision(), f.recall());
+    }
+    write_bytes_atomic(&a.out.join("sensor_position.csv"), csv.as_bytes())?;
+    let path = a.out.join("sensor_position.svg");
+    crate::draw_to!(&path, (800, 450), |root| {
+        root.fill(&WHITE).map_err(crate::plot::pe)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption("Sensor position in the cross-section", ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(0.0f64..1.0, 0.0..1.05)
+            .map_err(crate::plot::pe)?;
+        chart.configure_mesh().x_desc("radial position r/a").y_desc("precision / recall").draw().map_err(crate::plot::pe)?;
+        // (label, colour, low-passed?, precision?)
+        let series = [
+            (format!("precision, band to {hi:.0} Hz"), 1, false, true),
+            (format!("recall, band to {hi:.0} Hz"), 0, false, false),
+            (format!("precision, low-passed to {lo:.0} Hz"), 1, true, true),
+            (format!("recall, low-passed to {lo:.0} Hz"), 0, true, false),
+        ];
+        for (label, colour, solid, precision) in series {
+            let value = |r: &(f64, Score, Score)| {
+                let sc = if solid { &r.2 } else { &r.1 };
+                if precision { sc.precision() } else { sc.recall() }
+            };
+            let style = if solid { crate::plot::colour(colour).stroke_width(3) } else { crate::plot::colour(colour).mix(0.45).stroke_width(2) };
+            chart
+                .draw_series(LineSeries::new(rows.iter().map(|r| (r.0, value(r))), style))
+                .map_err(crate::plot::pe)?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        }
+        chart.configure_series_labels().position(SeriesLabelPosition::LowerLeft).background_style(WHITE).border_style(BLACK).draw().map_err(crate::plot::pe)?;
+    })?;
+    println!("wrote {}/sensor_position.csv and sensor_position.svg", a.out.display());
+    Ok(())
+}
+
+fn sensing(a: &Args, net: &sim::network::Network, base: &SurveySettings) -> anyhow::Result<()> {
+    let fe = FrontEndSettings::default();
     let echo_s: f64 = 0.5;
     let durations: [f64; 10] = [0.01, 0.03, 0.1, 0.3, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0];
     let snrs = [60.0, 20.0, 10.0, 0.0, -6.0, -12.0, -18.0, -26.0];
@@ -89,12 +183,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             chirp: sim::robot::settings::ChirpSettings { duration_s: d, fade_s: (0.01f64).min(d / 4.0), ..base.chirp.clone() },
             ..base.clone()
         };
-        rows.push(("duration_s", d, snr, score_setting(&net, &s)?));
+        rows.push(("duration_s", d, snr, score_setting(net, &s, &net.synthesis, &fe)?));
         pb.inc(1);
     }
     for &snr in &snrs {
         let s = SurveySettings { snr_db: snr, ..base.clone() };
-        rows.push(("snr_db", snr, snr, score_setting(&net, &s)?));
+        rows.push(("snr_db", snr, snr, score_setting(net, &s, &net.synthesis, &fe)?));
         pb.inc(1);
     }
     pb.finish_and_clear();

@@ -19,6 +19,15 @@ pub fn loss_per_unit_length(frequency_hz: f64, speed_of_sound_mps: f64) -> f64 {
     (std::f64::consts::PI * frequency_hz.abs() * KINEMATIC_VISCOSITY_M2PS).sqrt() * boundary / speed_of_sound_mps
 }
 
+/// The loss exponent β·Λ·√s of a loss length Λ at the complex frequency s = σ + jω, given
+/// `root_s` = √s (principal root), for speed of sound `c`: the analytic continuation of
+/// Λ·K(f)(1 + j), which it equals at s = jω. The exact solver evaluates losses here so that
+/// their long √s tail is damped like every delay.
+pub fn loss_exponent(loss_length: f64, root_s: Complex64, speed_of_sound_mps: f64) -> Complex64 {
+    let boundary = 1.0 + (HEAT_CAPACITY_RATIO - 1.0) / PRANDTL.sqrt();
+    root_s * (loss_length * KINEMATIC_VISCOSITY_M2PS.sqrt() * boundary / speed_of_sound_mps)
+}
+
 /// Attenuation α in Np/m of a pipe of internal `diameter_m` at `frequency_hz`.
 pub fn attenuation_np_per_m(frequency_hz: f64, diameter_m: f64, speed_of_sound_mps: f64) -> f64 {
     loss_per_unit_length(frequency_hz, speed_of_sound_mps) / (diameter_m / 2.0)
@@ -43,6 +52,16 @@ mod tests {
         for (f, d, expected) in cases {
             let alpha = attenuation_np_per_m(f, d, c);
             assert!((alpha - expected).abs() / expected < 0.01, "f={f} d={d}: {alpha} vs {expected}");
+        }
+    }
+
+    #[test]
+    fn loss_exponent_continues_the_real_frequency_loss() {
+        for f in [100.0, 800.0, 3000.0] {
+            let s = Complex64::new(0.0, 2.0 * std::f64::consts::PI * f);
+            let a = 7.0 * loss_per_unit_length(f, 343.0);
+            let e = loss_exponent(7.0, s.sqrt(), 343.0);
+            assert!((e - Complex64::new(a, a)).norm() < 1e-12 * a, "{f} Hz");
         }
     }
 

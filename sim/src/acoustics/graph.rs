@@ -36,6 +36,8 @@ pub struct Segment {
     pub length_m: f64,
     /// Loss multiplier / radius, in 1/m: the segment adds `length_m × this` to a path's loss length.
     pub loss_per_m: f64,
+    /// Internal radius of the pipe in m.
+    pub radius_m: f64,
     /// The pipe it belongs to.
     pub pipe: EdgeIndex,
     /// Distance of end 0 from the pipe's `from` node, in m.
@@ -114,6 +116,7 @@ impl AcousticGraph {
                     port: [p0, p1],
                     length_m: x1 - x0,
                     loss_per_m: pipe.loss_multiplier / (pipe.diameter_m / 2.0),
+                    radius_m: pipe.diameter_m / 2.0,
                     pipe: e,
                     start_offset_m: x0,
                 });

@@ -1,10 +1,12 @@
 //! Plane-wave acoustics of pipe networks: scattering models, losses, paths and rendering.
 
 pub mod attenuation;
+pub mod exact_solver;
 pub mod graph;
 pub mod impulse_response;
 pub mod medium;
 pub mod paths;
 pub mod reflection_table;
 pub mod scattering;
+pub mod sensor_mode;
 pub mod synthesizer;

@@ -166,6 +166,28 @@ impl Scatter {
         }
     }
 
+    /// The whole matrix at `frequency_hz` (bulk delays excluded), row-major: `out[i·n + j]` =
+    /// S_ij. Same values as [`Scatter::response`], computed once per element (the exact
+    /// solver's per-bin hot path).
+    pub fn responses(&self, frequency_hz: f64, c: f64, out: &mut [Complex64]) {
+        let n = self.ports();
+        match self {
+            Scatter::Segment { area_ratio: m, length_m } => {
+                let kl = 2.0 * std::f64::consts::PI * frequency_hz / c * length_m;
+                let (sin, cos) = kl.sin_cos();
+                let centre = Complex64::new(cos, sin) / Complex64::new(2.0 * cos, (m + 1.0 / m) * sin);
+                let r = Complex64::new(0.0, (m - 1.0 / m) * sin) * centre;
+                let t = 2.0 * centre;
+                out[..4].copy_from_slice(&[r, t, t, r]);
+            }
+            _ => {
+                for (e, x) in out.iter_mut().enumerate().take(n * n) {
+                    *x = self.response(e / n, e % n, frequency_hz, c);
+                }
+            }
+        }
+    }
+
     /// Bulk delay in s added to a path for the entry (i, j): the end correction 2δ/c of open
     /// ends and of pipes entering a manhole.
     pub fn bulk_delay_s(&self, i: usize, j: usize, c: f64) -> f64 {
@@ -269,6 +291,25 @@ mod tests {
         for (f, expected) in [(500.0, 0.82), (1000.0, 0.54), (2000.0, 0.20)] {
             let ka = 2.0 * std::f64::consts::PI * f / c * 0.075;
             assert!((unflanged_open_end_magnitude(ka) - expected).abs() < 0.015, "{f} Hz");
+        }
+    }
+
+    #[test]
+    fn matrix_form_equals_the_entries() {
+        let a = area(0.15);
+        let elements = [
+            Scatter::Segment { area_ratio: 3.0, length_m: 0.25 },
+            Scatter::Inertance { effective_length_m: 0.2 },
+            Scatter::Junction { areas_m2: vec![a, a, 0.5 * a], shunt_area_m2: 0.1, reflection_delay_s: vec![0.0; 3] },
+            Scatter::OpenEnd { radius_m: 0.075, flanged: false },
+        ];
+        for s in &elements {
+            let n = s.ports();
+            let mut out = vec![Complex64::new(0.0, 0.0); n * n];
+            s.responses(1234.0, 343.0, &mut out);
+            for e in 0..n * n {
+                assert!((out[e] - s.response(e / n, e % n, 1234.0, 343.0)).norm() < 1e-14, "{s:?} entry {e}");
+            }
         }
     }
 

@@ -1,11 +1,14 @@
 //! The impulse response a robot's co-located loudspeaker and microphone measure at a point
-//! of a route: paths enumerated, labelled and rendered.
+//! of a route: paths enumerated and labelled, and the response rendered from them or solved
+//! exactly (`SynthesisMethod`). An off-axis sensor adds the (1,1) mode, which only the exact
+//! solver can propagate (its dispersion spreads an echo over far longer than a path kernel).
 
-use super::graph::AcousticGraph;
+use super::exact_solver::ExactSolver;
+use super::graph::{AcousticGraph, RobotSite};
 use super::impulse_response::{DEFAULT_KERNEL_LEN, Renderer};
 use super::paths::{Path, SearchLimits, enumerate};
 use crate::error::Result;
-use crate::network::{Network, Route, SynthesisSettings};
+use crate::network::{Network, Route, SynthesisMethod, SynthesisSettings};
 use localize::dataset::truth::{Arrival, ArrivalKind};
 
 /// A rendered impulse response with its labelled arrivals.
@@ -27,6 +30,7 @@ pub struct Synthesizer<'a> {
     route: Route,
     graph: AcousticGraph,
     renderer: Renderer,
+    exact: Option<ExactSolver>,
     on_route: Vec<bool>,
     limits: SearchLimits,
     settings: SynthesisSettings,
@@ -44,7 +48,20 @@ impl<'a> Synthesizer<'a> {
             max_length_m: settings.duration_s * net.speed_of_sound_mps,
             reference_hz: settings.reference_frequency_hz,
         };
-        Self { net, route, graph, renderer, on_route, limits, settings }
+        let n_samples = (settings.duration_s * settings.sample_rate_hz as f64).round() as usize;
+        let exact = (settings.method == SynthesisMethod::Exact || settings.sensor_radius_ratio > 0.0)
+            .then(|| ExactSolver::new(&graph, settings.sample_rate_hz as f64, n_samples));
+        Self { net, route, graph, renderer, exact, on_route, limits, settings }
+    }
+
+    /// The acoustic graph.
+    pub fn graph(&self) -> &AcousticGraph {
+        &self.graph
+    }
+
+    /// Where the robot is in the acoustic graph at route position `x_m`.
+    pub fn site(&self, x_m: f64) -> Result<RobotSite> {
+        self.graph.robot_site(self.net, &self.route, x_m)
     }
 
     /// The route.
@@ -64,8 +81,7 @@ impl<'a> Synthesizer<'a> {
 
     /// The paths at route position `x_m`.
     pub fn paths(&self, x_m: f64) -> Result<Vec<Path>> {
-        let site = self.graph.robot_site(self.net, &self.route, x_m)?;
-        Ok(enumerate(&self.graph, site, &self.on_route, self.limits))
+        Ok(enumerate(&self.graph, self.site(x_m)?, &self.on_route, self.limits))
     }
 
     /// Labels paths as arrivals.
@@ -97,7 +113,20 @@ impl<'a> Synthesizer<'a> {
 
     /// The impulse response at route position `x_m`.
     pub fn impulse_response(&self, x_m: f64) -> Result<ImpulseResponse> {
-        let paths = self.paths(x_m)?;
-        Ok(ImpulseResponse { position_m: x_m, samples: self.renderer.render(&paths, self.n_samples()), arrivals: self.arrivals(&paths) })
+        let site = self.site(x_m)?;
+        let paths = enumerate(&self.graph, site, &self.on_route, self.limits);
+        let ratio = self.settings.sensor_radius_ratio;
+        let samples = match (&self.exact, self.settings.method) {
+            (Some(exact), SynthesisMethod::Exact) => exact.impulse_response(site, ratio)?,
+            (Some(exact), SynthesisMethod::Paths) => {
+                let mut h = self.renderer.render(&paths, self.n_samples());
+                for (v, m) in h.iter_mut().zip(exact.mode_11_response(site, ratio)?) {
+                    *v += m;
+                }
+                h
+            }
+            (None, _) => self.renderer.render(&paths, self.n_samples()),
+        };
+        Ok(ImpulseResponse { position_m: x_m, samples, arrivals: self.arrivals(&paths) })
     }
 }

@@ -170,4 +170,8 @@ pub struct SynthesisSpec {
     pub duration_s: Option<f64>,
     /// Frequency at which arrival amplitudes are labelled, in Hz (default 800, mid-band).
     pub reference_frequency_hz: Option<f64>,
+    /// `paths` (default) or `exact` (see `SynthesisMethod`).
+    pub method: Option<super::SynthesisMethod>,
+    /// Radial sensor position r/a, 0 (axis, default) to 1 (wall).
+    pub sensor_radius_ratio: Option<f64>,
 }

@@ -48,11 +48,45 @@ pub struct SynthesisSettings {
     pub duration_s: f64,
     /// Frequency in Hz at which arrival amplitudes are labelled (default 800).
     pub reference_frequency_hz: f64,
+    /// How impulse responses are computed (default paths).
+    pub method: SynthesisMethod,
+    /// Radial position of the robot's loudspeaker and microphone as a share of its pipe's
+    /// radius, 0 on the axis to 1 at the wall (default 0). Off the axis the sensor excites the
+    /// (1,1) mode above its cut-on (see `acoustics::sensor_mode`).
+    pub sensor_radius_ratio: f64,
+}
+
+/// How impulse responses are computed.
+///
+/// * `paths`: the path synthesizer. Every arrival is a windowed FIR at its exact delay; the
+///   search stops at `max_order` reflections and below `amplitude_floor`. Its cost grows with
+///   the number of paths (exponentially with the order in a network with loops or many
+///   features) and not with the response length.
+/// * `exact`: the frequency-domain network solver, the exact plane-wave answer with every
+///   order of reflection. Its cost grows with the number of frequency bins times the
+///   network's size, and not with the order. Arrival labels (truth.json) still come from the
+///   path search, which is the only place they can come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SynthesisMethod {
+    /// Enumerated paths (default).
+    #[default]
+    Paths,
+    /// The exact frequency-domain solver.
+    Exact,
 }
 
 impl Default for SynthesisSettings {
     fn default() -> Self {
-        Self { max_order: 4, amplitude_floor: 1e-3, sample_rate_hz: 16_000, duration_s: 0.5, reference_frequency_hz: 800.0 }
+        Self {
+            max_order: 4,
+            amplitude_floor: 1e-3,
+            sample_rate_hz: 16_000,
+            duration_s: 0.5,
+            reference_frequency_hz: 800.0,
+            method: SynthesisMethod::Paths,
+            sensor_radius_ratio: 0.0,
+        }
     }
 }
 
@@ -357,6 +391,8 @@ fn check_synthesis(s: &layout::SynthesisSpec, source: &str) -> Result<SynthesisS
         sample_rate_hz: s.sample_rate_hz.unwrap_or(d.sample_rate_hz),
         duration_s: s.duration_s.unwrap_or(d.duration_s),
         reference_frequency_hz: s.reference_frequency_hz.unwrap_or(d.reference_frequency_hz),
+        method: s.method.unwrap_or(d.method),
+        sensor_radius_ratio: s.sensor_radius_ratio.unwrap_or(d.sensor_radius_ratio),
     };
     let e = |f: &str, m: String| -> SimError { ConfigError::new(source, "synthesis", f, m).into() };
     if out.max_order == 0 {
@@ -374,6 +410,9 @@ fn check_synthesis(s: &layout::SynthesisSpec, source: &str) -> Result<SynthesisS
     let nyquist = out.sample_rate_hz as f64 / 2.0;
     if !(out.reference_frequency_hz > 0.0 && out.reference_frequency_hz < nyquist) {
         return Err(e("reference_frequency_hz", format!("must lie in (0, {nyquist}) Hz, got {}", out.reference_frequency_hz)));
+    }
+    if !(0.0..=1.0).contains(&out.sensor_radius_ratio) {
+        return Err(e("sensor_radius_ratio", format!("must lie in [0, 1] (0 on the axis, 1 at the wall), got {}", out.sensor_radius_ratio)));
     }
     Ok(out)
 }
