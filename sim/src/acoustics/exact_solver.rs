@@ -14,7 +14,10 @@
 //! pulse; the pressure at a tap is then s + in₀ + in₁, and the *echo* part returned here is
 //! in₀ + in₁ (the direct sound excluded, as in the path synthesizer).
 //!
-//! **Solve.** The system A(ω)x = s has 2 unknowns per segment and 2E + Σ deg² non-zeros. Its
+//! **Solve.** The system A(ω)x = s has 2 unknowns per segment and 2E + Σ deg² non-zeros, less
+//! those of the one-port terminations (closed and open ends, dead-end manholes), which are
+//! eliminated: a termination t at the far end of a piece returns R_t·P² of the wave sent
+//! into it. Its
 //! pattern does not change with frequency, so the symbolic sparse LU (faer, with a COLAMD
 //! fill-reducing order) is computed once per robot position and only the numeric
 //! factorisation is repeated per bin, into buffers allocated once.
@@ -115,6 +118,18 @@ struct Coupling {
     vertex: usize,
     entry: usize,
     piece: usize,
+    /// The one-port termination at the far end of `piece`, folded in as R_t·P² (see
+    /// `System::new`).
+    terminal: Option<usize>,
+}
+
+/// A wave arriving at the receiver: P·x[unknown], or R_t·P²·x[unknown] when the piece ends
+/// at a termination t.
+#[derive(Debug, Clone, Copy)]
+struct Arriving {
+    piece: usize,
+    unknown: usize,
+    terminal: Option<usize>,
 }
 
 /// The system for one set of taps: its sparsity pattern, symbolic LU and work buffers.
@@ -130,12 +145,8 @@ struct System {
     symbolic: SymbolicLu<usize>,
     /// Unknowns (the outgoing waves) of the source tap.
     source: [usize; 2],
-    /// (piece, unknown) of the two waves arriving at the receiver tap.
-    receiver: [(usize, usize); 2],
-}
-
-fn unknown(piece: usize, end: usize) -> usize {
-    2 * piece + end
+    /// The two waves arriving at the receiver tap.
+    receiver: [Arriving; 2],
 }
 
 /// Which propagation the system is solved for.
@@ -358,8 +369,12 @@ impl ExactSolver {
             work.values[d] += 1.0;
         }
         for cp in &sys.couplings {
-            let e = if cp.vertex < self.graph.vertices.len() { work.entries[cp.vertex][cp.entry] } else { Complex64::new(1.0, 0.0) };
-            work.values[cp.slot] -= e * work.propagation[cp.piece];
+            let mut e = if cp.vertex < self.graph.vertices.len() { work.entries[cp.vertex][cp.entry] } else { Complex64::new(1.0, 0.0) };
+            e *= work.propagation[cp.piece];
+            if let Some(t) = cp.terminal {
+                e *= work.entries[t][0] * work.propagation[cp.piece];
+            }
+            work.values[cp.slot] -= e;
         }
         let n = sys.col_ptr.len() - 1;
         let singular = |_: LuError| SolverError::Singular { frequency_hz: f };
@@ -372,7 +387,15 @@ impl ExactSolver {
         work.rhs[sys.source[1]] = Complex64::new(1.0, 0.0);
         let rhs = MatMut::from_column_major_slice_mut(&mut work.rhs, n, 1);
         lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
-        let h = sys.receiver.iter().map(|&(piece, u)| work.propagation[piece] * work.rhs[u]).sum::<Complex64>();
+        let h = sys
+            .receiver
+            .iter()
+            .map(|a| {
+                let p = work.propagation[a.piece];
+                let wave = p * work.rhs[a.unknown];
+                a.terminal.map_or(wave, |t| wave * work.entries[t][0] * p)
+            })
+            .sum::<Complex64>();
         if h.is_finite() { Ok(h) } else { Err(SolverError::Singular { frequency_hz: f }) }
     }
 }
@@ -451,26 +474,52 @@ impl System {
         for tp in &tap_ports {
             ports.push(vec![(tp[0], 1), (tp[1], 0)]);
         }
+        // A one-port termination t at the far end of piece e, seen from vertex v's port i,
+        // returns R_t·P_e² times v's own outgoing wave on that port: its wave is eliminated
+        // and the system keeps one unknown per port of every other vertex (the tapped piece
+        // always has the tap at one end, so no piece has two terminations that matter).
+        let mut end_vertex = vec![[usize::MAX; 2]; pieces.len()];
+        for (v, vp) in ports.iter().enumerate() {
+            for &(piece, end) in vp {
+                end_vertex[piece][end] = v;
+            }
+        }
+        let is_terminal = |v: usize| v < n_vertices && ports[v].len() == 1;
+        let mut index = vec![[usize::MAX; 2]; pieces.len()];
+        let mut n = 0;
+        for (v, vp) in ports.iter().enumerate() {
+            if !is_terminal(v) {
+                for &(piece, end) in vp {
+                    index[piece][end] = n;
+                    n += 1;
+                }
+            }
+        }
+        let terminal_at = |piece: usize, end: usize| Some(end_vertex[piece][end]).filter(|&t| is_terminal(t));
         // Matrix entries: the diagonal, and for vertex v, out port j, in port i: row of
-        // (out j), column of the wave leaving the far end of in-port i's piece.
+        // (out j), column of the wave leaving the far end of in-port i's piece (or of v's own
+        // wave on port i when that far end is a termination).
         let mut entries: Vec<(usize, usize, Option<Coupling>)> = Vec::new();
         for (v, vp) in ports.iter().enumerate() {
-            let n = vp.len();
+            if is_terminal(v) {
+                continue;
+            }
+            let deg = vp.len();
             let is_tap = v >= n_vertices;
             for (j, &(pj, ej)) in vp.iter().enumerate() {
-                let row = unknown(pj, ej);
+                let row = index[pj][ej];
                 entries.push((row, row, None));
                 for (i, &(pi, ei)) in vp.iter().enumerate() {
                     if is_tap && i == j {
                         continue;
                     }
-                    let col = unknown(pi, 1 - ei);
-                    entries.push((row, col, Some(Coupling { slot: 0, vertex: v, entry: i * n + j, piece: pi })));
+                    let terminal = terminal_at(pi, 1 - ei);
+                    let col = if terminal.is_some() { index[pi][ei] } else { index[pi][1 - ei] };
+                    entries.push((row, col, Some(Coupling { slot: 0, vertex: v, entry: i * deg + j, piece: pi, terminal })));
                 }
             }
         }
         entries.sort_by_key(|e| (e.1, e.0));
-        let n = 2 * pieces.len();
         let mut col_ptr = vec![0usize; n + 1];
         let mut row_idx = Vec::new();
         let mut diagonal = Vec::new();
@@ -495,9 +544,13 @@ impl System {
         let symbolic = factorize_symbolic_lu(pattern, LuSymbolicParams::default()).map_err(|e| SolverError::Symbolic(format!("{e:?}")))?;
         let src = &ports[n_vertices];
         let rcv = &ports[n_vertices + taps.len() - 1];
+        let arriving = |(piece, end): (usize, usize)| match terminal_at(piece, 1 - end) {
+            Some(t) => Arriving { piece, unknown: index[piece][end], terminal: Some(t) },
+            None => Arriving { piece, unknown: index[piece][1 - end], terminal: None },
+        };
         Ok(System {
-            source: [unknown(src[0].0, src[0].1), unknown(src[1].0, src[1].1)],
-            receiver: [(rcv[0].0, unknown(rcv[0].0, 1 - rcv[0].1)), (rcv[1].0, unknown(rcv[1].0, 1 - rcv[1].1))],
+            source: [index[src[0].0][src[0].1], index[src[1].0][src[1].1]],
+            receiver: [arriving(rcv[0]), arriving(rcv[1])],
             pieces,
             ports,
             col_ptr,
