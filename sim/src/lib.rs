@@ -6,7 +6,15 @@
 //!
 //! * [`network`]: layouts (TOML) → a validated petgraph network, routes and route maps.
 //! * [`acoustics`]: scattering models of every feature kind, wall losses, path enumeration
-//!   and band-limited rendering of impulse responses.
+//!   and band-limited rendering of impulse responses, the exact frequency-domain network
+//!   solver, and the (1,1) mode of an off-axis sensor.
+//! * [`robot`]: surveys: trajectories with noisy odometry, chirps, noise, recordings, datasets.
+//!
+//! Dependencies beyond the ones asked for: `faer` for the exact solver's sparse LU (pure Rust,
+//! a symbolic factorisation that is computed once and reused for every frequency bin, complex
+//! arithmetic on the same `num-complex` type as rustfft), with its default features off so
+//! that it pulls no second `rand`; `realfft` for real-input FFTs on top of rustfft;
+//! `thiserror` for the error types.
 //!
 //! ```
 //! use sim::network::Network;
