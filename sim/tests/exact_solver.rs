@@ -370,4 +370,3 @@ fn off_axis_mode_echo_travels_at_the_group_velocity() {
         assert!(got > 2.0 * l / 343.0 + 0.01, "the mode is slower than the plane wave");
     }
 }
-

@@ -94,10 +94,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     a.acoustics.apply(&mut synthesis)?;
     let n_est = ((route.length_m - s.start_offset_m - s.end_offset_m) / s.step_m).ceil() as u64 + 1;
     let pb = progress::bar(n_est, "simulating");
-    let summary =
-        write_dataset(&net, route, synthesis, &s, &a.out, WriteOptions { write_ir: a.write_ir, force: a.force }, &|_| {
-            pb.inc(1)
-        })?;
+    let summary = write_dataset(&net, route, synthesis, &s, &a.out, WriteOptions { write_ir: a.write_ir, force: a.force }, &|_| pb.inc(1))?;
     pb.finish_and_clear();
     println!(
         "{} recordings written to {} (seed {}, mean SNR {:.1} dB, recorder gain {:.3})",

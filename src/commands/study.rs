@@ -21,10 +21,10 @@ use localize::sensing::{FrontEnd, FrontEndSettings};
 use plotters::prelude::*;
 use rayon::prelude::*;
 use sim::acoustics::synthesizer::Synthesizer;
+use sim::network::SynthesisSettings;
 use sim::robot::chirp::chirp;
 use sim::robot::recording::{Convolver, record};
 use sim::robot::settings::SurveySettings;
-use sim::network::SynthesisSettings;
 use sim::robot::trajectory::drive;
 use std::path::PathBuf;
 
@@ -111,7 +111,8 @@ const RADIAL_POSITIONS: [f64; 7] = [0.0, 0.15, 0.35, 0.5, 0.65, 0.8, 0.95];
 
 fn sensor_position(a: &Args, net: &sim::network::Network, base: &SurveySettings) -> anyhow::Result<()> {
     let low_pass = FrontEndSettings { band_order: 8, ..FrontEndSettings::default() };
-    let wide = FrontEndSettings { band_hz: (low_pass.band_hz.0, base.chirp.end_hz.min(0.45 * base.sample_rate_hz as f64)), ..low_pass.clone() };
+    let wide =
+        FrontEndSettings { band_hz: (low_pass.band_hz.0, base.chirp.end_hz.min(0.45 * base.sample_rate_hz as f64)), ..low_pass.clone() };
     let pb = crate::progress::bar(RADIAL_POSITIONS.len() as u64 * 2, "study");
     let mut rows: Vec<(f64, Score, Score)> = Vec::new();
     for &rho in &RADIAL_POSITIONS {
@@ -131,39 +132,48 @@ fn sensor_position(a: &Args, net: &sim::network::Network, base: &SurveySettings)
         println!("| {rho:.2} | {:.3} | {:.3} | {:.3} | {:.3} |", w.precision(), w.recall(), f.precision(), f.recall());
     }
     write_bytes_atomic(&a.out.join("sensor_position.csv"), csv.as_bytes())?;
-    let path = a.out.join("sensor_position.svg");
-    crate::draw_to!(&path, (800, 450), |root| {
-        root.fill(&WHITE).map_err(crate::plot::pe)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption("Sensor position in the cross-section", ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(45)
-            .build_cartesian_2d(0.0f64..1.0, 0.0..1.05)
-            .map_err(crate::plot::pe)?;
-        chart.configure_mesh().x_desc("radial position r/a").y_desc("precision / recall").draw().map_err(crate::plot::pe)?;
-        // (label, colour, low-passed?, precision?)
-        let series = [
-            (format!("precision, band to {hi:.0} Hz"), 1, false, true),
-            (format!("recall, band to {hi:.0} Hz"), 0, false, false),
-            (format!("precision, low-passed to {lo:.0} Hz"), 1, true, true),
-            (format!("recall, low-passed to {lo:.0} Hz"), 0, true, false),
-        ];
-        for (label, colour, solid, precision) in series {
-            let value = |r: &(f64, Score, Score)| {
-                let sc = if solid { &r.2 } else { &r.1 };
-                if precision { sc.precision() } else { sc.recall() }
-            };
-            let style = if solid { crate::plot::colour(colour).stroke_width(3) } else { crate::plot::colour(colour).mix(0.45).stroke_width(2) };
+    for ext in ["svg", "png"] {
+        let path = a.out.join(format!("sensor_position.{ext}"));
+        crate::draw_to!(&path, (800, 450), |root| {
+            root.fill(&WHITE).map_err(crate::plot::pe)?;
+            let mut chart = ChartBuilder::on(root)
+                .caption("Sensor position in the cross-section", ("sans-serif", 18))
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(45)
+                .build_cartesian_2d(0.0f64..1.0, 0.0..1.05)
+                .map_err(crate::plot::pe)?;
+            chart.configure_mesh().x_desc("radial position r/a").y_desc("precision / recall").draw().map_err(crate::plot::pe)?;
+            // (label, colour, low-passed?, precision?)
+            let series = [
+                (format!("precision, band to {hi:.0} Hz"), 1, false, true),
+                (format!("recall, band to {hi:.0} Hz"), 0, false, false),
+                (format!("precision, low-passed to {lo:.0} Hz"), 1, true, true),
+                (format!("recall, low-passed to {lo:.0} Hz"), 0, true, false),
+            ];
+            for (label, colour, solid, precision) in series {
+                let value = |r: &(f64, Score, Score)| {
+                    let sc = if solid { &r.2 } else { &r.1 };
+                    if precision { sc.precision() } else { sc.recall() }
+                };
+                let style =
+                    if solid { crate::plot::colour(colour).stroke_width(3) } else { crate::plot::colour(colour).mix(0.45).stroke_width(2) };
+                chart
+                    .draw_series(LineSeries::new(rows.iter().map(|r| (r.0, value(r))), style))
+                    .map_err(crate::plot::pe)?
+                    .label(label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+            }
             chart
-                .draw_series(LineSeries::new(rows.iter().map(|r| (r.0, value(r))), style))
-                .map_err(crate::plot::pe)?
-                .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-        }
-        chart.configure_series_labels().position(SeriesLabelPosition::LowerLeft).background_style(WHITE).border_style(BLACK).draw().map_err(crate::plot::pe)?;
-    })?;
-    println!("wrote {}/sensor_position.csv and sensor_position.svg", a.out.display());
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerLeft)
+                .background_style(WHITE)
+                .border_style(BLACK)
+                .draw()
+                .map_err(crate::plot::pe)?;
+        })?;
+    }
+    println!("wrote {}/sensor_position.csv, .svg and .png", a.out.display());
     Ok(())
 }
 

@@ -188,8 +188,11 @@ impl ExactSolver {
             .iter()
             .map(|v| v.scatter.is_constant().then(|| entries(v, &|i, j| Complex64::new(v.scatter.constant(i, j), 0.0))))
             .collect();
-        let bulk_delays_s =
-            graph.vertices.iter().map(|v| entries(v, &|i, j| Complex64::new(v.scatter.bulk_delay_s(i, j, c), 0.0)).iter().map(|d| d.re).collect()).collect();
+        let bulk_delays_s = graph
+            .vertices
+            .iter()
+            .map(|v| entries(v, &|i, j| Complex64::new(v.scatter.bulk_delay_s(i, j, c), 0.0)).iter().map(|d| d.re).collect())
+            .collect();
         Self {
             fixed_entries,
             bulk_delays_s,
@@ -443,7 +446,8 @@ impl System {
         // Tap vertex index and its two ports' pieces.
         let mut tap_ports: Vec<[usize; 2]> = vec![[0, 0]; taps.len()];
         for (s, seg) in graph.segments.iter().enumerate() {
-            let mut cuts: Vec<(f64, usize)> = taps.iter().enumerate().filter(|(_, t)| t.segment == s).map(|(i, t)| (t.from_end0_m, i)).collect();
+            let mut cuts: Vec<(f64, usize)> =
+                taps.iter().enumerate().filter(|(_, t)| t.segment == s).map(|(i, t)| (t.from_end0_m, i)).collect();
             cuts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let mut at = 0.0;
             let mut prev: (usize, usize) = (seg.ends[0], seg.port[0]);

@@ -412,7 +412,10 @@ fn check_synthesis(s: &layout::SynthesisSpec, source: &str) -> Result<SynthesisS
         return Err(e("reference_frequency_hz", format!("must lie in (0, {nyquist}) Hz, got {}", out.reference_frequency_hz)));
     }
     if !(0.0..=1.0).contains(&out.sensor_radius_ratio) {
-        return Err(e("sensor_radius_ratio", format!("must lie in [0, 1] (0 on the axis, 1 at the wall), got {}", out.sensor_radius_ratio)));
+        return Err(e(
+            "sensor_radius_ratio",
+            format!("must lie in [0, 1] (0 on the axis, 1 at the wall), got {}", out.sensor_radius_ratio),
+        ));
     }
     Ok(out)
 }
