@@ -150,3 +150,14 @@ fn shipped_reflection_table_loads_as_an_override() {
     let a = ir.arrivals.iter().find(|a| a.path.len() == 1 && &*a.path[0] == "A").unwrap();
     assert!((a.amplitude.abs() - (-(2.0 * std::f64::consts::PI * 800.0 / 343.0 * 0.075f64).powi(2)).exp()).abs() < 0.02, "{}", a.amplitude);
 }
+
+#[test]
+fn synthesis_method_and_sensor_position_are_checked() {
+    let ok = Network::from_toml(&format!("[synthesis]\nmethod = \"exact\"\nsensor_radius_ratio = 0.5\n{BASE}"), "bad.toml", Path::new(".")).unwrap();
+    assert_eq!(ok.synthesis.method, sim::network::SynthesisMethod::Exact);
+    assert_eq!(ok.synthesis.sensor_radius_ratio, 0.5);
+    let e = error_of(&format!("[synthesis]\nsensor_radius_ratio = 1.2\n{BASE}"));
+    assert_names(&e, &["[synthesis]", "`sensor_radius_ratio`", "must lie in [0, 1]"]);
+    let e = error_of(&format!("[synthesis]\nmethod = \"fdtd\"\n{BASE}"));
+    assert!(e.starts_with("bad.toml") && e.contains("method") && e.contains("paths") && e.contains("exact"), "{e}");
+}
