@@ -142,7 +142,7 @@ pub fn run_trial(setting_index: usize, setting: &Setting, map: &PipeMap, route_l
         .algorithms
         .iter()
         .map(|&a| {
-            let m = match localize(&input, a, &Settings::default(), Some(&lc)) {
+            let m = match localize(&input, a, &Settings::measurement_model(), Some(&lc)) {
                 Ok(est) => metrics(&est.x, truth),
                 Err(_) => metrics(&input.dead_reckoning(), truth),
             };

@@ -40,7 +40,7 @@ fn lab_run(seed: u64) -> (f64, f64, f64) {
     let x: Vec<f64> = truth.poses.iter().map(|p| p.x_m).collect();
     let sv = &loaded.survey;
     let input = Input {
-        echoes: echoes.distance_sets(),
+        echoes: echoes.distance_sets_above(localize::slam::MIN_ECHO_AMPLITUDE),
         odometry: sv.odometry(),
         sigma_z_m: sv.sigma_z_m,
         sigma_u_m: sv.sigma_u_m,
@@ -55,17 +55,17 @@ fn lab_run(seed: u64) -> (f64, f64, f64) {
 }
 
 /// On the lab network at its default noise (σu = 0.5 m, 20 dB), from the WAVs, with both ends
-/// known: over eight surveys Advanced is far better than odometry. (The target, an
-/// error rate of at most 0.05 on every survey, is not met: see docs/results.md.)
+/// known: on each of eight surveys Advanced's error rate is at most 0.05 and below odometry's.
 #[test]
-fn lab_surveys_from_wavs_localize_better_than_odometry() {
+fn lab_surveys_from_wavs_localize_with_error_rate_at_most_0_05() {
     let runs: Vec<(f64, f64, f64)> = (1..=8).map(lab_run).collect();
-    let adv: Vec<f64> = runs.iter().map(|r| r.0).collect();
+    for (seed, &(adv, odo, med)) in (1..).zip(&runs) {
+        assert!(adv <= 0.05, "seed {seed}: Advanced error rate {adv} ({runs:?})");
+        assert!(adv < odo, "seed {seed}: Advanced {adv} vs odometry {odo}");
+        assert!(med < 0.05, "seed {seed}: median error {med} m");
+    }
     let odo: Vec<f64> = runs.iter().map(|r| r.1).collect();
-    let med_err: Vec<f64> = runs.iter().map(|r| r.2).collect();
-    assert!(median(&adv) <= 0.1, "median Advanced error rate {} ({adv:?})", median(&adv));
-    assert!(median(&adv) < median(&odo) / 4.0, "Advanced {adv:?} vs odometry {odo:?}");
-    assert!(median(&med_err) < 0.05, "median of median errors {}", median(&med_err));
+    assert!(median(&odo) > 0.3, "odometry alone should fail often here: {odo:?}");
 }
 
 #[test]

@@ -153,7 +153,8 @@ fn shipped_reflection_table_loads_as_an_override() {
 
 #[test]
 fn synthesis_method_and_sensor_position_are_checked() {
-    let ok = Network::from_toml(&format!("[synthesis]\nmethod = \"exact\"\nsensor_radius_ratio = 0.5\n{BASE}"), "bad.toml", Path::new(".")).unwrap();
+    let ok = Network::from_toml(&format!("[synthesis]\nmethod = \"exact\"\nsensor_radius_ratio = 0.5\n{BASE}"), "bad.toml", Path::new("."))
+        .unwrap();
     assert_eq!(ok.synthesis.method, sim::network::SynthesisMethod::Exact);
     assert_eq!(ok.synthesis.sensor_radius_ratio, 0.5);
     let e = error_of(&format!("[synthesis]\nsensor_radius_ratio = 1.2\n{BASE}"));

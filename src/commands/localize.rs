@@ -29,6 +29,15 @@ pub struct Args {
     /// Output folder (default DIR/localize_ALGORITHM).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Use only echoes at least this strong relative to the strongest of their recording
+    /// (see `localize::slam::MIN_ECHO_AMPLITUDE`).
+    #[arg(long, default_value_t = localize::slam::MIN_ECHO_AMPLITUDE)]
+    pub min_amplitude: f64,
+    /// The echoes come from the paper's measurement model (`simulate --measurements-only`),
+    /// not from recordings: use `Settings::measurement_model()`. Taken by default when the
+    /// survey's chirp file is absent (no recordings can have been deconvolved).
+    #[arg(long)]
+    pub measurement_model: bool,
 }
 
 #[derive(Serialize)]
@@ -71,8 +80,8 @@ pub struct Run {
     pub metrics: Option<Metrics>,
 }
 
-/// The localizer's input from a survey and its echoes.
-pub fn input_of(survey: &Survey, echoes: &Echoes, end_known: bool) -> anyhow::Result<Input> {
+/// The localizer's input from a survey and its echoes (those at least `min_amplitude` strong).
+pub fn input_of(survey: &Survey, echoes: &Echoes, end_known: bool, min_amplitude: f64) -> anyhow::Result<Input> {
     anyhow::ensure!(
         echoes.recordings.len() == survey.recordings.len(),
         "the echoes list {} recordings but survey.toml lists {}",
@@ -80,7 +89,7 @@ pub fn input_of(survey: &Survey, echoes: &Echoes, end_known: bool) -> anyhow::Re
         survey.recordings.len()
     );
     Ok(Input {
-        echoes: echoes.distance_sets(),
+        echoes: echoes.distance_sets_above(min_amplitude),
         odometry: survey.odometry(),
         sigma_z_m: survey.sigma_z_m,
         sigma_u_m: survey.sigma_u_m,
@@ -90,17 +99,34 @@ pub fn input_of(survey: &Survey, echoes: &Echoes, end_known: bool) -> anyhow::Re
     })
 }
 
+/// How `run_on` reads and processes the echoes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EchoOptions {
+    /// Keep echoes at least this strong (a share of the strongest of their recording).
+    pub min_amplitude: f64,
+    /// Use the settings for the measurement model; also taken when the chirp file is absent.
+    pub measurement_model: bool,
+}
+
+impl Default for EchoOptions {
+    fn default() -> Self {
+        Self { min_amplitude: localize::slam::MIN_ECHO_AMPLITUDE, measurement_model: false }
+    }
+}
+
 /// Runs `algorithm` on a folder with the given echoes.
-pub fn run_on(dir: &Path, echoes: &Echoes, algorithm: Algorithm, end_known: bool) -> anyhow::Result<Run> {
+pub fn run_on(dir: &Path, echoes: &Echoes, algorithm: Algorithm, end_known: bool, opts: EchoOptions) -> anyhow::Result<Run> {
     let survey = Survey::from_file(&dir.join("survey.toml"))?;
-    let input = input_of(&survey, echoes, end_known)?;
+    let input = input_of(&survey, echoes, end_known, opts.min_amplitude)?;
+    let settings =
+        if opts.measurement_model || !dir.join(&survey.chirp_file).exists() { Settings::measurement_model() } else { Settings::default() };
     let truth: Option<Truth> = dir.join("truth.json").exists().then(|| read_json(&dir.join("truth.json"))).transpose()?;
     let lc = truth.as_ref().map(|t| LoopClosureTruth {
         positions_m: t.poses.iter().map(|p| p.x_m).collect(),
         features_m: t.map.positions_m.clone(),
         range_m: DEFAULT_RECOGNITION_RANGE_M,
     });
-    let estimate = localize(&input, algorithm, &Settings::default(), lc.as_ref())?;
+    let estimate = localize(&input, algorithm, &settings, lc.as_ref())?;
     let metrics = truth.as_ref().map(|t| metrics(&estimate.x, &t.poses.iter().map(|p| p.x_m).collect::<Vec<_>>()));
     Ok(Run { dead_reckoning: input.dead_reckoning(), survey, estimate, truth, metrics })
 }
@@ -155,7 +181,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         Some(p) => read_json(p)?,
         None => super::detect::run_front_end(&a.dir, localize::sensing::FrontEndSettings::default().threshold)?.0,
     };
-    let run = run_on(&a.dir, &echoes, algorithm, a.end_known)?;
+    anyhow::ensure!(
+        (0.0..=1.0).contains(&a.min_amplitude),
+        "--min-amplitude must lie in [0, 1] (a share of the strongest echo), got {}",
+        a.min_amplitude
+    );
+    let run = run_on(
+        &a.dir,
+        &echoes,
+        algorithm,
+        a.end_known,
+        EchoOptions { min_amplitude: a.min_amplitude, measurement_model: a.measurement_model },
+    )?;
     for w in &run.estimate.warnings {
         eprintln!("warning: {w}");
     }

@@ -32,4 +32,38 @@ impl Echoes {
     pub fn distance_sets(&self) -> Vec<Vec<f64>> {
         self.recordings.iter().map(|r| r.distances_m.clone()).collect()
     }
+
+    /// The distance sets keeping only echoes whose amplitude is at least `min_amplitude` (an
+    /// echo without an amplitude is kept).
+    pub fn distance_sets_above(&self, min_amplitude: f64) -> Vec<Vec<f64>> {
+        self.recordings
+            .iter()
+            .map(|r| {
+                r.distances_m
+                    .iter()
+                    .enumerate()
+                    .filter(|&(k, _)| r.amplitudes.get(k).is_none_or(|&a| a >= min_amplitude))
+                    .map(|(_, &d)| d)
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weak_echoes_are_dropped_and_echoes_without_amplitude_kept() {
+        let e = Echoes {
+            speed_of_sound_mps: 343.0,
+            recordings: vec![
+                RecordingEchoes { file: "a".into(), distances_m: vec![1.0, 2.0, 3.0], amplitudes: vec![1.0, 0.1, 0.3] },
+                RecordingEchoes { file: "b".into(), distances_m: vec![4.0, 5.0], amplitudes: vec![0.2] },
+            ],
+        };
+        assert_eq!(e.distance_sets_above(0.25), vec![vec![1.0, 3.0], vec![5.0]]);
+        assert_eq!(e.distance_sets_above(0.0), e.distance_sets());
+    }
 }

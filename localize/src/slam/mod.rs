@@ -142,7 +142,8 @@ impl Algorithm {
     }
 }
 
-/// Settings of the echo algorithms.
+/// Settings of the echo algorithms. The defaults are for echo sets detected in recordings;
+/// [`Settings::measurement_model`] gives those for the paper's measurement-level simulator.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Settings {
     /// Sections (Algorithm 2).
@@ -155,6 +156,20 @@ pub struct Settings {
     pub gnc: GncSettings,
     /// Longest lateral considered by the (x, l) hypotheses, m (default 10).
     pub max_lateral_m: Option<f64>,
+}
+
+impl Settings {
+    /// Settings for echo sets from the paper's measurement model (eqs. 6–8, the sweeps of
+    /// Figs. 7–8 and Table II): pairs across a section boundary are held to the same
+    /// ambiguity ratio as the others. That model has no lateral-detour ghosts (a lateral adds
+    /// its far-end echo only), so the stricter cross-section test of the defaults
+    /// ([`relations::RelationSettings::cross_section_ratio`]) only loses true relations there:
+    /// with it, Table II's median error rate at σu = 2 m rises from 0 to 0.25.
+    pub fn measurement_model() -> Self {
+        let mut s = Self::default();
+        s.relations.cross_section_ratio = s.relations.min_ratio;
+        s
+    }
 }
 
 /// An estimate.
@@ -177,6 +192,15 @@ pub struct Estimate {
     /// Fallbacks taken.
     pub warnings: Vec<String>,
 }
+
+/// The localizer uses only echoes at least this strong, relative to the strongest echo of
+/// their recording (`echoes.json` amplitudes). The front end detects down to the paper's
+/// 0.02, which is right for scoring detections, but the weak echoes are joints (about 0.03 of
+/// a manhole's echo, and periodic: every joint spacing) and reverberation of high order. They
+/// add many chance coincidences to the correlations; on networks/lab.toml from WAVs (48
+/// surveys) dropping echoes below 0.25 takes Advanced's mean error rate from 0.11 to 0.01.
+/// Measurement-level echo sets carry amplitude 1 and are unaffected.
+pub const MIN_ECHO_AMPLITUDE: f64 = 0.25;
 
 const DEFAULT_MAX_LATERAL_M: f64 = 10.0;
 /// Standard deviation of a known position, m.
@@ -209,6 +233,7 @@ fn echo_pose_graph(
     input: &Input,
     echoes: &[Vec<f64>],
     view: View,
+    section_of: Option<&[usize]>,
     s: &Settings,
     warnings: &mut Vec<String>,
 ) -> (Vec<f64>, Vec<f64>, (usize, usize)) {
@@ -222,7 +247,7 @@ fn echo_pose_graph(
         let prior = x.clone();
         // First round: the odometry's own uncertainty, σu·√(j − i); then a fixed σ around the estimate.
         let pred = move |i: usize, j: usize| (prior[j] - prior[i], sd.unwrap_or(su * ((j - i) as f64).sqrt()));
-        let rel = relations(echoes, view, input.sigma_z_m, &pred, &RelationSettings { max_gap: gap, ..s.relations });
+        let rel = relations(echoes, view, input.sigma_z_m, &pred, section_of, &RelationSettings { max_gap: gap, ..s.relations });
         let mut g = base_graph(input, true);
         g.robust = rel.iter().map(|r| Edge { i: r.i, j: r.j, value: r.shift_m, sigma: r.sigma_m }).collect();
         match solve_robust(&g, s.gnc, pass + 1 == rounds_len) {
@@ -295,14 +320,16 @@ pub fn localize(input: &Input, algorithm: Algorithm, s: &Settings, truth: Option
             (est.x, est.sigma) = baselines::loop_closure(input, t)?;
         }
         Algorithm::Simple => {
-            (est.x, est.sigma, est.constraints) = echo_pose_graph(input, &input.echoes, View::Mirrored, s, &mut warnings);
+            (est.x, est.sigma, est.constraints) = echo_pose_graph(input, &input.echoes, View::Mirrored, None, s, &mut warnings);
         }
         Algorithm::Advanced => {
             let graph = section_graph(&input.echoes, &input.odometry, input.sigma_z_m, input.range_m, &s.sections);
             let sections = partition(&graph, &s.sections);
             let classified = classify(&input.echoes, &sections, input.sigma_z_m, &s.class);
             let view = View::Lateral { max_lateral_m: max_lateral, common_gate_m: COMMON_GATE_SIGMAS * input.sigma_z_m };
-            (est.x, est.sigma, est.constraints) = echo_pose_graph(input, &classified.first_order, view, s, &mut warnings);
+            let section_of: Vec<usize> = sections.iter().enumerate().flat_map(|(k, r)| r.clone().map(move |_| k)).collect();
+            (est.x, est.sigma, est.constraints) =
+                echo_pose_graph(input, &classified.first_order, view, Some(&section_of), s, &mut warnings);
             let feats: Vec<Vec<Hypothesis>> = classified.first_order.iter().map(|z| hypotheses(z, max_lateral)).collect();
             // The map covers the driven span and MAP_MARGIN_M beyond it (the end manholes).
             let lo = est.x.iter().copied().fold(f64::INFINITY, f64::min) - MAP_MARGIN_M;
