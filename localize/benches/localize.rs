@@ -58,7 +58,7 @@ fn bench(c: &mut Criterion) {
     for poses in [30usize, 300, 3000] {
         let input = scenario(poses);
         g.bench_with_input(BenchmarkId::from_parameter(poses), &input, |b, inp| {
-            b.iter(|| black_box(localize(inp, Algorithm::Advanced, &Settings::default(), None).expect("valid input")))
+            b.iter(|| black_box(localize(inp, Algorithm::Advanced, &Settings::measurement_model(), None).expect("valid input")))
         });
     }
     g.finish();

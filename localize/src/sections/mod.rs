@@ -109,7 +109,8 @@ impl SectionGraph {
 /// Builds the section graph of echo sets `echoes` with odometry `odometry` (one fewer).
 pub fn section_graph(echoes: &[Vec<f64>], odometry: &[f64], sigma_z_m: f64, range_m: f64, s: &SectionSettings) -> SectionGraph {
     let grid = Grid::new(range_m, sigma_z_m, s.max_grid);
-    let dens: Vec<Vec<f64>> = echoes.iter().map(|z| density(z, sigma_z_m, grid, s.floor)).collect();
+    use rayon::prelude::*;
+    let dens: Vec<Vec<f64>> = echoes.par_iter().map(|z| density(z, sigma_z_m, grid, s.floor)).collect();
     let div = banded_divergences(&dens, s.band);
     let values: Vec<f64> = div.iter().flatten().copied().collect();
     let Some(th) = threshold::threshold(&values) else {

@@ -73,44 +73,73 @@ pub fn estimate_map(
     let mut count = vec![0_u16; nx];
     let reach = (3.0 * sigma_z_m / cell).ceil() as i64;
     let col = |v: f64| ((v - x_lo) / cell).round() as i64;
-    for r in sections.iter().filter(|r| !r.is_empty()) {
-        let (lo, hi) = r.clone().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), t| (l.min(x[t]), h.max(x[t])));
-        let c0 = col(lo - range_m).clamp(0, nx as i64 - 1) as usize;
-        let c1 = (col(hi + range_m).clamp(0, nx as i64 - 1) + 1) as usize;
-        let w = c1 - c0;
-        let mut m = vec![0.0_f64; w * nl];
-        for t in r.clone() {
-            for h in &features[t] {
-                let (fx, fl) = (x[t] + h.r, h.l);
-                let (cx, cl) = (col(fx), (fl / cell).round() as i64);
-                for il in (cl - reach).max(0)..=(cl + reach).min(nl as i64 - 1) {
-                    for ix in (cx - reach).max(c0 as i64)..=(cx + reach).min(c1 as i64 - 1) {
+    // Each section's density is independent: computed in parallel, each giving its columns and
+    // its (cell, ln(p/floor)) terms, then added in section order (the same sums whatever the
+    // thread count).
+    use rayon::prelude::*;
+    let two_var = 2.0 * sigma_z_m * sigma_z_m;
+    let per_section: Vec<(usize, usize, Vec<(usize, f32)>)> = sections
+        .par_iter()
+        .filter(|r| !r.is_empty())
+        .map(|r| {
+            let (lo, hi) = r.clone().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), t| (l.min(x[t]), h.max(x[t])));
+            let c0 = col(lo - range_m).clamp(0, nx as i64 - 1) as usize;
+            let c1 = (col(hi + range_m).clamp(0, nx as i64 - 1) + 1) as usize;
+            let w = c1 - c0;
+            let mut m = vec![0.0_f64; w * nl];
+            // The kernel is separable: exp(−(dx² + dl²)/2σ²) = gx·gl, one exponential per row
+            // and per column of the stencil instead of one per cell.
+            let mut gx = Vec::with_capacity(2 * reach as usize + 1);
+            for t in r.clone() {
+                for h in &features[t] {
+                    let (fx, fl) = (x[t] + h.r, h.l);
+                    let (cx, cl) = (col(fx), (fl / cell).round() as i64);
+                    let (x0, x1) = ((cx - reach).max(c0 as i64), (cx + reach).min(c1 as i64 - 1));
+                    gx.clear();
+                    gx.extend((x0..=x1).map(|ix| {
                         let dx = x_lo + ix as f64 * cell - fx;
+                        (-dx * dx / two_var).exp()
+                    }));
+                    for il in (cl - reach).max(0)..=(cl + reach).min(nl as i64 - 1) {
                         let dl = il as f64 * cell - fl;
-                        m[il as usize * w + ix as usize - c0] += (-(dx * dx + dl * dl) / (2.0 * sigma_z_m * sigma_z_m)).exp();
+                        let gl = (-dl * dl / two_var).exp();
+                        let row = il as usize * w;
+                        for (ix, g) in (x0..=x1).zip(&gx) {
+                            m[row + ix as usize - c0] += g * gl;
+                        }
                     }
                 }
             }
-        }
-        let top = m.iter().fold(0.0_f64, |a, &b| a.max(b));
+            let top = m.iter().fold(0.0_f64, |a, &b| a.max(b));
+            let mut terms = Vec::new();
+            if top > 0.0 {
+                for il in 0..nl {
+                    for ix in 0..w {
+                        let p = m[il * w + ix] / top;
+                        if p > floor {
+                            terms.push((il * nx + c0 + ix, (p / floor).ln() as f32));
+                        }
+                    }
+                }
+            }
+            (c0, c1, terms)
+        })
+        .collect();
+    for (c0, c1, terms) in per_section {
         for c in &mut count[c0..c1] {
             *c = c.saturating_add(1);
         }
-        if top > 0.0 {
-            for il in 0..nl {
-                for ix in 0..w {
-                    let p = m[il * w + ix] / top;
-                    if p > floor {
-                        excess[il * nx + c0 + ix] += (p / floor).ln() as f32;
-                    }
-                }
-            }
+        for (k, v) in terms {
+            excess[k] += v;
         }
     }
     let values = (0..nx * nl)
-        .map(|k| {
-            let c = count[k % nx];
-            if c == 0 { 0.0 } else { (floor.ln() + excess[k] as f64 / c as f64).exp() as f32 }
+        .into_par_iter()
+        .map(|k| match (count[k % nx], excess[k]) {
+            (0, _) => 0.0,
+            // Most cells are heard by no section above the floor: skip their exponential.
+            (_, e) if e == 0.0 => floor as f32,
+            (c, e) => (floor.ln() + e as f64 / c as f64).exp() as f32,
         })
         .collect();
     ProbabilityMap { x0_m: x_lo, cell_m: cell, nx, nl, values }

@@ -330,7 +330,10 @@ pub fn localize(input: &Input, algorithm: Algorithm, s: &Settings, truth: Option
             let section_of: Vec<usize> = sections.iter().enumerate().flat_map(|(k, r)| r.clone().map(move |_| k)).collect();
             (est.x, est.sigma, est.constraints) =
                 echo_pose_graph(input, &classified.first_order, view, Some(&section_of), s, &mut warnings);
-            let feats: Vec<Vec<Hypothesis>> = classified.first_order.iter().map(|z| hypotheses(z, max_lateral)).collect();
+            let feats: Vec<Vec<Hypothesis>> = {
+                use rayon::prelude::*;
+                classified.first_order.par_iter().map(|z| hypotheses(z, max_lateral)).collect()
+            };
             // The map covers the driven span and MAP_MARGIN_M beyond it (the end manholes).
             let lo = est.x.iter().copied().fold(f64::INFINITY, f64::min) - MAP_MARGIN_M;
             let hi = est.x.iter().copied().fold(f64::NEG_INFINITY, f64::max) + MAP_MARGIN_M;
