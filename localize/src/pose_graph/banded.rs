@@ -22,14 +22,14 @@ impl BandedMatrix {
         self.n
     }
 
-    /// Adds v to A[i][j] (and, by symmetry, A[j][i]); |i − j| must not exceed the bandwidth.
+    /// Adds v to A(i, j) (and, by symmetry, A(j, i)); |i − j| must not exceed the bandwidth.
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
         let (hi, lo) = if i >= j { (i, j) } else { (j, i) };
         debug_assert!(hi - lo <= self.b);
         self.rows[hi][hi - lo] += v;
     }
 
-    /// A[i][j].
+    /// A(i, j).
     pub fn get(&self, i: usize, j: usize) -> f64 {
         let (hi, lo) = if i >= j { (i, j) } else { (j, i) };
         if hi - lo > self.b { 0.0 } else { self.rows[hi][hi - lo] }

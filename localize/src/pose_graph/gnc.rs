@@ -1,6 +1,6 @@
 //! Graduated non-convexity with a truncated least-squares loss (Yang, Antonante, Tzoumas and
 //! Carlone, "Graduated Non-Convexity for Robust Spatial Perception", RA-L 2020; the paper's
-//! ref. [43]).
+//! ref. \[43\]).
 //!
 //! Each robust edge k has a weight w_k. The TLS loss caps an edge's cost at c̄² (normalised
 //! residual c̄, default 3: a 3σ gate). GNC starts from a convex surrogate (μ small) and makes it

@@ -1,7 +1,7 @@
 //! *estimate-measurements-location* (Algorithm 2): grouping poses into pipe sections.
 //!
 //! Poses between the same two laterals share their static (second-order) echoes, so their
-//! echo densities are alike. Per pose a Gaussian-mixture density ([`density`]); a symmetric KL
+//! echo densities are alike. Per pose a Gaussian-mixture density ([`density`](mod@density)); a symmetric KL
 //! divergence matrix ([`divergence`]); a threshold ε_d from 2-means ([`threshold`]); the
 //! same-section probability
 //!

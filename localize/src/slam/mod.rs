@@ -2,7 +2,7 @@
 //!
 //! * **Advanced** (the journal's PGO2nd, Algorithm 1): sections ([`crate::sections`]) →
 //!   static-echo classification ([`classification`]) → (x, l) hypotheses ([`features`]) →
-//!   relative poses by correlation ([`relations`]) → robust pose-graph optimisation
+//!   relative poses by correlation ([`relations`](mod@relations)) → robust pose-graph optimisation
 //!   ([`crate::pose_graph`]) → the (x, l) map ([`map`]).
 //! * **Simple** (PGO1st): relative poses from the 1-D correlation of mirrored echo sets
 //!   {−ξ, ξ}, the same robust optimisation; no sections, no static-echo handling.
@@ -17,6 +17,14 @@
 //! between poses up to twice as far apart, and the graph is solved again. This is iterated data
 //! association (as in ICP); it removes the wide odometry window's ambiguity once the trajectory
 //! is roughly right, and it can only use constraints that the echoes support.
+//!
+//! Two more departures are for echo sets detected in recordings, which are much richer than
+//! the paper's measurement model: the caller keeps only echoes at least [`MIN_ECHO_AMPLITUDE`]
+//! of the strongest (weak joint echoes repeat every joint spacing and multiply chance
+//! coincidences), and relations between poses in different sections must be more
+//! unambiguous ([`relations::RelationSettings::cross_section_ratio`]: a lateral returns every
+//! echo that passes it a second time, its length later). [`Settings::measurement_model`] turns
+//! the second off for the measurement-level evaluation, whose model has no such ghosts.
 
 pub mod baselines;
 pub mod classification;
