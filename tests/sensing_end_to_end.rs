@@ -185,7 +185,7 @@ fn sensor_position_study_reproduces_the_trend_of_fig_4d() {
     assert!(wall_low[2] > wall_wide[2] + 0.15);
     // On the axis the two bands see the same echoes.
     assert!((axis_wide[3] - axis_low[3]).abs() < 0.1);
-    assert!(out.join("sensor_position.svg").exists());
+    assert!(out.join("sensor_position.svg").exists() && out.join("sensor_position_envelopes.png").exists());
     std::fs::remove_dir_all(out).unwrap();
 }
 

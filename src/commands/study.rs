@@ -58,14 +58,24 @@ pub struct Args {
     pub seed: u64,
 }
 
+/// The front end's view of one recording: its envelope over ξ and its detections.
+struct Trace {
+    /// Envelope samples, one per sample of the impulse response.
+    envelope: Vec<f64>,
+    /// ξ of envelope sample n is n·`metres_per_sample`.
+    metres_per_sample: f64,
+    /// Detected echo distances, m.
+    detections: Vec<f64>,
+}
+
 /// Scores the detections of one simulated survey with synthesis settings `synthesis` and
-/// front-end settings `fe_settings`.
+/// front-end settings `fe_settings`; also returns the middle recording's trace.
 fn score_setting(
     net: &sim::network::Network,
     s: &SurveySettings,
     synthesis: &SynthesisSettings,
     fe_settings: &FrontEndSettings,
-) -> anyhow::Result<Score> {
+) -> anyhow::Result<(Score, Trace)> {
     let route = net.default_route()?;
     s.check(route.length_m, &net.source)?;
     let traj = drive(s, route.length_m);
@@ -76,22 +86,30 @@ fn score_setting(
     let conv = Convolver::new(&x, synth.n_samples() + 1);
     let n = (s.recording_s * s.sample_rate_hz as f64).round() as usize;
     let fe = FrontEnd::new(fe_settings.clone(), &x, n, s.sample_rate_hz as f64, net.speed_of_sound_mps, route.length_m)?;
-    let per_pose: Vec<anyhow::Result<(Vec<f64>, Vec<Arrival>)>> = traj
+    let middle = traj.positions_m.len() / 2;
+    let per_pose: Vec<anyhow::Result<(Vec<f64>, Vec<Arrival>, Option<Vec<f64>>)>> = traj
         .positions_m
         .par_iter()
         .enumerate()
         .map(|(i, &pos)| {
             let ir = synth.impulse_response(pos)?;
             let rec = record(&conv, &ir.samples, s, i);
-            Ok((fe.process("r", &rec.samples).echoes.distances_m, ir.arrivals))
+            let processed = fe.process("r", &rec.samples);
+            Ok((processed.echoes.distances_m, ir.arrivals, (i == middle).then_some(processed.envelope)))
         })
         .collect();
     let mut total = Score::default();
+    let mut trace =
+        Trace { envelope: Vec::new(), metres_per_sample: net.speed_of_sound_mps / (2.0 * s.sample_rate_hz as f64), detections: Vec::new() };
     for r in per_pose {
-        let (det, arr) = r?;
+        let (det, arr, env) = r?;
         total.add(score(&det, &arr, ScoreSettings::default(), fe_settings.blank_m + 0.1, route.length_m + 5.0));
+        if let Some(e) = env {
+            trace.envelope = e;
+            trace.detections = det;
+        }
     }
-    Ok(total)
+    Ok((total, trace))
 }
 
 /// Runs the study.
@@ -115,13 +133,15 @@ fn sensor_position(a: &Args, net: &sim::network::Network, base: &SurveySettings)
         FrontEndSettings { band_hz: (low_pass.band_hz.0, base.chirp.end_hz.min(0.45 * base.sample_rate_hz as f64)), ..low_pass.clone() };
     let pb = crate::progress::bar(RADIAL_POSITIONS.len() as u64 * 2, "study");
     let mut rows: Vec<(f64, Score, Score)> = Vec::new();
+    let mut traces: Vec<(f64, Trace, Trace)> = Vec::new();
     for &rho in &RADIAL_POSITIONS {
         let synthesis = SynthesisSettings { sensor_radius_ratio: rho, ..net.synthesis.clone() };
-        let with_high = score_setting(net, base, &synthesis, &wide)?;
+        let (with_high, wide_trace) = score_setting(net, base, &synthesis, &wide)?;
         pb.inc(1);
-        let filtered = score_setting(net, base, &synthesis, &low_pass)?;
+        let (filtered, low_trace) = score_setting(net, base, &synthesis, &low_pass)?;
         pb.inc(1);
         rows.push((rho, with_high, filtered));
+        traces.push((rho, wide_trace, low_trace));
     }
     pb.finish_and_clear();
     let (lo, hi) = (low_pass.band_hz.1, wide.band_hz.1);
@@ -173,7 +193,58 @@ fn sensor_position(a: &Args, net: &sim::network::Network, base: &SurveySettings)
                 .map_err(crate::plot::pe)?;
         })?;
     }
-    println!("wrote {}/sensor_position.csv, .svg and .png", a.out.display());
+    draw_traces(&traces, (hi, lo), &a.out.join("sensor_position_envelopes.png"))?;
+    println!("wrote {}/sensor_position.csv, .svg, .png and sensor_position_envelopes.png", a.out.display());
+    Ok(())
+}
+
+/// The middle recording's envelope at each radial position, one row per position, with its
+/// detections as dots: the paper's Fig. 4(c), for the wide band (left) and the low-passed one.
+fn draw_traces(traces: &[(f64, Trace, Trace)], tops: (f64, f64), path: &std::path::Path) -> anyhow::Result<()> {
+    let max_xi = traces.iter().flat_map(|t| [&t.1, &t.2]).map(|t| t.envelope.len() as f64 * t.metres_per_sample).fold(1.0, f64::max);
+    crate::draw_to!(path, (1200, 520), |root| {
+        root.fill(&WHITE).map_err(crate::plot::pe)?;
+        let (left, right) = root.split_horizontally(600);
+        for (panel, area, top) in [(0, &left, tops.0), (1, &right, tops.1)] {
+            let caption = if panel == 0 { format!("band to {top:.0} Hz") } else { format!("low-passed to {top:.0} Hz") };
+            let mut chart = ChartBuilder::on(area)
+                .caption(caption, ("sans-serif", 18))
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(45)
+                .build_cartesian_2d(0.0..max_xi, -0.1..traces.len() as f64)
+                .map_err(crate::plot::pe)?;
+            let row_label = |v: &f64| {
+                let k = v.round();
+                if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < traces.len() {
+                    format!("{:.2}", traces[k as usize].0)
+                } else {
+                    String::new()
+                }
+            };
+            chart
+                .configure_mesh()
+                .x_desc("echo distance ξ (m)")
+                .y_desc("sensor position r/a (one envelope per row)")
+                .y_labels(traces.len() + 1)
+                .y_label_formatter(&row_label)
+                .draw()
+                .map_err(crate::plot::pe)?;
+            for (row, (_, wide, low)) in traces.iter().enumerate() {
+                let t = if panel == 0 { wide } else { low };
+                let peak = t.envelope.iter().fold(1e-12_f64, |m, &v| m.max(v));
+                let y = |v: f64| row as f64 + 0.9 * v / peak;
+                chart
+                    .draw_series(LineSeries::new(
+                        t.envelope.iter().enumerate().map(|(n, &v)| (n as f64 * t.metres_per_sample, y(v))),
+                        crate::plot::colour(row % 8).stroke_width(1),
+                    ))
+                    .map_err(crate::plot::pe)?;
+                let at = |d: f64| t.envelope.get((d / t.metres_per_sample).round() as usize).copied().unwrap_or(0.0);
+                chart.draw_series(t.detections.iter().map(|&d| Circle::new((d, y(at(d))), 3, BLACK.filled()))).map_err(crate::plot::pe)?;
+            }
+        }
+    })?;
     Ok(())
 }
 
@@ -193,12 +264,12 @@ fn sensing(a: &Args, net: &sim::network::Network, base: &SurveySettings) -> anyh
             chirp: sim::robot::settings::ChirpSettings { duration_s: d, fade_s: (0.01f64).min(d / 4.0), ..base.chirp.clone() },
             ..base.clone()
         };
-        rows.push(("duration_s", d, snr, score_setting(net, &s, &net.synthesis, &fe)?));
+        rows.push(("duration_s", d, snr, score_setting(net, &s, &net.synthesis, &fe)?.0));
         pb.inc(1);
     }
     for &snr in &snrs {
         let s = SurveySettings { snr_db: snr, ..base.clone() };
-        rows.push(("snr_db", snr, snr, score_setting(net, &s, &net.synthesis, &fe)?));
+        rows.push(("snr_db", snr, snr, score_setting(net, &s, &net.synthesis, &fe)?.0));
         pb.inc(1);
     }
     pb.finish_and_clear();
