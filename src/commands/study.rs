@@ -87,7 +87,9 @@ fn score_setting(
     let n = (s.recording_s * s.sample_rate_hz as f64).round() as usize;
     let fe = FrontEnd::new(fe_settings.clone(), &x, n, s.sample_rate_hz as f64, net.speed_of_sound_mps, route.length_m)?;
     let middle = traj.positions_m.len() / 2;
-    let per_pose: Vec<anyhow::Result<(Vec<f64>, Vec<Arrival>, Option<Vec<f64>>)>> = traj
+    // Per pose: detections, true arrivals, and the envelope of the middle pose.
+    type PoseResult = (Vec<f64>, Vec<Arrival>, Option<Vec<f64>>);
+    let per_pose: Vec<anyhow::Result<PoseResult>> = traj
         .positions_m
         .par_iter()
         .enumerate()

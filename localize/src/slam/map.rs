@@ -78,7 +78,9 @@ pub fn estimate_map(
     // thread count).
     use rayon::prelude::*;
     let two_var = 2.0 * sigma_z_m * sigma_z_m;
-    let per_section: Vec<(usize, usize, Vec<(usize, f32)>)> = sections
+    // (first column, end column, (cell, ln(p/floor)) terms) of each section.
+    type Terms = (usize, usize, Vec<(usize, f32)>);
+    let per_section: Vec<Terms> = sections
         .par_iter()
         .filter(|r| !r.is_empty())
         .map(|r| {
@@ -138,7 +140,7 @@ pub fn estimate_map(
         .map(|k| match (count[k % nx], excess[k]) {
             (0, _) => 0.0,
             // Most cells are heard by no section above the floor: skip their exponential.
-            (_, e) if e == 0.0 => floor as f32,
+            (_, 0.0) => floor as f32,
             (c, e) => (floor.ln() + e as f64 / c as f64).exp() as f32,
         })
         .collect();
