@@ -76,6 +76,8 @@ fn localize_command_writes_result_json_and_pictures() {
     let echoes = out.join("echoes.json");
     let run = echopipe(&["localize", &out.display().to_string(), "--echoes"], &echoes, "2");
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    // A measurement-level dataset has no chirp: the measurement-model settings are taken.
+    assert!(String::from_utf8_lossy(&run.stdout).contains("settings for measurement-level echoes"));
     let r: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("localize_advanced/result.json")).unwrap()).unwrap();
     for key in ["algorithm", "poses", "sections", "map", "metrics"] {
         assert!(r.get(key).is_some(), "result.json lacks {key}");

@@ -78,6 +78,8 @@ pub struct Run {
     pub truth: Option<Truth>,
     /// Metrics against the truth.
     pub metrics: Option<Metrics>,
+    /// Whether the measurement-model settings were used.
+    pub measurement_model: bool,
 }
 
 /// The localizer's input from a survey and its echoes (those at least `min_amplitude` strong).
@@ -118,8 +120,8 @@ impl Default for EchoOptions {
 pub fn run_on(dir: &Path, echoes: &Echoes, algorithm: Algorithm, end_known: bool, opts: EchoOptions) -> anyhow::Result<Run> {
     let survey = Survey::from_file(&dir.join("survey.toml"))?;
     let input = input_of(&survey, echoes, end_known, opts.min_amplitude)?;
-    let settings =
-        if opts.measurement_model || !dir.join(&survey.chirp_file).exists() { Settings::measurement_model() } else { Settings::default() };
+    let measurement_model = opts.measurement_model || !dir.join(&survey.chirp_file).exists();
+    let settings = if measurement_model { Settings::measurement_model() } else { Settings::default() };
     let truth: Option<Truth> = dir.join("truth.json").exists().then(|| read_json(&dir.join("truth.json"))).transpose()?;
     let lc = truth.as_ref().map(|t| LoopClosureTruth {
         positions_m: t.poses.iter().map(|p| p.x_m).collect(),
@@ -128,7 +130,7 @@ pub fn run_on(dir: &Path, echoes: &Echoes, algorithm: Algorithm, end_known: bool
     });
     let estimate = localize(&input, algorithm, &settings, lc.as_ref())?;
     let metrics = truth.as_ref().map(|t| metrics(&estimate.x, &t.poses.iter().map(|p| p.x_m).collect::<Vec<_>>()));
-    Ok(Run { dead_reckoning: input.dead_reckoning(), survey, estimate, truth, metrics })
+    Ok(Run { dead_reckoning: input.dead_reckoning(), survey, estimate, truth, metrics, measurement_model })
 }
 
 /// Writes result.json and the pictures of a run into `out`.
@@ -195,6 +197,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     )?;
     for w in &run.estimate.warnings {
         eprintln!("warning: {w}");
+    }
+    if run.measurement_model {
+        println!(
+            "settings for measurement-level echoes (the paper's measurement model; no chirp file in the survey, or --measurement-model)"
+        );
     }
     let out = a.out.unwrap_or_else(|| a.dir.join(format!("localize_{}", algorithm.name())));
     write_run(&run, &out)?;
