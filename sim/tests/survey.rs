@@ -135,6 +135,39 @@ fn same_seed_gives_identical_bytes_whatever_the_thread_count() {
     }
 }
 
+/// The exact solver with an off-axis sensor is as deterministic as the path synthesizer.
+#[test]
+fn exact_off_axis_surveys_give_identical_bytes_whatever_the_thread_count() {
+    let net = lab();
+    let s = SurveySettings { step_m: 6.0, ..SurveySettings::default() };
+    let mut synthesis = net.synthesis.clone();
+    synthesis.method = sim::network::SynthesisMethod::Exact;
+    synthesis.sensor_radius_ratio = 0.7;
+    let run = |dir: &Path, threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            write_dataset(
+                &net,
+                net.default_route().unwrap(),
+                synthesis.clone(),
+                &s,
+                dir,
+                WriteOptions { write_ir: true, force: false },
+                &|_| {},
+            )
+        })
+        .unwrap();
+    };
+    let (a, b) = (tmp("x1"), tmp("x2"));
+    run(&a, 1);
+    run(&b, 2);
+    assert_eq!(bytes_of(&a), bytes_of(&b));
+    assert!(a.join("ir_0000.wav").exists());
+    for d in [a, b] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
 #[test]
 fn recordings_stay_within_full_scale() {
     let net = lab();
