@@ -179,19 +179,21 @@ impl ExactSolver {
             })
             .collect();
         let c = graph.speed_of_sound_mps;
-        let entries = |v: &super::graph::Vertex, value: &dyn Fn(usize, usize) -> Complex64| {
-            let n = v.scatter.ports();
-            (0..n * n).map(|e| value(e / n, e % n)).collect::<Vec<_>>()
-        };
         let fixed_entries = graph
             .vertices
             .iter()
-            .map(|v| v.scatter.is_constant().then(|| entries(v, &|i, j| Complex64::new(v.scatter.constant(i, j), 0.0))))
+            .map(|v| {
+                let n = v.scatter.ports();
+                v.scatter.is_constant().then(|| (0..n * n).map(|e| Complex64::new(v.scatter.constant(e / n, e % n), 0.0)).collect())
+            })
             .collect();
         let bulk_delays_s = graph
             .vertices
             .iter()
-            .map(|v| entries(v, &|i, j| Complex64::new(v.scatter.bulk_delay_s(i, j, c), 0.0)).iter().map(|d| d.re).collect())
+            .map(|v| {
+                let n = v.scatter.ports();
+                (0..n * n).map(|e| v.scatter.bulk_delay_s(e / n, e % n, c)).collect()
+            })
             .collect();
         Self {
             fixed_entries,
@@ -255,10 +257,9 @@ impl ExactSolver {
         let mut work = Work::new(&sys);
         let bins = self.fft_len / 2 + 1;
         let mut spectrum = vec![Complex64::new(0.0, 0.0); bins];
-        let c = self.graph.speed_of_sound_mps;
         let radius = self.graph.segments[site.segment].radius_m;
         let shape = sensor_mode::coupling(ratio);
-        let cut_on_hz = MODE_11_ROOT * c / (2.0 * PI * radius);
+        let cut_on_hz = sensor_mode::cut_on_hz(2.0 * radius, self.graph.speed_of_sound_mps);
         for (k, h) in spectrum.iter_mut().enumerate().take(bins - 1) {
             if self.taper[k] == 0.0 {
                 continue;
@@ -307,10 +308,11 @@ impl ExactSolver {
         let mut out = vec![Complex64::new(0.0, 0.0); bins];
         for (k, h) in out.iter_mut().enumerate().take(bins - 1) {
             let f = self.frequency_hz(k);
-            let s = Complex64::new(self.damping_per_s, 2.0 * PI * f);
+            let s = self.laplace(k);
+            let root_s = s.sqrt();
             for p in paths {
                 let tau = p.length_m / c + p.bulk_delay_s;
-                let mut v = (-s * tau - loss_exponent(p.loss_length, s.sqrt(), c)).exp() * p.constant_gain;
+                let mut v = (-s * tau - loss_exponent(p.loss_length, root_s, c)).exp() * p.constant_gain;
                 for &(vx, i, j) in &p.factors {
                     v *= self.graph.vertices[vx as usize].scatter.response(i as usize, j as usize, f, c);
                 }
@@ -320,16 +322,21 @@ impl ExactSolver {
         out
     }
 
-    /// k̃ = ω̃/c = (ω − jσ)/c at bin k.
+    /// s = σ + jω at bin k.
+    fn laplace(&self, k: usize) -> Complex64 {
+        Complex64::new(self.damping_per_s, 2.0 * PI * self.frequency_hz(k))
+    }
+
+    /// k̃ = ω̃/c = (ω − jσ)/c = −js/c at bin k.
     fn wavenumber(&self, k: usize) -> Complex64 {
-        Complex64::new(2.0 * PI * self.frequency_hz(k), -self.damping_per_s) / self.graph.speed_of_sound_mps
+        Complex64::new(0.0, -1.0) * self.laplace(k) / self.graph.speed_of_sound_mps
     }
 
     /// Every vertex's scattering entries at bin `k`, bulk delays included.
     fn fill_entries(&self, work: &mut Work, k: usize) {
         let c = self.graph.speed_of_sound_mps;
         let f = self.frequency_hz(k);
-        let s = Complex64::new(self.damping_per_s, 2.0 * PI * f);
+        let s = self.laplace(k);
         for (v, vertex) in self.graph.vertices.iter().enumerate() {
             let n = vertex.scatter.ports();
             let out = &mut work.entries[v];
@@ -351,11 +358,10 @@ impl ExactSolver {
         let c = self.graph.speed_of_sound_mps;
         let f = self.frequency_hz(k);
         let k0 = self.wavenumber(k);
-        let s = Complex64::new(self.damping_per_s, 2.0 * PI * f);
         if work.entries_bin != Some(k) {
             self.fill_entries(work, k);
         }
-        let root_s = s.sqrt();
+        let root_s = self.laplace(k).sqrt();
         for (p, piece) in work.propagation.iter_mut().zip(&sys.pieces) {
             let (kz, grazing) = match prop {
                 Propagation::Plane => (k0, 1.0),

@@ -51,6 +51,14 @@ pub fn flanged_open_end_magnitude(ka: f64) -> f64 {
     (-(ka * ka)).exp()
 }
 
+/// Reflection and transmission (R, T) of a reduced-area segment with m = S/S_b at kl, referenced
+/// at its centre (see [`Scatter::Segment`]).
+fn segment_two_port(m: f64, kl: f64) -> (Complex64, Complex64) {
+    let (sin, cos) = kl.sin_cos();
+    let centre = Complex64::new(cos, sin) / Complex64::new(2.0 * cos, (m + 1.0 / m) * sin);
+    (Complex64::new(0.0, (m - 1.0 / m) * sin) * centre, 2.0 * centre)
+}
+
 /// The physical model of one scatterer.
 #[derive(Debug, Clone)]
 pub enum Scatter {
@@ -143,11 +151,9 @@ impl Scatter {
                 let mag = if *flanged { flanged_open_end_magnitude(ka) } else { unflanged_open_end_magnitude(ka) };
                 Complex64::new(-mag, 0.0)
             }
-            Scatter::Segment { area_ratio: m, length_m } => {
-                let kl = k * length_m;
-                let d = Complex64::new(2.0 * kl.cos(), (m + 1.0 / m) * kl.sin());
-                let centre = Complex64::from_polar(1.0, kl);
-                if i == j { Complex64::new(0.0, (m - 1.0 / m) * kl.sin()) / d * centre } else { Complex64::new(2.0, 0.0) / d * centre }
+            Scatter::Segment { area_ratio, length_m } => {
+                let (r, t) = segment_two_port(*area_ratio, k * length_m);
+                if i == j { r } else { t }
             }
             Scatter::Inertance { effective_length_m } => {
                 let z = Complex64::new(0.0, k * effective_length_m);
@@ -172,12 +178,8 @@ impl Scatter {
     pub fn responses(&self, frequency_hz: f64, c: f64, out: &mut [Complex64]) {
         let n = self.ports();
         match self {
-            Scatter::Segment { area_ratio: m, length_m } => {
-                let kl = 2.0 * std::f64::consts::PI * frequency_hz / c * length_m;
-                let (sin, cos) = kl.sin_cos();
-                let centre = Complex64::new(cos, sin) / Complex64::new(2.0 * cos, (m + 1.0 / m) * sin);
-                let r = Complex64::new(0.0, (m - 1.0 / m) * sin) * centre;
-                let t = 2.0 * centre;
+            Scatter::Segment { area_ratio, length_m } => {
+                let (r, t) = segment_two_port(*area_ratio, 2.0 * std::f64::consts::PI * frequency_hz / c * length_m);
                 out[..4].copy_from_slice(&[r, t, t, r]);
             }
             _ => {

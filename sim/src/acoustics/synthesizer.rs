@@ -23,6 +23,11 @@ pub struct ImpulseResponse {
     pub arrivals: Vec<Arrival>,
 }
 
+/// Samples of an impulse response of `settings.duration_s` at its sample rate.
+fn samples_of(settings: &SynthesisSettings) -> usize {
+    (settings.duration_s * settings.sample_rate_hz as f64).round() as usize
+}
+
 /// Synthesizes impulse responses along one route of one network.
 #[derive(Debug)]
 pub struct Synthesizer<'a> {
@@ -48,9 +53,8 @@ impl<'a> Synthesizer<'a> {
             max_length_m: settings.duration_s * net.speed_of_sound_mps,
             reference_hz: settings.reference_frequency_hz,
         };
-        let n_samples = (settings.duration_s * settings.sample_rate_hz as f64).round() as usize;
         let exact = (settings.method == SynthesisMethod::Exact || settings.sensor_radius_ratio > 0.0)
-            .then(|| ExactSolver::new(&graph, settings.sample_rate_hz as f64, n_samples));
+            .then(|| ExactSolver::new(&graph, settings.sample_rate_hz as f64, samples_of(&settings)));
         Self { net, route, graph, renderer, exact, on_route, limits, settings }
     }
 
@@ -76,7 +80,7 @@ impl<'a> Synthesizer<'a> {
 
     /// Number of samples of a rendered impulse response.
     pub fn n_samples(&self) -> usize {
-        (self.settings.duration_s * self.settings.sample_rate_hz as f64).round() as usize
+        samples_of(&self.settings)
     }
 
     /// The paths at route position `x_m`.
