@@ -8,7 +8,6 @@
 //! in `assets/`) for SVG and PNG pictures, anyhow for error context.
 
 mod commands;
-mod evaluation;
 mod plot;
 mod progress;
 
@@ -40,6 +39,12 @@ enum Command {
     Study(commands::study::Args),
     /// Reproduce the paper's Figures 7 and 8 and the journal's Table II (error rates).
     Sweep(commands::sweep::Args),
+    /// Write a generated layout (families: main, route, defects, mixed).
+    Generate(commands::generate::Args),
+    /// The end-to-end benchmark: simulate, detect and localize over layouts, seeds and settings.
+    Bench(commands::bench::Args),
+    /// Combine the output folders of a sharded `bench` or `sweep` run.
+    Merge(commands::merge::Args),
     /// Localize the robot along the pipe from a survey's echoes and odometry.
     Localize(commands::localize::Args),
 }
@@ -55,6 +60,9 @@ fn main() -> std::process::ExitCode {
         Command::PlotIr(a) => commands::detect::run_plot(a),
         Command::Study(a) => commands::study::run(a),
         Command::Sweep(a) => commands::sweep::run(a),
+        Command::Generate(a) => commands::generate::run(a),
+        Command::Bench(a) => commands::bench::run(a),
+        Command::Merge(a) => commands::merge::run(a),
         Command::Localize(a) => commands::localize::run(a),
     };
     match result {

@@ -111,7 +111,7 @@ fn sweep_csv_has_the_schema_and_is_deterministic_across_thread_counts() {
         assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     }
     let text = std::fs::read_to_string(a.join("sweep.csv")).unwrap();
-    assert_eq!(text.lines().next().unwrap(), "figure,case,algorithm,parameter,value,trial,error_rate,median_error_m,mean_error_m");
+    assert_eq!(text.lines().next().unwrap(), "figure,case,algorithm,parameter,value,trial,error_rate,median_error_m,mean_error_m,error");
     assert_eq!(csv_rows(&text).len(), 4 * 3 * 3);
     assert_eq!(text, std::fs::read_to_string(b.join("sweep.csv")).unwrap());
     assert!(a.join("sweep.svg").exists() && a.join("summary.md").exists());
@@ -131,8 +131,8 @@ fn reduced_case_d_sweep_advanced_has_zero_median_error_rate_at_one_metre() {
     let col = |alg: &str, value: &str, c: usize| -> Vec<f64> {
         rows.iter().filter(|r| r[2] == alg && r[4] == value).map(|r| r[c].parse().unwrap()).collect()
     };
-    assert_eq!(median(&col("advanced", "1", 6)), 0.0);
-    assert!(median(&col("advanced", "1", 7)) <= 0.03, "{:?}", col("advanced", "1", 7));
-    assert!(median(&col("simple", "1", 6)) > 0.3);
+    assert_eq!(median(&col("advanced", "1.0", 6)), 0.0);
+    assert!(median(&col("advanced", "1.0", 7)) <= 0.03, "{:?}", col("advanced", "1.0", 7));
+    assert!(median(&col("simple", "1.0", 6)) > 0.3);
     std::fs::remove_dir_all(out).unwrap();
 }

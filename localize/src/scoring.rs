@@ -143,7 +143,7 @@ pub fn score_dataset(
             echoes.recordings.len()
         )));
     }
-    let max = fe.max_range_m.unwrap_or(truth.route_length_m + 5.0);
+    let max = fe.max_range_m.unwrap_or(truth.route_length_m + crate::sensing::RANGE_MARGIN_M);
     let mut total = Score::default();
     for (p, r) in truth.poses.iter().zip(&echoes.recordings) {
         total.add(score(&r.distances_m, &p.arrivals, s, fe.blank_m + 0.1, max));

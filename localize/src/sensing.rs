@@ -17,6 +17,10 @@ use crate::files::read_wav;
 use rayon::prelude::*;
 use std::path::Path;
 
+/// The front end listens this far beyond the route's length by default, m: a robot at one end
+/// still hears the far end's manhole, with room for the manhole's own depth.
+pub const RANGE_MARGIN_M: f64 = 5.0;
+
 /// Envelope method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum EnvelopeKind {
@@ -52,7 +56,7 @@ pub struct FrontEndSettings {
     pub noise_factor: f64,
     /// Echo distances below this are the direct sound and are dropped, in m (default 0.4).
     pub blank_m: f64,
-    /// Largest echo distance in m (default: route length + 5 m).
+    /// Largest echo distance in m (default: route length + [`RANGE_MARGIN_M`]).
     pub max_range_m: Option<f64>,
 }
 
@@ -117,7 +121,7 @@ impl FrontEnd {
                 chirp.len()
             )));
         }
-        let max_range_m = settings.max_range_m.unwrap_or(route_length_m + 5.0);
+        let max_range_m = settings.max_range_m.unwrap_or(route_length_m + RANGE_MARGIN_M);
         let deconv = Deconvolver::new(chirp, recording_len, sample_rate_hz, settings.lambda, settings.band_hz, settings.band_order);
         Ok(Self { settings, deconv, sample_rate_hz, c, max_range_m, recording_len })
     }

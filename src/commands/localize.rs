@@ -7,7 +7,7 @@ use localize::files::{read_json, write_json_atomic};
 use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
 use localize::slam::map::MappedFeature;
 use localize::slam::metrics::{Metrics, metrics};
-use localize::slam::{Algorithm, Estimate, Input, Settings, localize};
+use localize::slam::{Algorithm, Estimate, Input, Priors, Settings, localize};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -82,25 +82,6 @@ pub struct Run {
     pub measurement_model: bool,
 }
 
-/// The localizer's input from a survey and its echoes (those at least `min_amplitude` strong).
-pub fn input_of(survey: &Survey, echoes: &Echoes, end_known: bool, min_amplitude: f64) -> anyhow::Result<Input> {
-    anyhow::ensure!(
-        echoes.recordings.len() == survey.recordings.len(),
-        "the echoes list {} recordings but survey.toml lists {}",
-        echoes.recordings.len(),
-        survey.recordings.len()
-    );
-    Ok(Input {
-        echoes: echoes.distance_sets_above(min_amplitude),
-        odometry: survey.odometry(),
-        sigma_z_m: survey.sigma_z_m,
-        sigma_u_m: survey.sigma_u_m,
-        start_m: survey.start_position_m,
-        end_m: if end_known { survey.end_position_m } else { None },
-        range_m: survey.route_length_m + 5.0,
-    })
-}
-
 /// How `run_on` reads and processes the echoes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EchoOptions {
@@ -119,7 +100,8 @@ impl Default for EchoOptions {
 /// Runs `algorithm` on a folder with the given echoes.
 pub fn run_on(dir: &Path, echoes: &Echoes, algorithm: Algorithm, end_known: bool, opts: EchoOptions) -> anyhow::Result<Run> {
     let survey = Survey::from_file(&dir.join("survey.toml"))?;
-    let input = input_of(&survey, echoes, end_known, opts.min_amplitude)?;
+    let priors = if end_known { Priors::StartAndEnd } else { Priors::Start };
+    let input = Input::from_dataset(&survey, echoes, priors, opts.min_amplitude)?;
     let measurement_model = opts.measurement_model || !dir.join(&survey.chirp_file).exists();
     let settings = if measurement_model { Settings::measurement_model() } else { Settings::default() };
     let truth: Option<Truth> = dir.join("truth.json").exists().then(|| read_json(&dir.join("truth.json"))).transpose()?;

@@ -1,9 +1,12 @@
 //! One module per subcommand.
 
+pub mod bench;
 pub mod demo;
 pub mod detect;
+pub mod generate;
 pub mod ir;
 pub mod localize;
+pub mod merge;
 pub mod network;
 pub mod simulate;
 pub mod study;

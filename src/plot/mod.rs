@@ -4,6 +4,7 @@
 //! nothing is needed from the system. Every picture is drawn to a temporary file and renamed
 //! into place when complete.
 
+pub mod boxes;
 pub mod ir;
 pub mod layout;
 pub mod trajectory;

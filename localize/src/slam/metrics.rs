@@ -42,9 +42,69 @@ pub fn metrics(estimate: &[f64], truth: &[f64]) -> Metrics {
     }
 }
 
+/// Share of poses whose error is within `k` times the reported σ: about 0.68 at k = 1 and 0.95
+/// at k = 2 for an honest Gaussian σ. A pose reported with σ = 0 counts as within only when its
+/// error is 0 too.
+pub fn within_sigmas(estimate: &[f64], sigma: &[f64], truth: &[f64], k: f64) -> f64 {
+    let n = estimate.len().min(sigma.len()).min(truth.len());
+    if n == 0 {
+        return 0.0;
+    }
+    (0..n).filter(|&t| (estimate[t] - truth[t]).abs() <= k * sigma[t]).count() as f64 / n as f64
+}
+
+/// How far a mapped feature may lie from a true one and still match it, in x and in l, m.
+pub const MAP_MATCH_M: f64 = 0.5;
+
+/// A map scored against the true one.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct MapScore {
+    /// True features (manholes, ends, blockages at (x, 0); laterals at (x, l)).
+    pub true_features: usize,
+    /// True features matched by a mapped one.
+    pub recalled: usize,
+    /// Mapped features that match nothing true.
+    pub phantoms: usize,
+}
+
+impl MapScore {
+    /// Recalled / true features (1 for an empty true map).
+    pub fn recall(&self) -> f64 {
+        if self.true_features == 0 { 1.0 } else { self.recalled as f64 / self.true_features as f64 }
+    }
+}
+
+/// Scores mapped features `(x, l)` against the true map `(positions, lateral lengths)`.
+///
+/// The matching rule: a true feature at (m, l) is recalled when a mapped feature lies within
+/// [`MAP_MATCH_M`] of it in both x and l — a manhole, route end or blockage at (m, 0), a
+/// lateral at (m, l). A lateral's junction also reflects at (m, 0): a mapped feature there is
+/// neither a recall of the lateral nor a phantom. Every other mapped feature is a phantom. One
+/// mapped feature may match more than one true feature when they lie closer than the tolerance.
+pub fn map_score(mapped: &[(f64, f64)], true_positions_m: &[f64], true_lateral_lengths_m: &[f64]) -> MapScore {
+    let near = |(x, l): (f64, f64), m: f64, lm: f64| (x - m).abs() <= MAP_MATCH_M && (l - lm).abs() <= MAP_MATCH_M;
+    let truth: Vec<(f64, f64)> = true_positions_m.iter().copied().zip(true_lateral_lengths_m.iter().copied()).collect();
+    let recalled = truth.iter().filter(|&&(m, l)| mapped.iter().any(|&f| near(f, m, l))).count();
+    let phantoms = mapped.iter().filter(|&&f| !truth.iter().any(|&(m, l)| near(f, m, l) || (l > 0.0 && near(f, m, 0.0)))).count();
+    MapScore { true_features: truth.len(), recalled, phantoms }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn calibration_and_map_score_by_hand() {
+        let (x, s, t) = ([0.0, 1.0, 2.0, 3.0], [0.1, 0.1, 1.0, 0.0], [0.05, 1.15, 4.5, 3.0]);
+        assert_eq!(within_sigmas(&x, &s, &t, 1.0), 0.5);
+        assert_eq!(within_sigmas(&x, &s, &t, 2.0), 0.75);
+        // Truth: manholes at 0 and 30, a 2.2 m lateral at 21.6.
+        let (m, l) = ([0.0, 21.6, 30.0], [0.0, 2.2, 0.0]);
+        // The lateral's junction at (21.6, 0) is allowed; (10, 0) is a phantom; the far manhole is missed.
+        let score = map_score(&[(0.2, 0.0), (21.5, 2.4), (21.7, 0.1), (10.0, 0.0)], &m, &l);
+        assert_eq!(score, MapScore { true_features: 3, recalled: 2, phantoms: 1 });
+        assert!((score.recall() - 2.0 / 3.0).abs() < 1e-12);
+    }
 
     #[test]
     fn metrics_by_hand() {

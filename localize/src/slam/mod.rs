@@ -33,6 +33,8 @@ pub mod map;
 pub mod metrics;
 pub mod relations;
 
+use crate::dataset::echoes::Echoes;
+use crate::dataset::survey::Survey;
 use crate::pose_graph::gnc::{GncSettings, solve_robust};
 use crate::pose_graph::{Edge, PoseGraph, Prior};
 use crate::sections::{SectionSettings, partition, section_graph};
@@ -62,7 +64,51 @@ pub struct Input {
     pub range_m: f64,
 }
 
+/// What is known of the robot's position besides odometry and echoes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Priors {
+    /// Only the start x₀ (the journal version): the robot enters at a known manhole.
+    Start,
+    /// The start and the last pose (the preprint): both ends are manholes seen from above.
+    StartAndEnd,
+}
+
+impl Priors {
+    /// Both kinds, in the order results are reported.
+    pub const ALL: [Priors; 2] = [Priors::Start, Priors::StartAndEnd];
+
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Priors::Start => "x0",
+            Priors::StartAndEnd => "ends",
+        }
+    }
+}
+
 impl Input {
+    /// The localizer's input from a survey manifest and its echoes (those at least
+    /// `min_amplitude` of the strongest of their recording). The sensing range is the route
+    /// length plus [`crate::sensing::RANGE_MARGIN_M`].
+    pub fn from_dataset(survey: &Survey, echoes: &Echoes, priors: Priors, min_amplitude: f64) -> Result<Self> {
+        if echoes.recordings.len() != survey.recordings.len() {
+            return Err(LocalizeError::Input(format!(
+                "the echoes list {} recordings but survey.toml lists {}",
+                echoes.recordings.len(),
+                survey.recordings.len()
+            )));
+        }
+        Ok(Input {
+            echoes: echoes.distance_sets_above(min_amplitude),
+            odometry: survey.odometry(),
+            sigma_z_m: survey.sigma_z_m,
+            sigma_u_m: survey.sigma_u_m,
+            start_m: survey.start_position_m,
+            end_m: if priors == Priors::StartAndEnd { survey.end_position_m } else { None },
+            range_m: survey.route_length_m + crate::sensing::RANGE_MARGIN_M,
+        })
+    }
+
     /// Checks lengths and values; the message names the field.
     pub fn check(&self) -> Result<()> {
         let bad = |m: String| Err(LocalizeError::Input(m));

@@ -140,7 +140,7 @@ pub struct PipeSpec {
     /// Places a joint every so many metres from the start (sections of this length).
     pub joint_spacing_m: Option<f64>,
     /// Features along the pipe.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub features: Vec<FeatureSpec>,
 }
 

@@ -5,6 +5,7 @@
 //! [`layout::Layout`] and checked once by [`Network::from_layout`]; after that every field is
 //! known to be valid.
 
+pub mod generate;
 pub mod layout;
 pub mod route;
 

@@ -89,19 +89,70 @@ fn survey_manifest(s: &SurveySettings, c: f64, route: &Route, traj: &Trajectory)
     }
 }
 
-/// Simulates a survey of `route` and writes it to `dir`. `progress(done)` is called as
-/// recordings complete (from worker threads).
-pub fn write_dataset(
+/// A simulated survey held in memory: exactly the samples, manifest and truth that
+/// [`SimulatedSurvey::write`] puts on disk (the recordings already scaled by the recorder gain
+/// and rounded to 32-bit floats, as the WAVs hold them), so that work done in memory gives the
+/// same numbers as work done from the files.
+#[derive(Debug, Clone)]
+pub struct SimulatedSurvey {
+    /// What the robot knows (survey.toml).
+    pub manifest: Survey,
+    /// The emitted chirp (chirp.wav).
+    pub chirp: Vec<f32>,
+    /// The recordings (rec_NNNN.wav), in survey order.
+    pub recordings: Vec<Vec<f32>>,
+    /// The clean impulse responses, without direct sound (ir_NNNN.wav with `write_ir`).
+    pub impulse_responses: Vec<Vec<f32>>,
+    /// Ground truth (truth.json).
+    pub truth: Truth,
+    /// Realised SNR and recorder gain.
+    pub summary: DatasetSummary,
+}
+
+impl SimulatedSurvey {
+    /// The survey as the front end reads it from a folder (samples widened to f64).
+    pub fn loaded(&self) -> localize::sensing::LoadedSurvey {
+        let widen = |v: &[f32]| v.iter().map(|&x| f64::from(x)).collect::<Vec<f64>>();
+        localize::sensing::LoadedSurvey {
+            survey: self.manifest.clone(),
+            chirp: widen(&self.chirp),
+            recordings: self.manifest.recordings.iter().zip(&self.recordings).map(|(r, x)| (r.file.clone(), widen(x))).collect(),
+        }
+    }
+
+    /// Writes the dataset into `dir`, which [`prepare_output`] must have accepted: WAVs first
+    /// (in parallel), then truth.json, and survey.toml last, which marks a complete dataset.
+    pub fn write(&self, dir: &Path, opts: WriteOptions) -> Result<()> {
+        let fs = self.manifest.sample_rate_hz;
+        write_wav_f32(&dir.join(&self.manifest.chirp_file), &self.chirp, fs).map_err(io)?;
+        self.recordings
+            .par_iter()
+            .enumerate()
+            .map(|(i, rec)| {
+                write_wav_f32(&dir.join(rec_name(i)), rec, fs).map_err(io)?;
+                if opts.write_ir {
+                    write_wav_f32(&dir.join(format!("ir_{i:04}.wav")), &self.impulse_responses[i], fs).map_err(io)?;
+                }
+                Ok(())
+            })
+            .collect::<Result<Vec<()>>>()?;
+        remove_stale(dir, self.recordings.len())?;
+        write_json_atomic(&dir.join("truth.json"), &self.truth).map_err(io)?;
+        write_bytes_atomic(&dir.join("survey.toml"), self.manifest.to_toml().as_bytes()).map_err(io)
+    }
+}
+
+/// Simulates a survey of `route` in memory. `progress(done)` is called as recordings complete
+/// (from worker threads). Each recording depends only on (seed, index), so the result is the
+/// same whatever the thread count.
+pub fn simulate_survey(
     net: &Network,
     route: Route,
     synthesis: SynthesisSettings,
     s: &SurveySettings,
-    dir: &Path,
-    opts: WriteOptions,
     progress: &(dyn Fn(usize) + Sync),
-) -> Result<DatasetSummary> {
+) -> Result<SimulatedSurvey> {
     s.check(route.length_m, &net.source)?;
-    prepare_output(dir, opts.force)?;
     let traj = drive(s, route.length_m);
     let manifest = survey_manifest(s, net.speed_of_sound_mps, &route, &traj);
     let map = route.map(net);
@@ -125,37 +176,46 @@ pub fn write_dataset(
         .collect::<Result<_>>()?;
     let peak = results.iter().flat_map(|(_, r)| r.samples.iter()).fold(0.0_f64, |m, v| m.max(v.abs()));
     let gain = if peak > 0.0 { 0.9 / peak } else { 1.0 };
-    let fs = s.sample_rate_hz;
-    write_wav_f32(&dir.join("chirp.wav"), &emitted.iter().map(|&v| v as f32).collect::<Vec<_>>(), fs).map_err(io)?;
-    results
-        .par_iter()
-        .enumerate()
-        .map(|(i, (ir, rec))| {
-            let samples: Vec<f32> = rec.samples.iter().map(|&v| (v * gain) as f32).collect();
-            write_wav_f32(&dir.join(rec_name(i)), &samples, fs).map_err(io)?;
-            if opts.write_ir {
-                let h: Vec<f32> = ir.samples.iter().map(|&v| v as f32).collect();
-                write_wav_f32(&dir.join(format!("ir_{i:04}.wav")), &h, fs).map_err(io)?;
-            }
-            Ok(())
-        })
-        .collect::<Result<Vec<()>>>()?;
-    remove_stale(dir, results.len())?;
+    let mean_snr_db =
+        results.iter().map(|(_, r)| 10.0 * (r.signal_power / r.noise_power.max(1e-300)).log10()).sum::<f64>() / results.len() as f64;
+    let recordings = results.iter().map(|(_, r)| r.samples.iter().map(|&v| (v * gain) as f32).collect()).collect();
+    let impulse_responses = results.iter().map(|(ir, _)| ir.samples.iter().map(|&v| v as f32).collect()).collect();
     let truth = Truth {
         route_length_m: map.route_length_m,
         map: TruthMap { positions_m: map.positions_m(), lateral_lengths_m: map.lateral_lengths_m() },
         poses: results
-            .iter()
+            .into_iter()
             .enumerate()
-            .map(|(i, (ir, _))| TruthPose { recording: rec_name(i), x_m: ir.position_m, arrivals: ir.arrivals.clone() })
+            .map(|(i, (ir, _))| TruthPose { recording: rec_name(i), x_m: ir.position_m, arrivals: ir.arrivals })
             .collect(),
         seed: s.seed,
     };
-    write_json_atomic(&dir.join("truth.json"), &truth).map_err(io)?;
-    write_bytes_atomic(&dir.join("survey.toml"), manifest.to_toml().as_bytes()).map_err(io)?;
-    let mean_snr_db =
-        results.iter().map(|(_, r)| 10.0 * (r.signal_power / r.noise_power.max(1e-300)).log10()).sum::<f64>() / results.len() as f64;
-    Ok(DatasetSummary { recordings: results.len(), mean_snr_db, recorder_gain: gain })
+    Ok(SimulatedSurvey {
+        manifest,
+        chirp: emitted.iter().map(|&v| v as f32).collect(),
+        recordings,
+        impulse_responses,
+        truth,
+        summary: DatasetSummary { recordings: traj.positions_m.len(), mean_snr_db, recorder_gain: gain },
+    })
+}
+
+/// Simulates a survey of `route` and writes it to `dir`: the folder is checked first (so a
+/// refusal costs no simulation), then [`simulate_survey`], then [`SimulatedSurvey::write`].
+pub fn write_dataset(
+    net: &Network,
+    route: Route,
+    synthesis: SynthesisSettings,
+    s: &SurveySettings,
+    dir: &Path,
+    opts: WriteOptions,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<DatasetSummary> {
+    s.check(route.length_m, &net.source)?;
+    prepare_output(dir, opts.force)?;
+    let survey = simulate_survey(net, route, synthesis, s, progress)?;
+    survey.write(dir, opts)?;
+    Ok(survey.summary)
 }
 
 /// Removes recordings and impulse responses left from an earlier, longer dataset (`--force`).
