@@ -242,7 +242,7 @@ fn bad_input_is_refused_with_a_clear_error() {
         ok(&echopipe(&["bench", "networks/lab.toml", &s(&broken), "--seeds", "1", "--priors", "x0", "--out", &s(&d.join("c"))], "2"));
     assert!(text.contains("row(s) failed"), "{text}");
     let csv = String::from_utf8(read(&d.join("c").join("bench.csv"))).unwrap();
-    assert!(csv.lines().filter(|l| l.contains("broken,file")).all(|l| l.contains("broken.toml")));
-    assert_eq!(csv.lines().filter(|l| l.starts_with("0,lab,")).count(), 5, "the lab's rows ran");
+    assert!(csv.lines().filter(|l| l.contains("broken,broken")).all(|l| l.contains("broken.toml")));
+    assert_eq!(csv.lines().filter(|l| l.starts_with("0,lab,lab,")).count(), 5, "the lab's rows ran");
     std::fs::remove_dir_all(d).unwrap();
 }

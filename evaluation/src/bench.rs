@@ -142,7 +142,8 @@ impl BenchSettings {
 pub struct BenchLayout {
     /// The layout's name (its file stem, or the generated name).
     pub name: String,
-    /// Its family: the generator's, or `file` for a layout given by path.
+    /// Its family: the generator's, or the file stem for a layout given by path (each given
+    /// layout is its own family in the summary).
     pub family: String,
     /// The layout text (generated layouts only; written out for reproduction).
     pub text: Option<String>,
@@ -172,7 +173,7 @@ pub struct BenchRow {
     pub job: usize,
     /// Layout name.
     pub layout: String,
-    /// Layout family (`file` for a given layout).
+    /// Layout family (the file stem for a given layout).
     pub family: String,
     /// Survey seed.
     pub seed: u64,
@@ -256,11 +257,9 @@ impl CheckedBench {
         match &self.0.layouts {
             LayoutSource::Files(files) => files
                 .iter()
-                .map(|p| BenchLayout {
-                    name: p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| p.display().to_string()),
-                    family: "file".into(),
-                    text: None,
-                    network: Network::from_file(p).map_err(|e| e.to_string()),
+                .map(|p| {
+                    let name = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| p.display().to_string());
+                    BenchLayout { family: name.clone(), name, text: None, network: Network::from_file(p).map_err(|e| e.to_string()) }
                 })
                 .collect(),
             LayoutSource::Generated { generator, count, seed } => (0..*count as u64)
@@ -706,7 +705,7 @@ mod tests {
     fn a_bad_layout_is_a_row_with_its_error_and_the_run_goes_on() {
         let b = small(1);
         let mut layouts = b.layouts();
-        layouts.push(BenchLayout { name: "broken".into(), family: "file".into(), text: None, network: Err("broken.toml: bad".into()) });
+        layouts.push(BenchLayout { name: "broken".into(), family: "broken".into(), text: None, network: Err("broken.toml: bad".into()) });
         let out = b.run(&layouts, Shard::WHOLE, false, &|_| {});
         let rows: Vec<&BenchRow> = out.iter().flat_map(|o| &o.rows).collect();
         assert_eq!(rows.len(), 2 * 2 * 2);
