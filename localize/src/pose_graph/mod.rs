@@ -1,22 +1,28 @@
 //! The 1-D pose graph and its robust optimisation.
 //!
-//! Unknowns x_0..x_{n−1} (positions along the pipe). Edges are linear: an odometry edge says
-//! x_t − x_{t−1} = u_t (σ = σu), a relative edge x_j − x_i = u^z_ij (σ from the correlation), a
-//! prior x_t = value. The least-squares solution solves the banded normal equations
-//! (no Gauss–Newton is needed: the problem is linear). Relative edges may be outliers; they are
-//! weighted by graduated non-convexity with a truncated least-squares loss ([`gnc`]).
+//! Unknowns are positions along the pipe: of the robot's poses, and (for the joint
+//! localizer) of landmarks. Every factor is linear: an edge says x_j − x_i = value (odometry
+//! between poses, σ = σu; a relative pose from the echoes; an echo, which ties a pose to a
+//! landmark), a prior x_t = value. The least-squares solution solves the normal equations — no
+//! Gauss–Newton is needed, the problem is linear. Edges that may be outliers are weighted by
+//! graduated non-convexity with a truncated least-squares loss ([`gnc`]).
+//!
+//! The normal equations are sparse: each variable is tied to those within sensing range of
+//! it. Ordered by position (`order_by`), they fit a narrow envelope ([`envelope`]), so the
+//! factorisation and the marginal variances (its selected inverse) cost time and memory
+//! linear in the survey's length.
 
-pub mod banded;
+pub mod envelope;
 pub mod gnc;
 
-use banded::BandedMatrix;
+use envelope::Envelope;
 
 /// A relative constraint x_j − x_i = value with standard deviation sigma.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Edge {
-    /// Earlier pose.
+    /// One variable.
     pub i: usize,
-    /// Later pose.
+    /// The other.
     pub j: usize,
     /// Measured x_j − x_i in m.
     pub value: f64,
@@ -27,7 +33,7 @@ pub struct Edge {
 /// An absolute constraint x_t = value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Prior {
-    /// Pose.
+    /// Variable.
     pub t: usize,
     /// Position in m.
     pub value: f64,
@@ -38,14 +44,17 @@ pub struct Prior {
 /// A pose graph.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PoseGraph {
-    /// Number of poses.
+    /// Number of variables.
     pub n: usize,
     /// Trusted edges (odometry).
     pub fixed: Vec<Edge>,
-    /// Edges that may be outliers (relative poses from echoes).
+    /// Edges that may be outliers (relative poses and echoes).
     pub robust: Vec<Edge>,
     /// Priors.
     pub priors: Vec<Prior>,
+    /// Approximate positions of the variables, by which they are ordered for the
+    /// factorisation (None: by index, right for a chain of poses).
+    pub order_by: Option<Vec<f64>>,
 }
 
 /// A weighted least-squares solution.
@@ -53,52 +62,60 @@ pub struct PoseGraph {
 pub struct Solution {
     /// Positions.
     pub x: Vec<f64>,
-    /// Marginal standard deviation of each position.
+    /// Marginal standard deviation of each position (empty unless asked for).
     pub sigma: Vec<f64>,
 }
 
 impl PoseGraph {
-    fn bandwidth(&self) -> usize {
-        self.fixed.iter().chain(&self.robust).map(|e| e.j.abs_diff(e.i)).max().unwrap_or(0).max(1)
+    /// The order in which variables enter the factorisation: `order[k]` is the variable at
+    /// position k.
+    fn order(&self) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..self.n).collect();
+        if let Some(pos) = &self.order_by {
+            order.sort_by(|&a, &b| pos[a].total_cmp(&pos[b]).then(a.cmp(&b)));
+        }
+        order
     }
 
     /// Solves with weight `w[k]` ∈ [0, 1] on robust edge k; None if the system is singular
-    /// (no prior, or disconnected poses).
+    /// (a variable that no factor ties to a prior). Marginal σ are computed only when
+    /// `with_sigma`.
     pub fn solve(&self, w: &[f64], with_sigma: bool) -> Option<Solution> {
         let n = self.n;
-        let mut h = BandedMatrix::zeros(n, self.bandwidth());
-        let mut g = vec![0.0; n];
-        let mut add_edge = |e: &Edge, weight: f64| {
-            let k = weight / (e.sigma * e.sigma);
-            h.add(e.i, e.i, k);
-            h.add(e.j, e.j, k);
-            h.add(e.i, e.j, -k);
-            g[e.j] += k * e.value;
-            g[e.i] -= k * e.value;
-        };
-        for e in &self.fixed {
-            add_edge(e, 1.0);
+        let order = self.order();
+        let mut rank = vec![0; n];
+        for (k, &v) in order.iter().enumerate() {
+            rank[v] = k;
         }
-        for (e, &wk) in self.robust.iter().zip(w) {
-            if wk > 0.0 {
-                add_edge(e, wk);
-            }
+        let active = self.fixed.iter().map(|e| (e, 1.0)).chain(self.robust.iter().zip(w.iter().copied()).filter(|(_, wk)| *wk > 0.0));
+        let mut first: Vec<usize> = (0..n).collect();
+        for (e, _) in active.clone() {
+            let (a, b) = (rank[e.i], rank[e.j]);
+            let (hi, lo) = if a >= b { (a, b) } else { (b, a) };
+            first[hi] = first[hi].min(lo);
+        }
+        let mut h = Envelope::zeros(first);
+        let mut g = vec![0.0; n];
+        for (e, weight) in active {
+            let k = weight / (e.sigma * e.sigma);
+            let (a, b) = (rank[e.i], rank[e.j]);
+            h.add(a, a, k);
+            h.add(b, b, k);
+            h.add(a, b, -k);
+            g[b] += k * e.value;
+            g[a] -= k * e.value;
         }
         for p in &self.priors {
             let k = 1.0 / (p.sigma * p.sigma);
-            h.add(p.t, p.t, k);
-            g[p.t] += k * p.value;
+            h.add(rank[p.t], rank[p.t], k);
+            g[rank[p.t]] += k * p.value;
         }
         let l = h.cholesky()?;
-        let x = l.cholesky_solve(&g);
+        let y = l.cholesky_solve(&g);
+        let x = (0..n).map(|v| y[rank[v]]).collect();
         let sigma = if with_sigma {
-            (0..n)
-                .map(|t| {
-                    let mut e = vec![0.0; n];
-                    e[t] = 1.0;
-                    l.cholesky_solve(&e)[t].max(0.0).sqrt()
-                })
-                .collect()
+            let z = l.selected_inverse();
+            (0..n).map(|v| z.get(rank[v], rank[v]).max(0.0).sqrt()).collect()
         } else {
             Vec::new()
         };
@@ -139,6 +156,25 @@ mod tests {
         let t = 2.0;
         let expected = (0.25 * t * (5.0 - t) / 5.0f64).sqrt();
         assert!((s.sigma[2] - expected).abs() < 1e-6);
+    }
+
+    /// Poses and a landmark in any variable order give the dense least-squares answer: two
+    /// poses 2 m apart see a reflector 5 m and 3 m ahead; the landmark's variable comes first.
+    #[test]
+    fn landmarks_ordered_by_position_solve_like_the_dense_normal_equations() {
+        // Variables: 0 = landmark p, 1 = x0, 2 = x1. Echo edges p − x = ξ.
+        let mut g = PoseGraph { n: 3, order_by: Some(vec![5.0, 0.0, 2.0]), ..Default::default() };
+        g.priors.push(Prior { t: 1, value: 0.0, sigma: 1e-6 });
+        g.fixed.push(Edge { i: 1, j: 2, value: 2.2, sigma: 0.5 });
+        g.robust.push(Edge { i: 1, j: 0, value: 5.0, sigma: 0.1 });
+        g.robust.push(Edge { i: 2, j: 0, value: 3.0, sigma: 0.1 });
+        let s = g.solve(&[1.0, 1.0], true).unwrap();
+        // With x0 = 0: p = 5 + e0, x1 = p − 3 − e1; odometry pulls x1 towards 2.2 with σ 0.5,
+        // the echoes hold x1 = 2 with σ √2·0.1: the weighted mean.
+        let (w_odo, w_echo) = (1.0 / 0.25, 1.0 / 0.02);
+        let x1 = (w_odo * 2.2 + w_echo * 2.0) / (w_odo + w_echo);
+        assert!((s.x[2] - x1).abs() < 1e-9, "{:?}", s.x);
+        assert!((s.sigma[2] - (1.0 / (w_odo + w_echo)).sqrt()).abs() < 1e-9, "{:?}", s.sigma);
     }
 
     #[test]
