@@ -95,13 +95,13 @@ fn results_do_not_depend_on_threads_and_three_shards_merge_byte_identically() {
     for f in ["bench.csv", "summary.md", "bench.svg", "bench.png"] {
         assert_eq!(read(&one.join(f)), read(&merged.join(f)), "{f} differs after the merge");
     }
-    // The rows: 6 surveys × 2 priors × 5 algorithms, with the documented columns.
+    // The rows: 6 surveys × 2 priors × 6 algorithms, with the documented columns.
     let csv = String::from_utf8(read(&merged.join("bench.csv"))).unwrap();
     let header = csv.lines().next().unwrap();
     for col in ["error_rate", "within_1sigma", "within_2sigma", "feature_recall", "phantoms", "detection_precision", "error"] {
         assert!(header.split(',').any(|c| c == col), "no column {col} in {header}");
     }
-    assert_eq!(csv.lines().count(), 1 + 6 * 2 * 5);
+    assert_eq!(csv.lines().count(), 1 + 6 * 2 * localize::slam::Algorithm::ALL.len());
     assert!(merged.join("layouts").read_dir().unwrap().count() == 3, "the generated layouts are kept");
 
     // A sweep sharded in two and merged is the unsharded sweep.
@@ -183,8 +183,8 @@ fi
     std::fs::remove_dir_all(d).unwrap();
 }
 
-/// A survey kept as WAVs and localized from the files gives the error rate the benchmark
-/// computed in memory.
+/// A survey kept as WAVs and localized from the files (with `localize`'s default, echo-slam)
+/// gives the error rate the benchmark computed in memory.
 #[test]
 fn kept_wavs_localize_to_the_benchmark_numbers() {
     let d = tmp("keep");
@@ -196,7 +196,9 @@ fn kept_wavs_localize_to_the_benchmark_numbers() {
     let csv = String::from_utf8(read(&out.join("bench.csv"))).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
-    let adv: Vec<&str> = csv.lines().skip(1).map(|l| l.split(',').collect::<Vec<_>>()).find(|r| r[col("algorithm")] == "advanced").unwrap();
+    // The default algorithm of `localize`.
+    let adv: Vec<&str> =
+        csv.lines().skip(1).map(|l| l.split(',').collect::<Vec<_>>()).find(|r| r[col("algorithm")] == "echo-slam").unwrap();
     let surveys: Vec<PathBuf> = std::fs::read_dir(out.join("surveys")).unwrap().map(|e| e.unwrap().path()).collect();
     assert_eq!(surveys.len(), 1);
     let loc = d.join("loc");
@@ -243,6 +245,6 @@ fn bad_input_is_refused_with_a_clear_error() {
     assert!(text.contains("row(s) failed"), "{text}");
     let csv = String::from_utf8(read(&d.join("c").join("bench.csv"))).unwrap();
     assert!(csv.lines().filter(|l| l.contains("broken,broken")).all(|l| l.contains("broken.toml")));
-    assert_eq!(csv.lines().filter(|l| l.starts_with("0,lab,lab,")).count(), 5, "the lab's rows ran");
+    assert_eq!(csv.lines().filter(|l| l.starts_with("0,lab,lab,")).count(), localize::slam::Algorithm::ALL.len(), "the lab's rows ran");
     std::fs::remove_dir_all(d).unwrap();
 }

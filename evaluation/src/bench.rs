@@ -17,7 +17,7 @@ use localize::scoring::{ScoreSettings, score_dataset};
 use localize::sensing::{FrontEndSettings, detect};
 use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
 use localize::slam::metrics::{map_score, metrics, within_sigmas};
-use localize::slam::{Algorithm, Input, MIN_ECHO_AMPLITUDE, Priors, Settings, localize};
+use localize::slam::{Algorithm, Input, Localizer, Priors};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sim::network::generate::{CheckedGenerator, Family};
@@ -398,10 +398,11 @@ impl CheckedBench {
         let score = score_dataset(&sim.truth, &echoes, ScoreSettings::default(), &front).ok();
         let truth_x: Vec<f64> = sim.truth.poses.iter().map(|p| p.x_m).collect();
         let lc = loop_closure_truth(&sim.truth);
+        let localizer = Localizer::default();
         let mut rows = Vec::new();
         let mut timing = Vec::new();
         for &priors in &s.priors {
-            let input = Input::from_dataset(&sim.manifest, &echoes, priors, MIN_ECHO_AMPLITUDE);
+            let input = Input::from_dataset(&sim.manifest, &echoes, priors);
             let mut per_alg = Vec::new();
             for &alg in &s.algorithms {
                 let mut r = BenchRow { snr_db: Some(snr_db), poses: Some(truth_x.len()), ..row(priors, alg) };
@@ -412,7 +413,7 @@ impl CheckedBench {
                 let est = input
                     .as_ref()
                     .map_err(|e| e.to_string())
-                    .and_then(|i| localize(i, alg, &Settings::default(), Some(&lc)).map_err(|e| e.to_string()));
+                    .and_then(|i| localizer.localize(i, alg, Some(&lc)).map_err(|e| e.to_string()));
                 let localize_s = started.elapsed().as_secs_f64();
                 match est {
                     Ok(est) => {
@@ -423,7 +424,7 @@ impl CheckedBench {
                         r.max_error_m = Some(m.max_error_m);
                         r.within_1sigma = Some(within_sigmas(&est.x, &est.sigma, &truth_x, 1.0));
                         r.within_2sigma = Some(within_sigmas(&est.x, &est.sigma, &truth_x, 2.0));
-                        if est.map.is_some() {
+                        if est.maps() {
                             let mapped: Vec<(f64, f64)> = est.features.iter().map(|f| (f.x_m, f.l_m)).collect();
                             let ms = map_score(&mapped, &sim.truth.map.positions_m, &sim.truth.map.lateral_lengths_m);
                             (r.feature_recall, r.phantoms) = (Some(ms.recall()), Some(ms.phantoms));
@@ -448,11 +449,7 @@ impl CheckedBench {
             };
             let base = per_alg.iter().find(|r| r.algorithm == baseline.name()).and_then(|r| r.error_rate).or_else(|| {
                 // The baseline is not among the algorithms run: compute it (it costs nothing).
-                input
-                    .as_ref()
-                    .ok()
-                    .and_then(|i| localize(i, baseline, &Settings::default(), None).ok())
-                    .map(|e| metrics(&e.x, &truth_x).error_rate)
+                input.as_ref().ok().and_then(|i| localizer.localize(i, baseline, None).ok()).map(|e| metrics(&e.x, &truth_x).error_rate)
             });
             for r in &mut per_alg {
                 r.baseline_error_rate = base;
@@ -693,7 +690,7 @@ mod tests {
         BenchSettings {
             layouts: LayoutSource::Generated { generator, count, seed: 5 },
             seeds: 1,
-            algorithms: vec![Algorithm::Advanced, Algorithm::Odometry],
+            algorithms: vec![Algorithm::EchoSlam, Algorithm::Odometry],
             ..BenchSettings::default()
         }
         .check()
@@ -715,7 +712,7 @@ mod tests {
         let odo = rows.iter().find(|r| r.algorithm == "odometry" && r.priors == "x0" && r.layout != "broken").unwrap();
         assert_eq!(odo.baseline_error_rate, odo.error_rate);
         let text = summary(&rows.into_iter().cloned().collect::<Vec<_>>(), "test");
-        assert!(text.contains("## Failures") && text.contains("broken / advanced"), "{text}");
+        assert!(text.contains("## Failures") && text.contains("broken / echo-slam"), "{text}");
     }
 
     #[test]

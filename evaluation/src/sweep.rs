@@ -10,7 +10,7 @@ use crate::table::{cell, median};
 use localize::measurement_model::PipeMap;
 use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
 use localize::slam::metrics::metrics;
-use localize::slam::{Algorithm, Input, Settings, localize};
+use localize::slam::{Algorithm, Input, Localizer};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sim::robot::measurements::{MeasurementSettings, simulate};
@@ -71,11 +71,12 @@ fn case_settings(case: char) -> (bool, bool) {
 }
 
 /// Every figure id.
-pub const FIGURES: [&str; 9] = ["7a", "7b", "7c", "7d", "8a", "8b", "8c", "8d", "table2"];
+pub const FIGURES: [&str; 11] = ["7a", "7b", "7c", "7d", "8a", "8b", "8c", "8d", "table2", "noise1", "noise2"];
 
-/// Trials per setting by default: 25 as in the paper's Fig. 8, 50 for Table II as in the journal.
+/// Trials per setting by default: 25 as in the paper's Fig. 8, 50 for Table II and its noise
+/// sweeps as in the journal.
 pub fn default_trials(figure: &str) -> u64 {
-    if figure == "table2" { 50 } else { 25 }
+    if matches!(figure, "table2" | "noise1" | "noise2") { 50 } else { 25 }
 }
 
 /// The settings of a figure. Figures 7 and 8 follow the preprint (both ends known); table2 the
@@ -105,7 +106,7 @@ pub fn figure_settings(figure: &str) -> Option<Vec<Setting>> {
                         ..base.clone()
                     },
                     true,
-                    vec![Algorithm::Simple, Algorithm::Advanced, Algorithm::Odometry],
+                    vec![Algorithm::EchoSlam, Algorithm::Simple, Algorithm::Advanced, Algorithm::Odometry],
                 )
             })
             .collect::<Vec<_>>()
@@ -141,10 +142,28 @@ pub fn figure_settings(figure: &str) -> Option<Vec<Setting>> {
                     v,
                     MeasurementSettings { sigma_z_m: 0.06, sigma_u_m: v, theta_fp: 1, theta_fn: 1, ..base.clone() },
                     false,
-                    vec![Algorithm::Simple, Algorithm::Advanced, Algorithm::Odometry],
+                    vec![Algorithm::EchoSlam, Algorithm::Simple, Algorithm::Advanced, Algorithm::Odometry],
                 )
             })
             .collect(),
+        // Beyond the paper: the journal's protocol (Table II: case d, θfp = θfn = 1, x₀ only)
+        // with the echo noise swept, at σu = 1.0 m (noise1) and 2.0 m (noise2).
+        "noise1" | "noise2" => {
+            let su = if figure == "noise1" { 1.0 } else { 2.0 };
+            [0.06, 0.1, 0.15, 0.2, 0.25, 0.3]
+                .iter()
+                .map(|&v| {
+                    mk(
+                        'd',
+                        "sigma_z_m",
+                        v,
+                        MeasurementSettings { sigma_z_m: v, sigma_u_m: su, theta_fp: 1, theta_fn: 1, ..base.clone() },
+                        false,
+                        vec![Algorithm::EchoSlam, Algorithm::Advanced, Algorithm::Odometry],
+                    )
+                })
+                .collect()
+        }
         _ => return None,
     })
 }
@@ -153,15 +172,16 @@ pub fn figure_settings(figure: &str) -> Option<Vec<Setting>> {
 pub fn run_trial(setting: &Setting, map: &PipeMap, route_length_m: f64, seed: u64, trial: u64) -> Vec<SweepRow> {
     let run = simulate(map, route_length_m, &setting.measurement, seed, trial);
     let truth = &run.trajectory.positions_m;
-    let input = Input {
-        echoes: run.echoes.clone(),
-        odometry: run.trajectory.odometry_m.clone(),
-        sigma_z_m: setting.measurement.sigma_z_m,
-        sigma_u_m: setting.measurement.sigma_u_m,
-        start_m: truth[0],
-        end_m: setting.end_known.then(|| truth[truth.len() - 1]),
-        range_m: setting.measurement.max_range_m.unwrap_or(route_length_m),
-    };
+    let input = Input::without_amplitudes(
+        run.echoes.clone(),
+        run.trajectory.odometry_m.clone(),
+        setting.measurement.sigma_z_m,
+        setting.measurement.sigma_u_m,
+        truth[0],
+        setting.end_known.then(|| truth[truth.len() - 1]),
+        setting.measurement.max_range_m.unwrap_or(route_length_m),
+    );
+    let localizer = Localizer::default();
     let lc = LoopClosureTruth { positions_m: truth.clone(), features_m: run.map.positions_m.clone(), range_m: DEFAULT_RECOGNITION_RANGE_M };
     setting
         .algorithms
@@ -179,7 +199,7 @@ pub fn run_trial(setting: &Setting, map: &PipeMap, route_length_m: f64, seed: u6
                 mean_error_m: None,
                 error: String::new(),
             };
-            match localize(&input, a, &Settings::measurement_model(), Some(&lc)) {
+            match localizer.localize(&input, a, Some(&lc)) {
                 Ok(est) => {
                     let m = metrics(&est.x, truth);
                     (row.error_rate, row.median_error_m, row.mean_error_m) =

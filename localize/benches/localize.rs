@@ -4,7 +4,7 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use localize::measurement_model::PipeMap;
-use localize::slam::{Algorithm, Input, Settings, localize};
+use localize::slam::{Algorithm, Input, Localizer};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -49,19 +49,22 @@ fn scenario(poses: usize) -> Input {
         })
         .collect();
     let odometry = positions.windows(2).map(|w| w[1] - w[0] + u.sample(&mut rng)).collect();
-    Input { echoes, odometry, sigma_z_m: 0.1, sigma_u_m: 0.5, start_m: positions[0], end_m: None, range_m: RANGE_M }
+    Input::without_amplitudes(echoes, odometry, 0.1, 0.5, positions[0], None, RANGE_M)
 }
 
 fn bench(c: &mut Criterion) {
-    let mut g = c.benchmark_group("localize_advanced");
-    g.sample_size(10);
-    for poses in [30usize, 300, 3000] {
-        let input = scenario(poses);
-        g.bench_with_input(BenchmarkId::from_parameter(poses), &input, |b, inp| {
-            b.iter(|| black_box(localize(inp, Algorithm::Advanced, &Settings::measurement_model(), None).expect("valid input")))
-        });
+    let loc = Localizer::default();
+    for alg in [Algorithm::EchoSlam, Algorithm::Advanced] {
+        let mut g = c.benchmark_group(format!("localize_{}", alg.name()));
+        g.sample_size(10);
+        for poses in [30usize, 300, 3000] {
+            let input = scenario(poses);
+            g.bench_with_input(BenchmarkId::from_parameter(poses), &input, |b, inp| {
+                b.iter(|| black_box(loc.localize(inp, alg, None).expect("valid input")))
+            });
+        }
+        g.finish();
     }
-    g.finish();
 }
 
 criterion_group!(benches, bench);

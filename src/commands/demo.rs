@@ -4,7 +4,7 @@
 //! impulse response, the envelope stack, the trajectories and the (x, l) map.
 
 use super::detect::{draw_survey_stack, run_front_end, score_against_truth};
-use super::localize::{EchoOptions, run_on, write_run};
+use super::localize::{run_on, write_run};
 use localize::files::write_json_atomic;
 use localize::slam::Algorithm;
 use sim::acoustics::synthesizer::Synthesizer;
@@ -50,7 +50,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     draw_survey_stack(&data, &processed, &a.out.join("ir_stack"))?;
     let mut table = Vec::new();
     for alg in Algorithm::ALL {
-        let run = run_on(&data, &echoes, alg, true, EchoOptions::default())?;
+        let run = run_on(&data, &echoes, alg, true)?;
         write_run(&run, &a.out.join(format!("localize_{}", alg.name())))?;
         table.push((alg, run.metrics.ok_or_else(|| anyhow::anyhow!("{}: the demo survey has no truth.json", data.display()))?));
     }

@@ -7,7 +7,7 @@ use localize::files::{read_json, write_json_atomic};
 use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
 use localize::slam::map::MappedFeature;
 use localize::slam::metrics::{Metrics, metrics};
-use localize::slam::{Algorithm, Estimate, Input, Priors, Settings, localize};
+use localize::slam::{Algorithm, Estimate, Input, Localizer, Priors};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -16,8 +16,9 @@ use std::path::{Path, PathBuf};
 pub struct Args {
     /// Survey folder (survey.toml and recordings, or echoes).
     pub dir: PathBuf,
-    /// advanced, simple, odometry, odometry-ends or loop-closure (needs truth.json).
-    #[arg(long, default_value = "advanced")]
+    /// echo-slam (joint echo SLAM), advanced (the paper's), simple, odometry, odometry-ends or
+    /// loop-closure (needs truth.json).
+    #[arg(long, default_value = "echo-slam")]
     pub algorithm: String,
     /// Echoes to use instead of running detection on the recordings.
     #[arg(long)]
@@ -29,15 +30,6 @@ pub struct Args {
     /// Output folder (default DIR/localize_ALGORITHM).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Use only echoes at least this strong relative to the strongest of their recording
-    /// (see `localize::slam::MIN_ECHO_AMPLITUDE`).
-    #[arg(long, default_value_t = localize::slam::MIN_ECHO_AMPLITUDE)]
-    pub min_amplitude: f64,
-    /// The echoes come from the paper's measurement model (`simulate --measurements-only`),
-    /// not from recordings: use `Settings::measurement_model()`. Taken by default when the
-    /// survey's chirp file is absent (no recordings can have been deconvolved).
-    #[arg(long)]
-    pub measurement_model: bool,
 }
 
 #[derive(Serialize)]
@@ -63,7 +55,7 @@ struct ResultFile<'a> {
     metrics: Option<Metrics>,
     constraints_used: usize,
     constraints_rejected: usize,
-    warnings: &'a [String],
+    warnings: Vec<String>,
 }
 
 /// Everything a run produced, for the demo and the pictures.
@@ -78,41 +70,22 @@ pub struct Run {
     pub truth: Option<Truth>,
     /// Metrics against the truth.
     pub metrics: Option<Metrics>,
-    /// Whether the measurement-model settings were used.
-    pub measurement_model: bool,
-}
-
-/// How `run_on` reads and processes the echoes.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EchoOptions {
-    /// Keep echoes at least this strong (a share of the strongest of their recording).
-    pub min_amplitude: f64,
-    /// Use the settings for the measurement model; also taken when the chirp file is absent.
-    pub measurement_model: bool,
-}
-
-impl Default for EchoOptions {
-    fn default() -> Self {
-        Self { min_amplitude: localize::slam::MIN_ECHO_AMPLITUDE, measurement_model: false }
-    }
 }
 
 /// Runs `algorithm` on a folder with the given echoes.
-pub fn run_on(dir: &Path, echoes: &Echoes, algorithm: Algorithm, end_known: bool, opts: EchoOptions) -> anyhow::Result<Run> {
+pub fn run_on(dir: &Path, echoes: &Echoes, algorithm: Algorithm, end_known: bool) -> anyhow::Result<Run> {
     let survey = Survey::from_file(&dir.join("survey.toml"))?;
     let priors = if end_known { Priors::StartAndEnd } else { Priors::Start };
-    let input = Input::from_dataset(&survey, echoes, priors, opts.min_amplitude)?;
-    let measurement_model = opts.measurement_model || !dir.join(&survey.chirp_file).exists();
-    let settings = if measurement_model { Settings::measurement_model() } else { Settings::default() };
+    let input = Input::from_dataset(&survey, echoes, priors)?;
     let truth: Option<Truth> = dir.join("truth.json").exists().then(|| read_json(&dir.join("truth.json"))).transpose()?;
     let lc = truth.as_ref().map(|t| LoopClosureTruth {
         positions_m: t.poses.iter().map(|p| p.x_m).collect(),
         features_m: t.map.positions_m.clone(),
         range_m: DEFAULT_RECOGNITION_RANGE_M,
     });
-    let estimate = localize(&input, algorithm, &settings, lc.as_ref())?;
+    let estimate = Localizer::default().localize(&input, algorithm, lc.as_ref())?;
     let metrics = truth.as_ref().map(|t| metrics(&estimate.x, &t.poses.iter().map(|p| p.x_m).collect::<Vec<_>>()));
-    Ok(Run { dead_reckoning: input.dead_reckoning(), survey, estimate, truth, metrics, measurement_model })
+    Ok(Run { dead_reckoning: input.dead_reckoning(), survey, estimate, truth, metrics })
 }
 
 /// Writes result.json and the pictures of a run into `out`.
@@ -138,19 +111,19 @@ pub fn write_run(run: &Run, out: &Path) -> anyhow::Result<()> {
         sections: run.estimate.sections.iter().map(|r| r.clone().collect()).collect(),
         map: MapOut { features: &features },
         metrics: run.metrics,
-        constraints_used: run.estimate.constraints.0,
-        constraints_rejected: run.estimate.constraints.1,
-        warnings: &run.estimate.warnings,
+        constraints_used: run.estimate.constraints.used,
+        constraints_rejected: run.estimate.constraints.rejected,
+        warnings: run.estimate.warnings.iter().map(|w| w.to_string()).collect(),
     };
     write_json_atomic(&out.join("result.json"), &doc)?;
     let truth_x: Option<Vec<f64>> = run.truth.as_ref().map(|t| t.poses.iter().map(|p| p.x_m).collect());
     for ext in ["svg", "png"] {
         crate::plot::trajectory::draw(&run.estimate, &run.dead_reckoning, truth_x.as_deref(), &out.join(format!("trajectory.{ext}")))?;
     }
-    if let Some(map) = &run.estimate.map {
+    if run.estimate.maps() {
         let truth_map = run.truth.as_ref().map(|t| (t.map.positions_m.clone(), t.map.lateral_lengths_m.clone()));
         for ext in ["svg", "png"] {
-            crate::plot::trajectory::draw_map(map, &features, truth_map.as_ref(), &out.join(format!("map.{ext}")))?;
+            crate::plot::trajectory::draw_map(run.estimate.map.as_ref(), &features, truth_map.as_ref(), &out.join(format!("map.{ext}")))?;
         }
     }
     Ok(())
@@ -165,25 +138,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         Some(p) => read_json(p)?,
         None => super::detect::run_front_end(&a.dir, localize::sensing::FrontEndSettings::default().threshold)?.0,
     };
-    anyhow::ensure!(
-        (0.0..=1.0).contains(&a.min_amplitude),
-        "--min-amplitude must lie in [0, 1] (a share of the strongest echo), got {}",
-        a.min_amplitude
-    );
-    let run = run_on(
-        &a.dir,
-        &echoes,
-        algorithm,
-        a.end_known,
-        EchoOptions { min_amplitude: a.min_amplitude, measurement_model: a.measurement_model },
-    )?;
+    let run = run_on(&a.dir, &echoes, algorithm, a.end_known)?;
     for w in &run.estimate.warnings {
         eprintln!("warning: {w}");
-    }
-    if run.measurement_model {
-        println!(
-            "settings for measurement-level echoes (the paper's measurement model; no chirp file in the survey, or --measurement-model)"
-        );
     }
     let out = a.out.unwrap_or_else(|| a.dir.join(format!("localize_{}", algorithm.name())));
     write_run(&run, &out)?;
@@ -200,6 +157,6 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             m.error_rate, m.median_error_m, m.mean_error_m, m.max_error_m
         );
     }
-    println!("wrote {}/result.json, trajectory.svg/.png{}", out.display(), if run.estimate.map.is_some() { ", map.svg/.png" } else { "" });
+    println!("wrote {}/result.json, trajectory.svg/.png{}", out.display(), if run.estimate.maps() { ", map.svg/.png" } else { "" });
     Ok(())
 }

@@ -61,10 +61,24 @@ pub fn draw(est: &Estimate, dead_reckoning: &[f64], truth: Option<&[f64]>, path:
     })
 }
 
-/// The (x, l) map as a heat map, mapped features as circles, true features as crosses.
-pub fn draw_map(map: &ProbabilityMap, features: &[MappedFeature], truth: Option<&(Vec<f64>, Vec<f64>)>, path: &Path) -> anyhow::Result<()> {
-    let x1 = map.x0_m + map.nx as f64 * map.cell_m;
-    let l1 = map.nl as f64 * map.cell_m;
+/// The (x, l) map: the probability map as a heat map when the algorithm makes one, mapped
+/// features as circles (with ±2σ bars where estimated), true features as crosses.
+pub fn draw_map(
+    map: Option<&ProbabilityMap>,
+    features: &[MappedFeature],
+    truth: Option<&(Vec<f64>, Vec<f64>)>,
+    path: &Path,
+) -> anyhow::Result<()> {
+    let xs = features.iter().map(|f| f.x_m).chain(truth.map(|t| t.0.clone()).unwrap_or_default());
+    let (mut x0, mut x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let mut l1 = features.iter().map(|f| f.l_m).chain(truth.map(|t| t.1.clone()).unwrap_or_default()).fold(1.0, f64::max) * 1.15;
+    if let Some(m) = map {
+        (x0, x1, l1) = (m.x0_m, m.x0_m + m.nx as f64 * m.cell_m, m.nl as f64 * m.cell_m);
+    }
+    if !(x0.is_finite() && x1 > x0) {
+        (x0, x1) = (0.0, 1.0);
+    }
+    let pad = 0.02 * (x1 - x0);
     crate::draw_to!(path, (1100, 450), |root| {
         root.fill(&WHITE).map_err(super::pe)?;
         let mut chart = ChartBuilder::on(root)
@@ -72,23 +86,33 @@ pub fn draw_map(map: &ProbabilityMap, features: &[MappedFeature], truth: Option<
             .margin(15)
             .x_label_area_size(35)
             .y_label_area_size(50)
-            .build_cartesian_2d(map.x0_m..x1, 0.0..l1)
+            .build_cartesian_2d((x0 - pad)..(x1 + pad), 0.0..l1)
             .map_err(super::pe)?;
         chart.configure_mesh().x_desc("x along the pipe (m)").y_desc("l, lateral length (m)").disable_mesh().draw().map_err(super::pe)?;
-        let c = map.cell_m;
-        chart
-            .draw_series((0..map.nl).flat_map(|il| (0..map.nx).map(move |ix| (ix, il))).filter(|&(ix, il)| map.at(ix, il) > 0.06).map(
-                |(ix, il)| {
-                    let v = map.at(ix, il);
-                    let x = map.x0_m + ix as f64 * c;
-                    let l = il as f64 * c;
-                    Rectangle::new([(x, l), (x + c, l + c)], ViridisRGB::get_color(v).filled())
-                },
-            ))
-            .map_err(super::pe)?;
+        if let Some(map) = map {
+            let c = map.cell_m;
+            chart
+                .draw_series((0..map.nl).flat_map(|il| (0..map.nx).map(move |ix| (ix, il))).filter(|&(ix, il)| map.at(ix, il) > 0.06).map(
+                    |(ix, il)| {
+                        let v = map.at(ix, il);
+                        let x = map.x0_m + ix as f64 * c;
+                        let l = il as f64 * c;
+                        Rectangle::new([(x, l), (x + c, l + c)], ViridisRGB::get_color(v).filled())
+                    },
+                ))
+                .map_err(super::pe)?;
+        }
         if let Some((xs, ls)) = truth {
             chart.draw_series(xs.iter().zip(ls).map(|(&x, &l)| Cross::new((x, l), 6, RED.stroke_width(2)))).map_err(super::pe)?;
         }
-        chart.draw_series(features.iter().map(|f| Circle::new((f.x_m, f.l_m), 6, WHITE.stroke_width(2)))).map_err(super::pe)?;
+        let col = super::colour(0);
+        chart
+            .draw_series(
+                features
+                    .iter()
+                    .filter_map(|f| f.sigma_x_m.map(|s| PathElement::new(vec![(f.x_m - 2.0 * s, f.l_m), (f.x_m + 2.0 * s, f.l_m)], col))),
+            )
+            .map_err(super::pe)?;
+        chart.draw_series(features.iter().map(|f| Circle::new((f.x_m, f.l_m), 6, col.stroke_width(2)))).map_err(super::pe)?;
     })
 }

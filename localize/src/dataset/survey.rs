@@ -9,6 +9,7 @@
 //! start_position_m = 0.5   # known position of the first recording along the pipe
 //! end_position_m = 27.1    # known position of the last recording (optional)
 //! route_length_m = 27.6    # distance between the pipe's ends (manholes), m
+//! sensing_range_m = 80.0   # farthest echo the sensing reports (optional; else from the echoes)
 //! seed = 7                 # simulated datasets only
 //!
 //! [chirp]                  # how the chirp was made (informative)
@@ -72,6 +73,10 @@ pub struct Survey {
     pub end_position_m: Option<f64>,
     /// Length of the pipe between its known ends, in m.
     pub route_length_m: f64,
+    /// Farthest echo distance the sensing can report, m, when the dataset knows it (the
+    /// measurement simulator's range); otherwise the localizer takes it from the echoes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensing_range_m: Option<f64>,
     /// Seed of a simulated dataset.
     #[serde(default)]
     pub seed: Option<u64>,
@@ -105,6 +110,9 @@ impl Survey {
         nonneg(self.sigma_u_m, "sigma_u_m")?;
         pos(self.sigma_z_m, "sigma_z_m")?;
         pos(self.route_length_m, "route_length_m")?;
+        if let Some(r) = self.sensing_range_m {
+            pos(r, "sensing_range_m")?;
+        }
         nonneg(self.start_position_m, "start_position_m")?;
         if let Some(e) = self.end_position_m {
             nonneg(e, "end_position_m")?;
@@ -146,6 +154,7 @@ mod tests {
             start_position_m: 0.5,
             end_position_m: Some(27.1),
             route_length_m: 27.6,
+            sensing_range_m: None,
             seed: Some(3),
             chirp: Some(ChirpInfo { kind: "linear".into(), start_hz: 100.0, end_hz: 2000.0, duration_s: 1.0 }),
             recordings: vec![

@@ -118,8 +118,8 @@ impl Envelope {
         // struct(i): rows below i whose envelope reaches column i, found from `first`.
         let mut below: Vec<Vec<usize>> = vec![Vec::new(); n];
         for k in 0..n {
-            for i in self.first[k]..k {
-                below[i].push(k);
+            for b in &mut below[self.first[k]..k] {
+                b.push(k);
             }
         }
         for i in (0..n).rev() {

@@ -13,14 +13,33 @@ use super::features::Hypothesis;
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
 
+/// What a mapped feature is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FeatureKind {
+    /// A reflector on the route: a manhole, an end, a junction, a blockage, a joint (l = 0).
+    Reflector,
+    /// A lateral: a junction at x and a far end l along the branch.
+    Lateral,
+}
+
 /// A mapped feature.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MappedFeature {
+    /// Reflector or lateral.
+    pub kind: FeatureKind,
     /// Position along the pipe, m.
     pub x_m: f64,
-    /// Lateral length, m.
+    /// Lateral length, m (0 for a reflector).
     pub l_m: f64,
-    /// Map value at the peak, in [0, 1].
+    /// Standard deviation of the position, m (when the algorithm estimates it).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub sigma_x_m: Option<f64>,
+    /// Standard deviation of the lateral length, m (laterals, when estimated).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub sigma_l_m: Option<f64>,
+    /// Confidence in [0, 1]: the map value at the peak (advanced), the share of the poses that
+    /// should hear it that did (echo-slam).
     pub probability: f64,
     /// Whether it lies within 0.5 m (in x and l) of a true feature; absent without truth.
     #[serde(skip_serializing_if = "Option::is_none", default)]
@@ -171,8 +190,11 @@ pub fn map_features(map: &ProbabilityMap, min_probability: f64) -> Vec<MappedFea
             }
             if is_max {
                 out.push(MappedFeature {
+                    kind: if il == 0 { FeatureKind::Reflector } else { FeatureKind::Lateral },
                     x_m: map.x0_m + ix as f64 * map.cell_m,
                     l_m: il as f64 * map.cell_m,
+                    sigma_x_m: None,
+                    sigma_l_m: None,
                     probability: v,
                     matched: None,
                 });

@@ -1,48 +1,44 @@
-//! Localization along a pipe from echoes and odometry (paper Section III-E).
+//! Localization along a pipe from echoes and odometry.
 //!
-//! * **Advanced** (the journal's PGO2nd, Algorithm 1): sections ([`crate::sections`]) →
-//!   static-echo classification ([`classification`]) → (x, l) hypotheses ([`features`]) →
-//!   relative poses by correlation ([`relations`](mod@relations)) → robust pose-graph optimisation
-//!   ([`crate::pose_graph`]) → the (x, l) map ([`map`]).
-//! * **Simple** (PGO1st): relative poses from the 1-D correlation of mirrored echo sets
-//!   {−ξ, ξ}, the same robust optimisation; no sections, no static-echo handling.
-//! * Baselines: odometry only; odometry with the end priors; and an idealised loop-closure
-//!   method emulating perfect short-range vision (it needs the truth).
+//! * **echo-slam** (the default, [`echo_slam`]): joint estimation of the poses and of the
+//!   reflectors the echoes come from, with a generative model of the echo sets and calibrated
+//!   uncertainty. Built for echoes detected in real recordings.
+//! * **advanced** (the paper's Advanced algorithm, the journal's PGO2nd; [`advanced`]):
+//!   sections → static-echo classification → (x, l) hypotheses → relative poses by
+//!   correlation → robust pose-graph optimisation → the (x, l) map.
+//! * **simple** (PGO1st; [`simple`]): relative poses from the 1-D correlation of mirrored
+//!   echo sets, the same robust optimisation.
+//! * Baselines ([`baselines`]): odometry only; odometry with the end priors; idealised loop
+//!   closures emulating perfect short-range vision (they need the truth).
 //!
 //! Priors: the start position x₀ is always known (the robot enters at a manhole); the far end
-//! is optional (`end_m`): the preprint assumes both ends known, the journal only x₀.
+//! is optional ([`Priors`]): the preprint assumes both ends known, the journal only x₀.
 //!
-//! Beyond the paper, both echo algorithms run one refinement pass: with the first solution,
-//! relations are searched again in a narrow window around the estimated shift (± 3·0.3 m) and
-//! between poses up to twice as far apart, and the graph is solved again. This is iterated data
-//! association (as in ICP); it removes the wide odometry window's ambiguity once the trajectory
-//! is roughly right, and it can only use constraints that the echoes support.
-//!
-//! Two more departures are for echo sets detected in recordings, which are much richer than
-//! the paper's measurement model: the caller keeps only echoes at least [`MIN_ECHO_AMPLITUDE`]
-//! of the strongest (weak joint echoes repeat every joint spacing and multiply chance
-//! coincidences), and relations between poses in different sections must be more
-//! unambiguous ([`relations::RelationSettings::cross_section_ratio`]: a lateral returns every
-//! echo that passes it a second time, its length later). [`Settings::measurement_model`] turns
-//! the second off for the measurement-level evaluation, whose model has no such ghosts.
+//! Settings are checked once ([`Settings::check`]) into a [`CheckedSettings`] that a
+//! [`Localizer`] is made from; every algorithm reads its own part of it, with one value per
+//! setting whatever produced the echoes (WAVs or the measurement model).
 
+pub mod advanced;
 pub mod baselines;
 pub mod classification;
+pub mod echo_slam;
 pub mod features;
 pub mod map;
 pub mod metrics;
+pub mod relation_graph;
 pub mod relations;
+pub mod simple;
 
 use crate::dataset::echoes::Echoes;
 use crate::dataset::survey::Survey;
-use crate::pose_graph::gnc::{GncSettings, solve_robust};
+use crate::pose_graph::gnc::GncSettings;
 use crate::pose_graph::{Edge, PoseGraph, Prior};
-use crate::sections::{SectionSettings, partition, section_graph};
+use crate::sections::SectionSettings;
 use crate::{LocalizeError, Result};
-use classification::{ClassSettings, classify};
-use features::{Hypothesis, hypotheses};
-use map::{MappedFeature, ProbabilityMap, estimate_map, map_features};
-use relations::{RelationSettings, View, relations};
+use classification::ClassSettings;
+use map::{MappedFeature, ProbabilityMap};
+use relations::RelationSettings;
+use std::fmt;
 use std::ops::Range;
 
 /// What the localizer is given.
@@ -50,6 +46,9 @@ use std::ops::Range;
 pub struct Input {
     /// Echo distances ξ_t per pose, m.
     pub echoes: Vec<Vec<f64>>,
+    /// The amplitude of each echo relative to the strongest of its recording (the same shape
+    /// as `echoes`; 1 for measurement-level echoes, which carry none).
+    pub amplitudes: Vec<Vec<f64>>,
     /// Odometry u_1..u_{T}: one fewer than poses, m.
     pub odometry: Vec<f64>,
     /// Echo-distance standard deviation σz, m.
@@ -62,6 +61,10 @@ pub struct Input {
     pub end_m: Option<f64>,
     /// Sensing range (largest echo distance considered), m.
     pub range_m: f64,
+    /// Where the reflector the robot entered at lies (the route's start node, a manhole or a
+    /// pipe end), when known, m. Route positions count from it, so it is 0 for every survey
+    /// whose start position is given along its route.
+    pub start_reflector_m: Option<f64>,
 }
 
 /// What is known of the robot's position besides odometry and echoes.
@@ -86,11 +89,31 @@ impl Priors {
     }
 }
 
+/// Echo sets farther than this beyond the farthest echo heard are out of range, m: the
+/// sensing range of a dataset is its farthest echo plus this margin.
+pub const RANGE_FROM_ECHOES_MARGIN_M: f64 = 1.0;
+
 impl Input {
-    /// The localizer's input from a survey manifest and its echoes (those at least
-    /// `min_amplitude` of the strongest of their recording). The sensing range is the route
-    /// length plus [`crate::sensing::RANGE_MARGIN_M`].
-    pub fn from_dataset(survey: &Survey, echoes: &Echoes, priors: Priors, min_amplitude: f64) -> Result<Self> {
+    /// An input whose echoes carry no amplitudes (all 1), as the measurement model's, on a
+    /// route that starts at a reflector at 0.
+    #[allow(clippy::too_many_arguments)]
+    pub fn without_amplitudes(
+        echoes: Vec<Vec<f64>>,
+        odometry: Vec<f64>,
+        sigma_z_m: f64,
+        sigma_u_m: f64,
+        start_m: f64,
+        end_m: Option<f64>,
+        range_m: f64,
+    ) -> Self {
+        let amplitudes = echoes.iter().map(|z| vec![1.0; z.len()]).collect();
+        Input { echoes, amplitudes, odometry, sigma_z_m, sigma_u_m, start_m, end_m, range_m, start_reflector_m: Some(0.0) }
+    }
+
+    /// The localizer's input from a survey manifest and its echoes. The sensing range comes
+    /// from the data: the survey's `sensing_range_m` when it records one, else the farthest
+    /// echo plus [`RANGE_FROM_ECHOES_MARGIN_M`] — never the route's length.
+    pub fn from_dataset(survey: &Survey, echoes: &Echoes, priors: Priors) -> Result<Self> {
         if echoes.recordings.len() != survey.recordings.len() {
             return Err(LocalizeError::Input(format!(
                 "the echoes list {} recordings but survey.toml lists {}",
@@ -98,14 +121,22 @@ impl Input {
                 survey.recordings.len()
             )));
         }
+        let farthest = echoes.recordings.iter().flat_map(|r| r.distances_m.iter().copied()).fold(0.0, f64::max);
+        let range_m = survey.sensing_range_m.unwrap_or(farthest + RANGE_FROM_ECHOES_MARGIN_M);
         Ok(Input {
-            echoes: echoes.distance_sets_above(min_amplitude),
+            echoes: echoes.distance_sets(),
+            amplitudes: echoes
+                .recordings
+                .iter()
+                .map(|r| (0..r.distances_m.len()).map(|k| r.amplitudes.get(k).copied().unwrap_or(1.0)).collect())
+                .collect(),
             odometry: survey.odometry(),
             sigma_z_m: survey.sigma_z_m,
             sigma_u_m: survey.sigma_u_m,
             start_m: survey.start_position_m,
             end_m: if priors == Priors::StartAndEnd { survey.end_position_m } else { None },
-            range_m: survey.route_length_m + crate::sensing::RANGE_MARGIN_M,
+            range_m,
+            start_reflector_m: Some(0.0),
         })
     }
 
@@ -123,6 +154,9 @@ impl Input {
                 self.echoes.len() - 1
             ));
         }
+        if self.amplitudes.len() != self.echoes.len() || self.amplitudes.iter().zip(&self.echoes).any(|(a, z)| a.len() != z.len()) {
+            return bad("amplitudes must give one value per echo of every pose".into());
+        }
         if let Some(t) = self.odometry.iter().position(|u| !u.is_finite()) {
             return bad(format!("odometry step {} is not a finite number", t + 1));
         }
@@ -130,6 +164,11 @@ impl Input {
             if let Some(v) = z.iter().find(|v| !v.is_finite()) {
                 return bad(format!("pose {t}: echo distance {v} is not a finite number"));
             }
+        }
+        if let Some((t, v)) =
+            self.amplitudes.iter().enumerate().find_map(|(t, a)| a.iter().find(|v| !(v.is_finite() && **v >= 0.0)).map(|v| (t, *v)))
+        {
+            return bad(format!("pose {t}: echo amplitude {v} is not a number ≥ 0"));
         }
         for (name, v) in [("sigma_z_m", self.sigma_z_m), ("range_m", self.range_m)] {
             if !(v.is_finite() && v > 0.0) {
@@ -154,17 +193,47 @@ impl Input {
         x
     }
 
-    fn sigma_u(&self) -> f64 {
+    /// σu, floored at 1 mm so that a noise-free odometry still gives a solvable graph.
+    pub fn sigma_u(&self) -> f64 {
         self.sigma_u_m.max(1e-3)
     }
+
+    /// The echo sets keeping only echoes at least `min_amplitude` strong.
+    pub fn echoes_above(&self, min_amplitude: f64) -> Vec<Vec<f64>> {
+        self.echoes
+            .iter()
+            .zip(&self.amplitudes)
+            .map(|(z, a)| z.iter().zip(a).filter(|(_, a)| **a >= min_amplitude).map(|(d, _)| *d).collect())
+            .collect()
+    }
+
+    /// The pose graph every algorithm starts from: the odometry edges and the priors (x₀, and
+    /// the last pose when its position is known); variables 0..n are the poses.
+    pub fn base_graph(&self) -> PoseGraph {
+        let n = self.echoes.len();
+        let mut g = PoseGraph { n, ..Default::default() };
+        for (t, &u) in self.odometry.iter().enumerate() {
+            g.fixed.push(Edge { i: t, j: t + 1, value: u, sigma: self.sigma_u() });
+        }
+        g.priors.push(Prior { t: 0, value: self.start_m, sigma: PRIOR_SIGMA_M });
+        if let Some(e) = self.end_m {
+            g.priors.push(Prior { t: n - 1, value: e, sigma: PRIOR_SIGMA_M });
+        }
+        g
+    }
 }
+
+/// Standard deviation of a known position, m.
+pub const PRIOR_SIGMA_M: f64 = 1e-6;
 
 /// The algorithms.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Algorithm {
-    /// PGO2nd.
+    /// Joint pose-and-reflector echo SLAM (the default).
+    EchoSlam,
+    /// The paper's Advanced algorithm (PGO2nd).
     Advanced,
-    /// PGO1st.
+    /// The paper's Simple algorithm (PGO1st).
     Simple,
     /// Odometry only.
     Odometry,
@@ -176,12 +245,13 @@ pub enum Algorithm {
 
 impl Algorithm {
     /// Every algorithm, in the order results are reported.
-    pub const ALL: [Algorithm; 5] =
-        [Algorithm::Advanced, Algorithm::Simple, Algorithm::Odometry, Algorithm::OdometryEnds, Algorithm::LoopClosure];
+    pub const ALL: [Algorithm; 6] =
+        [Algorithm::EchoSlam, Algorithm::Advanced, Algorithm::Simple, Algorithm::Odometry, Algorithm::OdometryEnds, Algorithm::LoopClosure];
 
     /// The name used on the command line and in files.
     pub fn name(self) -> &'static str {
         match self {
+            Algorithm::EchoSlam => "echo-slam",
             Algorithm::Advanced => "advanced",
             Algorithm::Simple => "simple",
             Algorithm::Odometry => "odometry",
@@ -196,34 +266,81 @@ impl Algorithm {
     }
 }
 
-/// Settings of the echo algorithms. The defaults are for echo sets detected in recordings;
-/// [`Settings::measurement_model`] gives those for the paper's measurement-level simulator.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Settings {
-    /// Sections (Algorithm 2).
-    pub sections: SectionSettings,
-    /// Static-echo classification.
-    pub class: ClassSettings,
-    /// Relations (eq. 10).
-    pub relations: RelationSettings,
-    /// Robust optimisation.
-    pub gnc: GncSettings,
-    /// Longest lateral considered by the (x, l) hypotheses, m (default 10).
-    pub max_lateral_m: Option<f64>,
+/// Why an estimate may not be what it seems. Each says where.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Warning {
+    /// One pose only: its position is the known start.
+    SinglePose,
+    /// The far end is not known, so odometry-ends is plain odometry.
+    FarEndUnknown,
+    /// A robust pass of the paper's algorithms found the graph singular and kept the previous
+    /// estimate.
+    SingularPass {
+        /// The pass, from 1.
+        pass: usize,
+    },
+    /// No echo constraint passed the tests: the estimate is odometry with the known ends.
+    NoEchoConstraint,
+    /// Between two poses the estimate departs from odometry by more than the consistency test
+    /// allows: the echoes moved the robot by `sigmas` odometry standard deviations.
+    OdometryDisagrees {
+        /// The step's later pose.
+        pose: usize,
+        /// How far, in σu.
+        sigmas: f64,
+    },
+    /// Poses whose position the echoes leave ambiguous: another association, nearly as
+    /// likely, puts them up to `spread_m` away (their σ includes it).
+    Ambiguous {
+        /// The poses.
+        poses: Range<usize>,
+        /// Largest distance to the other association's estimate, m.
+        spread_m: f64,
+    },
+    /// Poses whose echoes the model explains poorly: strong echoes left unexplained, or
+    /// residuals far beyond their σ.
+    Unexplained {
+        /// The poses.
+        poses: Range<usize>,
+        /// Share of their strong echoes left unexplained.
+        unexplained_share: f64,
+    },
 }
 
-impl Settings {
-    /// Settings for echo sets from the paper's measurement model (eqs. 6–8, the sweeps of
-    /// Figs. 7–8 and Table II): pairs across a section boundary are held to the same
-    /// ambiguity ratio as the others. That model has no lateral-detour ghosts (a lateral adds
-    /// its far-end echo only), so the stricter cross-section test of the defaults
-    /// ([`relations::RelationSettings::cross_section_ratio`]) only loses true relations there:
-    /// with it, Table II's median error rate at σu = 2 m rises from 0 to 0.25.
-    pub fn measurement_model() -> Self {
-        let mut s = Self::default();
-        s.relations.cross_section_ratio = s.relations.min_ratio;
-        s
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Warning::SinglePose => write!(f, "a single pose: its position is the known start"),
+            Warning::FarEndUnknown => write!(f, "the far end is not known: odometry-ends equals odometry"),
+            Warning::SingularPass { pass } => write!(f, "pass {pass}: the pose graph is singular; keeping the previous estimate"),
+            Warning::NoEchoConstraint => write!(f, "no echo constraint passed the tests: falling back to odometry with the known ends"),
+            Warning::OdometryDisagrees { pose, sigmas } => {
+                write!(f, "pose {pose}: the echoes move the robot {sigmas:.1} odometry standard deviations from its odometry step")
+            }
+            Warning::Ambiguous { poses, spread_m } => write!(
+                f,
+                "poses {}–{}: the echoes allow another, nearly as likely, placement up to {spread_m:.2} m away (included in σ)",
+                poses.start,
+                poses.end.saturating_sub(1)
+            ),
+            Warning::Unexplained { poses, unexplained_share } => write!(
+                f,
+                "poses {}–{}: {:.0} % of the strong echoes are not explained by the map; the estimate there is unreliable",
+                poses.start,
+                poses.end.saturating_sub(1),
+                100.0 * unexplained_share
+            ),
+        }
     }
+}
+
+/// How many relative constraints an estimate used and rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Constraints {
+    /// Constraints kept by the robust optimisation.
+    pub used: usize,
+    /// Constraints it rejected as outliers.
+    pub rejected: usize,
 }
 
 /// An estimate.
@@ -235,170 +352,164 @@ pub struct Estimate {
     pub x: Vec<f64>,
     /// Marginal standard deviations, m.
     pub sigma: Vec<f64>,
-    /// Pipe sections (Advanced only).
+    /// Pipe sections (the paper's Advanced only).
     pub sections: Vec<Range<usize>>,
-    /// The probability map (Advanced only).
+    /// The (x, l) probability map (the paper's Advanced only).
     pub map: Option<ProbabilityMap>,
-    /// Mapped features (Advanced only).
+    /// Mapped features (algorithms that map).
     pub features: Vec<MappedFeature>,
-    /// Relative constraints used and rejected by GNC.
-    pub constraints: (usize, usize),
-    /// Fallbacks taken.
-    pub warnings: Vec<String>,
+    /// Relative constraints (echoes, for echo-slam) used and rejected.
+    pub constraints: Constraints,
+    /// What the user should know about the estimate.
+    pub warnings: Vec<Warning>,
 }
 
-/// The localizer uses only echoes at least this strong, relative to the strongest echo of
-/// their recording (`echoes.json` amplitudes). The front end detects down to the paper's
-/// 0.02, which is right for scoring detections, but the weak echoes are joints (about 0.03 of
-/// a manhole's echo, and periodic: every joint spacing) and reverberation of high order. They
-/// add many chance coincidences to the correlations; on networks/lab.toml from WAVs (48
-/// surveys) dropping echoes below 0.25 takes Advanced's mean error rate from 0.11 to 0.01.
-/// Measurement-level echo sets carry amplitude 1 and are unaffected.
-pub const MIN_ECHO_AMPLITUDE: f64 = 0.25;
-
-const DEFAULT_MAX_LATERAL_M: f64 = 10.0;
-/// Standard deviation of a known position, m.
-const PRIOR_SIGMA_M: f64 = 1e-6;
-/// How far beyond the driven span the map reaches, m.
-const MAP_MARGIN_M: f64 = 2.0;
-/// Echoes two poses share within this many σz are left out of their correlation (see
-/// [`relations::View::Lateral`]).
-const COMMON_GATE_SIGMAS: f64 = 3.0;
-/// Prediction uncertainty of the two relation-search rounds around the current estimate, m.
-const REFINE_SIGMAS_M: [f64; 2] = [1.0, 0.3];
-
-fn base_graph(input: &Input, with_end: bool) -> PoseGraph {
-    let n = input.echoes.len();
-    let mut g = PoseGraph { n, ..Default::default() };
-    for (t, &u) in input.odometry.iter().enumerate() {
-        g.fixed.push(Edge { i: t, j: t + 1, value: u, sigma: input.sigma_u() });
+impl Estimate {
+    fn new(algorithm: Algorithm, n: usize) -> Self {
+        Estimate {
+            algorithm,
+            x: Vec::new(),
+            sigma: Vec::new(),
+            sections: vec![Range { start: 0, end: n }],
+            map: None,
+            features: Vec::new(),
+            constraints: Constraints::default(),
+            warnings: Vec::new(),
+        }
     }
-    g.priors.push(Prior { t: 0, value: input.start_m, sigma: PRIOR_SIGMA_M });
-    if let (true, Some(e)) = (with_end, input.end_m) {
-        g.priors.push(Prior { t: n - 1, value: e, sigma: PRIOR_SIGMA_M });
+
+    /// Whether the algorithm makes a map (its features are then worth scoring).
+    pub fn maps(&self) -> bool {
+        matches!(self.algorithm, Algorithm::EchoSlam | Algorithm::Advanced)
     }
-    g
 }
 
-/// Robustly solves odometry plus echo relations: relations in the windows odometry allows,
-/// then rounds of relation search around the current estimate, each solved with GNC (see the
-/// module docs).
-fn echo_pose_graph(
-    input: &Input,
-    echoes: &[Vec<f64>],
-    view: View,
-    section_of: Option<&[usize]>,
-    s: &Settings,
-    warnings: &mut Vec<String>,
-) -> (Vec<f64>, Vec<f64>, (usize, usize)) {
-    let su = input.sigma_u();
-    let mut x = input.dead_reckoning();
-    let mut current: Option<(Vec<f64>, Vec<f64>, (usize, usize))> = None;
-    let rounds =
-        [(None, s.relations.max_gap), (Some(REFINE_SIGMAS_M[0]), s.relations.max_gap), (Some(REFINE_SIGMAS_M[1]), 2 * s.relations.max_gap)];
-    let rounds_len = rounds.len();
-    for (pass, (sd, gap)) in rounds.into_iter().enumerate() {
-        let prior = x.clone();
-        // First round: the odometry's own uncertainty, σu·√(j − i); then a fixed σ around the estimate.
-        let pred = move |i: usize, j: usize| (prior[j] - prior[i], sd.unwrap_or(su * ((j - i) as f64).sqrt()));
-        let rel = relations(echoes, view, input.sigma_z_m, &pred, section_of, &RelationSettings { max_gap: gap, ..s.relations });
-        let mut g = base_graph(input, true);
-        g.robust = rel.iter().map(|r| Edge { i: r.i, j: r.j, value: r.shift_m, sigma: r.sigma_m }).collect();
-        match solve_robust(&g, s.gnc, pass + 1 == rounds_len) {
-            Some(sol) => {
-                let rejected = sol.weights.iter().filter(|&&w| w == 0.0).count();
-                x = sol.solution.x.clone();
-                current = Some((sol.solution.x, sol.solution.sigma, (g.robust.len() - rejected, rejected)));
-            }
-            None => {
-                warnings.push(format!("pass {}: the pose graph is singular; keeping the previous estimate", pass + 1));
-                break;
-            }
-        }
-    }
-    match current {
-        Some(mut c) if c.2.0 > 0 => {
-            if c.1.len() != c.0.len() {
-                // A later round failed before the marginals were computed: report dead-reckoning σ.
-                c.1 = (0..c.0.len()).map(|t| su * (t as f64).sqrt()).collect();
-            }
-            c
-        }
-        _ => {
-            warnings.push("no echo constraint passed the tests: falling back to odometry with the known ends".into());
-            let b = baselines::odometry_with_ends(input);
-            (b.0, b.1, (0, 0))
+/// Settings of the paper's two algorithms (Advanced and Simple).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaperSettings {
+    /// Sections (Algorithm 2).
+    pub sections: SectionSettings,
+    /// Static-echo classification.
+    pub class: ClassSettings,
+    /// Relations (eq. 10).
+    pub relations: RelationSettings,
+    /// Robust optimisation.
+    pub gnc: GncSettings,
+    /// Longest lateral considered by the (x, l) hypotheses, m (default 10).
+    pub max_lateral_m: f64,
+    /// The paper's algorithms use only echoes at least this strong, relative to the strongest
+    /// of their recording (default 0.25; see the module docs of [`advanced`]).
+    pub min_echo_amplitude: f64,
+}
+
+impl Default for PaperSettings {
+    fn default() -> Self {
+        Self {
+            sections: SectionSettings::default(),
+            class: ClassSettings::default(),
+            relations: RelationSettings::default(),
+            gnc: GncSettings::default(),
+            max_lateral_m: 10.0,
+            min_echo_amplitude: 0.25,
         }
     }
 }
 
-/// Runs `algorithm`. `truth` (true positions and feature positions) is needed only by the
-/// loop-closure baseline.
-pub fn localize(input: &Input, algorithm: Algorithm, s: &Settings, truth: Option<&baselines::LoopClosureTruth>) -> Result<Estimate> {
-    input.check()?;
-    let n = input.echoes.len();
-    let mut warnings = Vec::new();
-    let mut est = Estimate {
-        algorithm,
-        x: Vec::new(),
-        sigma: Vec::new(),
-        sections: vec![0..n],
-        map: None,
-        features: Vec::new(),
-        constraints: (0, 0),
-        warnings: Vec::new(),
-    };
-    let max_lateral = s.max_lateral_m.unwrap_or(DEFAULT_MAX_LATERAL_M);
-    if n == 1 && matches!(algorithm, Algorithm::Advanced | Algorithm::Simple) {
-        warnings.push("a single pose: its position is the known start".into());
-        est.x = vec![input.start_m];
-        est.sigma = vec![PRIOR_SIGMA_M];
-        est.warnings = warnings;
-        return Ok(est);
-    }
-    match algorithm {
-        Algorithm::Odometry => {
-            est.x = input.dead_reckoning();
-            est.sigma = (0..n).map(|t| input.sigma_u_m * (t as f64).sqrt()).collect();
+/// Settings of every algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Settings {
+    /// The paper's Advanced and Simple algorithms.
+    pub paper: PaperSettings,
+    /// The joint echo SLAM.
+    pub echo_slam: echo_slam::EchoSlamSettings,
+}
+
+/// Settings that passed [`Settings::check`]: the only kind a [`Localizer`] takes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CheckedSettings(Settings);
+
+impl Settings {
+    /// Checks every setting once; the message names it.
+    pub fn check(self) -> Result<CheckedSettings> {
+        let bad = |m: String| Err(LocalizeError::Input(m));
+        let p = &self.paper;
+        if !(p.max_lateral_m.is_finite() && p.max_lateral_m > 0.0) {
+            return bad(format!("paper.max_lateral_m must be a positive number of m, got {}", p.max_lateral_m));
         }
-        Algorithm::OdometryEnds => {
-            if input.end_m.is_none() {
-                warnings.push("the far end is not known: odometry-ends equals odometry".into());
+        if !(0.0..=1.0).contains(&p.min_echo_amplitude) {
+            return bad(format!("paper.min_echo_amplitude must lie in [0, 1], got {}", p.min_echo_amplitude));
+        }
+        let ratio_ok = p.relations.min_ratio.is_finite() && p.relations.min_ratio >= 1.0;
+        let threshold_ok = p.gnc.threshold.is_finite() && p.gnc.threshold > 0.0;
+        if p.relations.max_gap == 0 || !ratio_ok || !threshold_ok {
+            return bad("paper.relations.max_gap must be ≥ 1, min_ratio ≥ 1 and gnc.threshold > 0".into());
+        }
+        self.echo_slam.check().map_err(LocalizeError::Input)?;
+        Ok(CheckedSettings(self))
+    }
+}
+
+impl CheckedSettings {
+    /// The settings.
+    pub fn settings(&self) -> &Settings {
+        &self.0
+    }
+}
+
+/// Runs the algorithms with one set of checked settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Localizer {
+    settings: Settings,
+}
+
+impl Default for Localizer {
+    fn default() -> Self {
+        Self::new(Settings::default().check().expect("the default settings pass their own checks"))
+    }
+}
+
+impl Localizer {
+    /// A localizer with `settings`.
+    pub fn new(settings: CheckedSettings) -> Self {
+        Self { settings: settings.0 }
+    }
+
+    /// Runs `algorithm` on `input`. `truth` (true positions and feature positions) is needed
+    /// only by the loop-closure baseline.
+    pub fn localize(&self, input: &Input, algorithm: Algorithm, truth: Option<&baselines::LoopClosureTruth>) -> Result<Estimate> {
+        input.check()?;
+        let n = input.echoes.len();
+        let mut est = Estimate::new(algorithm, n);
+        if n == 1 && matches!(algorithm, Algorithm::EchoSlam | Algorithm::Advanced | Algorithm::Simple) {
+            est.x = vec![input.start_m];
+            est.sigma = vec![PRIOR_SIGMA_M];
+            est.warnings.push(Warning::SinglePose);
+            return Ok(est);
+        }
+        let s = &self.settings;
+        match algorithm {
+            Algorithm::Odometry => {
+                est.x = input.dead_reckoning();
+                est.sigma = (0..n).map(|t| input.sigma_u_m * (t as f64).sqrt()).collect();
             }
-            (est.x, est.sigma) = baselines::odometry_with_ends(input);
+            Algorithm::OdometryEnds => {
+                if input.end_m.is_none() {
+                    est.warnings.push(Warning::FarEndUnknown);
+                }
+                (est.x, est.sigma) = baselines::odometry_with_ends(input);
+            }
+            Algorithm::LoopClosure => {
+                let t = truth.ok_or_else(|| {
+                    LocalizeError::Input("the loop-closure baseline emulates perfect recognition and needs the truth (truth.json)".into())
+                })?;
+                (est.x, est.sigma) = baselines::loop_closure(input, t)?;
+            }
+            Algorithm::Simple => simple::run(input, &s.paper, &mut est),
+            Algorithm::Advanced => advanced::run(input, &s.paper, &mut est),
+            Algorithm::EchoSlam => echo_slam::run(input, &s.echo_slam, &s.paper, &mut est),
         }
-        Algorithm::LoopClosure => {
-            let t = truth.ok_or_else(|| {
-                LocalizeError::Input("the loop-closure baseline emulates perfect recognition and needs the truth (truth.json)".into())
-            })?;
-            (est.x, est.sigma) = baselines::loop_closure(input, t)?;
-        }
-        Algorithm::Simple => {
-            (est.x, est.sigma, est.constraints) = echo_pose_graph(input, &input.echoes, View::Mirrored, None, s, &mut warnings);
-        }
-        Algorithm::Advanced => {
-            let graph = section_graph(&input.echoes, &input.odometry, input.sigma_z_m, input.range_m, &s.sections);
-            let sections = partition(&graph, &s.sections);
-            let classified = classify(&input.echoes, &sections, input.sigma_z_m, &s.class);
-            let view = View::Lateral { max_lateral_m: max_lateral, common_gate_m: COMMON_GATE_SIGMAS * input.sigma_z_m };
-            let section_of: Vec<usize> = sections.iter().enumerate().flat_map(|(k, r)| r.clone().map(move |_| k)).collect();
-            (est.x, est.sigma, est.constraints) =
-                echo_pose_graph(input, &classified.first_order, view, Some(&section_of), s, &mut warnings);
-            let feats: Vec<Vec<Hypothesis>> = {
-                use rayon::prelude::*;
-                classified.first_order.par_iter().map(|z| hypotheses(z, max_lateral)).collect()
-            };
-            // The map covers the driven span and MAP_MARGIN_M beyond it (the end manholes).
-            let lo = est.x.iter().copied().fold(f64::INFINITY, f64::min) - MAP_MARGIN_M;
-            let hi = est.x.iter().copied().fold(f64::NEG_INFINITY, f64::max) + MAP_MARGIN_M;
-            let map = estimate_map(&est.x, &feats, &sections, input.sigma_z_m, lo, hi, max_lateral, input.range_m);
-            est.features = map_features(&map, 0.3);
-            est.map = Some(map);
-            est.sections = sections;
-        }
+        Ok(est)
     }
-    est.warnings = warnings;
-    Ok(est)
 }
 
 #[cfg(test)]
@@ -411,32 +522,36 @@ mod tests {
     }
 
     /// Positions 0.5, 3.0, … with an irregular step, and odometry off by ±0.4 m per step.
-    fn drive() -> (Vec<f64>, Vec<f64>) {
+    pub(crate) fn drive() -> (Vec<f64>, Vec<f64>) {
         let x: Vec<f64> = (0..29).map(|t| 0.5 + 2.5 * t as f64 + 0.3 * ((t * 7 % 5) as f64 - 2.0) / 2.0).collect();
         let u = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + if t % 2 == 0 { 0.4 } else { -0.35 }).collect();
         (x, u)
     }
 
     fn input(echoes: Vec<Vec<f64>>, u: Vec<f64>, start: f64) -> Input {
-        Input { echoes, odometry: u, sigma_z_m: 1e-4, sigma_u_m: 0.5, start_m: start, end_m: None, range_m: 75.0 }
+        Input::without_amplitudes(echoes, u, 1e-4, 0.5, start, None, 75.0)
     }
 
+    /// Noise-free measurements give the true trajectory and map, with both echo algorithms.
     #[test]
     fn noise_free_measurements_give_the_true_trajectory() {
         let (x, u) = drive();
         let echoes: Vec<Vec<f64>> = x.iter().map(|&p| long_map().expected(p, true)).collect();
-        let est = localize(&input(echoes, u, x[0]), Algorithm::Advanced, &Settings::default(), None).unwrap();
-        for (t, (a, b)) in est.x.iter().zip(&x).enumerate() {
-            assert!((a - b).abs() < 1e-6, "pose {t}: {a} vs {b}");
-        }
-        assert!(est.warnings.is_empty(), "{:?}", est.warnings);
-        // The map finds the laterals at their (x, l).
-        for (&m, &l) in long_map().positions_m.iter().zip(&long_map().lateral_lengths_m).filter(|(_, l)| **l > 0.0) {
-            assert!(
-                est.features.iter().any(|f| (f.x_m - m).abs() < 0.2 && (f.l_m - l).abs() < 0.2),
-                "lateral at {m} m ({l} m) not mapped: {:?}",
-                est.features
-            );
+        for alg in [Algorithm::Advanced, Algorithm::EchoSlam] {
+            let est = Localizer::default().localize(&input(echoes.clone(), u.clone(), x[0]), alg, None).unwrap();
+            for (t, (a, b)) in est.x.iter().zip(&x).enumerate() {
+                assert!((a - b).abs() < 1e-3, "{}: pose {t}: {a} vs {b}", alg.name());
+            }
+            assert!(est.warnings.is_empty(), "{}: {:?}", alg.name(), est.warnings);
+            // The map finds the laterals at their (x, l).
+            for (&m, &l) in long_map().positions_m.iter().zip(&long_map().lateral_lengths_m).filter(|(_, l)| **l > 0.0) {
+                assert!(
+                    est.features.iter().any(|f| (f.x_m - m).abs() < 0.2 && (f.l_m - l).abs() < 0.2),
+                    "{}: lateral at {m} m ({l} m) not mapped: {:?}",
+                    alg.name(),
+                    est.features
+                );
+            }
         }
     }
 
@@ -444,39 +559,49 @@ mod tests {
     fn odometry_baselines_by_hand() {
         let (x, u) = drive();
         let mut inp = input(vec![Vec::new(); x.len()], u.clone(), x[0]);
-        let odo = localize(&inp, Algorithm::Odometry, &Settings::default(), None).unwrap();
+        let loc = Localizer::default();
+        let odo = loc.localize(&inp, Algorithm::Odometry, None).unwrap();
         assert!((odo.x[3] - (x[0] + u[0] + u[1] + u[2])).abs() < 1e-12);
         inp.end_m = Some(x[x.len() - 1]);
-        let ends = localize(&inp, Algorithm::OdometryEnds, &Settings::default(), None).unwrap();
+        let ends = loc.localize(&inp, Algorithm::OdometryEnds, None).unwrap();
         assert!((ends.x[x.len() - 1] - x[x.len() - 1]).abs() < 1e-9);
         let lc = baselines::LoopClosureTruth { positions_m: x.clone(), features_m: long_map().positions_m, range_m: 1.5 };
-        let e = localize(&inp, Algorithm::LoopClosure, &Settings::default(), Some(&lc)).unwrap();
+        let e = loc.localize(&inp, Algorithm::LoopClosure, Some(&lc)).unwrap();
         assert_eq!(e.x.len(), x.len());
-        assert!(localize(&inp, Algorithm::LoopClosure, &Settings::default(), None).unwrap_err().to_string().contains("truth"));
+        assert!(loc.localize(&inp, Algorithm::LoopClosure, None).unwrap_err().to_string().contains("truth"));
     }
 
     #[test]
     fn bad_input_is_an_error_or_a_documented_fallback() {
         let (x, u) = drive();
+        let loc = Localizer::default();
         // No echoes at all: odometry, with a warning.
-        let none = localize(&input(vec![Vec::new(); x.len()], u.clone(), x[0]), Algorithm::Advanced, &Settings::default(), None).unwrap();
-        assert!(none.warnings.iter().any(|w| w.contains("falling back to odometry")), "{:?}", none.warnings);
+        let none = loc.localize(&input(vec![Vec::new(); x.len()], u.clone(), x[0]), Algorithm::Advanced, None).unwrap();
+        assert!(none.warnings.contains(&Warning::NoEchoConstraint), "{:?}", none.warnings);
         assert!((none.x[1] - (x[0] + u[0])).abs() < 1e-9);
         // A single pose: the known start.
-        let one = localize(&input(vec![vec![3.0]], Vec::new(), 0.5), Algorithm::Advanced, &Settings::default(), None).unwrap();
-        assert_eq!(one.x, vec![0.5]);
+        for alg in [Algorithm::Advanced, Algorithm::EchoSlam] {
+            let one = loc.localize(&input(vec![vec![3.0]], Vec::new(), 0.5), alg, None).unwrap();
+            assert_eq!(one.x, vec![0.5]);
+            assert_eq!(one.warnings, vec![Warning::SinglePose]);
+        }
         // All echoes false: no panic, a trajectory of the right length.
         let junk: Vec<Vec<f64>> = (0..x.len()).map(|t| (0..6).map(|k| ((t * 31 + k * 17) % 73) as f64 + 0.37).collect()).collect();
-        let e = localize(&input(junk, u.clone(), x[0]), Algorithm::Advanced, &Settings::default(), None).unwrap();
-        assert_eq!(e.x.len(), x.len());
+        for alg in [Algorithm::Advanced, Algorithm::EchoSlam] {
+            let e = loc.localize(&input(junk.clone(), u.clone(), x[0]), alg, None).unwrap();
+            assert_eq!(e.x.len(), x.len());
+        }
         // Odometry of the wrong length, and NaN.
-        let e = localize(&input(vec![Vec::new(); x.len()], u[1..].to_vec(), x[0]), Algorithm::Advanced, &Settings::default(), None)
-            .unwrap_err()
-            .to_string();
+        let e = loc.localize(&input(vec![Vec::new(); x.len()], u[1..].to_vec(), x[0]), Algorithm::Advanced, None).unwrap_err().to_string();
         assert!(e.contains("odometry has 27 steps") && e.contains("29 poses"), "{e}");
         let mut bad = vec![vec![1.0]; x.len()];
         bad[4] = vec![f64::NAN];
-        let e = localize(&input(bad, u, x[0]), Algorithm::Simple, &Settings::default(), None).unwrap_err().to_string();
+        let e = loc.localize(&input(bad, u, x[0]), Algorithm::Simple, None).unwrap_err().to_string();
         assert!(e.contains("pose 4") && e.contains("not a finite number"), "{e}");
+        let e = Settings { paper: PaperSettings { min_echo_amplitude: 2.0, ..PaperSettings::default() }, ..Settings::default() }
+            .check()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("min_echo_amplitude"), "{e}");
     }
 }

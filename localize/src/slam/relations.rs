@@ -31,19 +31,11 @@ pub struct RelationSettings {
     pub min_score: f64,
     /// Best peak over the best peak elsewhere in the window (default 1.5).
     pub min_ratio: f64,
-    /// The same ratio for poses in different sections (default 3; Advanced only). A lateral
-    /// between two poses duplicates every echo that passes it: the detour into the lateral and
-    /// back adds its length l, so echoes from beyond it return at ξ and ξ + l (and ξ + 2l),
-    /// with comparable amplitudes (4/9 against 2/3 at an equal T). Their correlation then has
-    /// a second peak l away from the true shift, and in realistic echo sets (tested on
-    /// networks/lab.toml from WAVs) that ghost peak often comes close to the true one. Pairs
-    /// across a section boundary must therefore be twice as unambiguous.
-    pub cross_section_ratio: f64,
 }
 
 impl Default for RelationSettings {
     fn default() -> Self {
-        Self { max_gap: 12, window_sigmas: 3.0, min_window_m: 1.0, min_score: 1.5, min_ratio: 1.5, cross_section_ratio: 3.0 }
+        Self { max_gap: 12, window_sigmas: 3.0, min_window_m: 1.0, min_score: 1.5, min_ratio: 1.5 }
     }
 }
 
@@ -232,15 +224,13 @@ fn features_of(view: View, echoes: &[f64]) -> Vec<Hypothesis> {
 
 /// Relations between all pose pairs at most `max_gap` apart whose correlation peak in the
 /// window predicted ± `window_sigmas`·σ passes the tests. `predicted(i, j)` gives the predicted
-/// shift and its standard deviation; `section_of[t]`, when given, the section of pose t (pairs
-/// in different sections are held to `cross_section_ratio`). Each pose's hypotheses are built once; a pair whose window
+/// shift and its standard deviation. Each pose's hypotheses are built once; a pair whose window
 /// contains δ = 0 (Advanced) gets its own, without the shared echoes.
 pub fn relations(
     echoes: &[Vec<f64>],
     view: View,
     sigma_z_m: f64,
     predicted: &(dyn Fn(usize, usize) -> (f64, f64) + Sync),
-    section_of: Option<&[usize]>,
     s: &RelationSettings,
 ) -> Vec<Relation> {
     use rayon::prelude::*;
@@ -266,11 +256,7 @@ pub fn relations(
             }
             _ => best_shift(&cache[i], &cache[j], sigma_c, lo, hi),
         }?;
-        let ratio = match section_of {
-            Some(sec) if sec[i] != sec[j] => s.cross_section_ratio,
-            _ => s.min_ratio,
-        };
-        (m.score >= s.min_score && m.score >= ratio * m.runner_up).then(|| Relation {
+        (m.score >= s.min_score && m.score >= s.min_ratio * m.runner_up).then(|| Relation {
             i,
             j,
             shift_m: m.shift_m,

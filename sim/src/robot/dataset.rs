@@ -78,6 +78,7 @@ fn survey_manifest(s: &SurveySettings, c: f64, route: &Route, traj: &Trajectory)
         start_position_m: traj.positions_m[0],
         end_position_m: Some(traj.positions_m[traj.positions_m.len() - 1]),
         route_length_m: route.length_m,
+        sensing_range_m: None,
         seed: Some(s.seed),
         chirp: Some(ChirpInfo {
             kind: format!("{:?}", s.chirp.kind).to_lowercase(),
@@ -252,6 +253,7 @@ pub fn write_measurements(
     let route_stub = Route { legs: Vec::new(), nodes: Vec::new(), length_m: route_length_m };
     let mut manifest = survey_manifest(&s, c, &route_stub, &run.trajectory);
     manifest.chirp = None;
+    manifest.sensing_range_m = Some(ms.max_range_m.unwrap_or(route_length_m));
     let echoes = Echoes {
         speed_of_sound_mps: c,
         recordings: run

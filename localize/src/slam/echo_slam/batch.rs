@@ -1,0 +1,271 @@
+//! The joint solve: poses and point tracks together, from every echo the association gives.
+//!
+//! Unknowns are the poses x_0..x_{T−1} and, for every confirmed point track, the virtual point
+//! p it shows from each side it was heard from. Each echo assigned to a point track is one
+//! factor p − x_t = s·ξ (s = +1 ahead, −1 behind; σz), each odometry step one factor, and the
+//! priors fix x₀ (and the end). A reflector the robot crossed has a point on each side, tied by
+//! p_behind − p_ahead = 0 with the width's σ (a blockage echoes from its near face, a manhole
+//! with its end correction, so the two differ by a few tenths of a metre). The known start
+//! reflector, when heard, has its prior. The problem is linear; it is solved robustly (GNC with
+//! a truncated least-squares loss, so that a wrong assignment is dropped rather than bending
+//! the trajectory), on the envelope of the normal equations with the variables ordered by
+//! position, so time and memory grow linearly with the survey. With the solution, every echo is
+//! assigned again — one to one per pose, to the nearest prediction of a point or a static
+//! within the gate — and the graph is solved again.
+//!
+//! The echo noise is then estimated from the data: the robust scale of the kept factors'
+//! normalised residuals, σ̂z = σz·√(median(r²)/0.455) (0.455 is the median of χ²₁), bounded to
+//! [σz/4, 4σz] of the survey's nominal σz. The last solve uses σ̂z, so that the marginal σ of
+//! every pose (the diagonal of the selected inverse) follows the noise the echoes show.
+
+use super::EchoSlamSettings;
+use super::filter::{Hypothesis, KNOWN_START_ID};
+use super::tracks::TrackKind;
+use crate::pose_graph::gnc::{GncSettings, solve_robust};
+use crate::pose_graph::{Edge, PoseGraph, Prior};
+use crate::slam::Input;
+use std::collections::BTreeMap;
+
+/// One echo assigned to a point track.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// Pose.
+    pub pose: usize,
+    /// Echo index in the pose's set.
+    pub echo: usize,
+    /// +1 when the track lies ahead of the pose, −1 behind.
+    pub side: f64,
+}
+
+/// A point track after the joint solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolvedTrack {
+    /// Position (the mean of its two sides' points for a crossed reflector), m.
+    pub p: f64,
+    /// Marginal σ of the position, m.
+    pub sigma: f64,
+    /// For a crossed reflector, p_behind − p_ahead, m.
+    pub width_m: Option<f64>,
+    /// The echoes it explains.
+    pub observations: Vec<Observation>,
+}
+
+/// What the joint solve gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solved {
+    /// Positions, m.
+    pub x: Vec<f64>,
+    /// Marginal σ of each pose, m.
+    pub sigma: Vec<f64>,
+    /// Point tracks with at least two echoes.
+    pub tracks: Vec<SolvedTrack>,
+    /// Static distances with their echoes.
+    pub statics: Vec<Static>,
+    /// Estimated echo noise σ̂z, m.
+    pub sigma_z_m: f64,
+    /// Echo factors kept by the robust solve.
+    pub used: usize,
+    /// Echo factors rejected.
+    pub rejected: usize,
+}
+
+/// The smallest and largest scale of σ̂z relative to the nominal σz.
+const SCALE_BOUNDS: (f64, f64) = (0.25, 4.0);
+/// The median of χ² with one degree of freedom.
+const CHI2_1_MEDIAN: f64 = 0.4549;
+
+/// A static echo distance c and the (pose, echo) pairs it explains.
+pub type Static = (f64, Vec<(usize, usize)>);
+
+/// One side of a point track: a variable of the joint solve.
+#[derive(Debug, Clone, PartialEq)]
+struct Side {
+    /// The track it belongs to (an index into the tracks).
+    track: usize,
+    /// +1 ahead, −1 behind.
+    side: f64,
+    /// Whether the track is the known start reflector.
+    known: bool,
+    /// Its echoes.
+    obs: Vec<Observation>,
+}
+
+/// The sides of the confirmed point tracks with two or more echoes in all (the known start
+/// reflector with one), and the statics heard at two poses or more.
+fn collect(h: &Hypothesis, input: &Input) -> (Vec<Side>, Vec<Static>) {
+    let mut points: BTreeMap<u32, Vec<Observation>> = BTreeMap::new();
+    let mut statics: BTreeMap<u32, Vec<(usize, usize)>> = BTreeMap::new();
+    for (t, a) in h.assignments.iter().enumerate() {
+        for s in a.iter().filter(|s| h.confirmed.binary_search(&s.track).is_ok()) {
+            match s.kind {
+                TrackKind::Point => points.entry(s.track).or_default().push(Observation { pose: t, echo: s.echo, side: s.side }),
+                TrackKind::Static => statics.entry(s.track).or_default().push((t, s.echo)),
+            }
+        }
+    }
+    let statics = statics
+        .into_values()
+        .filter(|o| o.len() >= 2)
+        .map(|o| (o.iter().map(|&(t, i)| input.echoes[t][i]).sum::<f64>() / o.len() as f64, o))
+        .collect();
+    let mut sides = Vec::new();
+    for (k, (id, obs)) in points.into_iter().filter(|(id, o)| o.len() >= 2 || (*id == KNOWN_START_ID && !o.is_empty())).enumerate() {
+        for side in [1.0, -1.0] {
+            let o: Vec<Observation> = obs.iter().copied().filter(|b| b.side == side).collect();
+            if !o.is_empty() {
+                sides.push(Side { track: k, side, known: id == KNOWN_START_ID, obs: o });
+            }
+        }
+    }
+    (sides, statics)
+}
+
+/// Initial positions of the sides from the poses.
+fn positions(sides: &[Side], x: &[f64], input: &Input) -> Vec<f64> {
+    sides
+        .iter()
+        .map(|s| s.obs.iter().map(|b| x[b.pose] + b.side * input.echoes[b.pose][b.echo]).sum::<f64>() / s.obs.len() as f64)
+        .collect()
+}
+
+/// The joint graph of poses and sides with echo noise `sigma_z`.
+fn graph(input: &Input, sides: &[Side], x: &[f64], p: &[f64], sigma_z: f64, s: &EchoSlamSettings) -> PoseGraph {
+    let n = input.echoes.len();
+    let mut g = input.base_graph();
+    g.n = n + sides.len();
+    g.order_by = Some(x.iter().chain(p).copied().collect());
+    for (k, side) in sides.iter().enumerate() {
+        if let (true, Some(start)) = (side.known, input.start_reflector_m) {
+            g.priors.push(Prior { t: n + k, value: start, sigma: s.start_reflector_sigma_m });
+        }
+        // The two sides of a crossed reflector: the ahead side is listed first.
+        if k > 0 && sides[k - 1].track == side.track {
+            g.fixed.push(Edge { i: n + k - 1, j: n + k, value: 0.0, sigma: s.reflector_width_sigma_m });
+        }
+        for b in &side.obs {
+            g.robust.push(Edge { i: b.pose, j: n + k, value: b.side * input.echoes[b.pose][b.echo], sigma: sigma_z });
+        }
+    }
+    g
+}
+
+/// Assigns every echo again, one to one per pose, to the side or static whose prediction is
+/// nearest within `gate`·σ. A side predicts only from its own side of the robot.
+fn reassociate(
+    input: &Input,
+    x: &[f64],
+    sides: &[Side],
+    p: &[f64],
+    statics: &[Static],
+    sigma_z: f64,
+    gate: f64,
+) -> (Vec<Side>, Vec<Static>) {
+    let mut out: Vec<Side> = sides.iter().map(|s| Side { obs: Vec::new(), ..s.clone() }).collect();
+    let mut stat: Vec<Static> = statics.iter().map(|(c, _)| (*c, Vec::new())).collect();
+    let n_sides = sides.len();
+    for (t, z) in input.echoes.iter().enumerate() {
+        // (|residual|, side or static, echo)
+        let mut cands: Vec<(f64, usize, usize)> = Vec::new();
+        let predictions = sides.iter().zip(p).map(|(s, &v)| s.side * (v - x[t])).chain(stat.iter().map(|s| s.0));
+        for (k, mu) in predictions.enumerate() {
+            if mu <= 0.0 {
+                continue;
+            }
+            let lo = z.partition_point(|&d| d < mu - gate * sigma_z);
+            for (i, &d) in z.iter().enumerate().skip(lo) {
+                if d > mu + gate * sigma_z {
+                    break;
+                }
+                cands.push(((d - mu).abs(), k, i));
+            }
+        }
+        cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        let mut used_echo = vec![false; z.len()];
+        let mut used = vec![false; n_sides + stat.len()];
+        for (_, k, i) in cands {
+            if used_echo[i] || used[k] {
+                continue;
+            }
+            used_echo[i] = true;
+            used[k] = true;
+            if k < n_sides {
+                out[k].obs.push(Observation { pose: t, echo: i, side: sides[k].side });
+            } else {
+                stat[k - n_sides].1.push((t, i));
+            }
+        }
+    }
+    (out, stat)
+}
+
+/// Solves a hypothesis jointly (see the module docs), starting from echo noise `sigma_z`;
+/// None if the graph is singular.
+pub fn solve(input: &Input, h: &Hypothesis, sigma_z: f64, s: &EchoSlamSettings) -> Option<Solved> {
+    let n = input.echoes.len();
+    let gnc = GncSettings { threshold: s.gate_sigmas, ..GncSettings::default() };
+    let (mut sides, mut statics) = collect(h, input);
+    let mut x = h.x.clone();
+    let mut p = positions(&sides, &x, input);
+    let mut weights: Vec<f64> = Vec::new();
+    for round in 0..=s.reassociation_rounds {
+        if round > 0 {
+            (sides, statics) = reassociate(input, &x, &sides, &p, &statics, sigma_z, s.gate_sigmas);
+            // A side that lost its echoes to others is dropped (a track keeps one at least).
+            let keep: Vec<bool> = sides.iter().map(|side| !side.obs.is_empty()).collect();
+            p = p.iter().zip(&keep).filter(|(_, k)| **k).map(|(v, _)| *v).collect();
+            sides.retain(|side| !side.obs.is_empty());
+        }
+        let g = graph(input, &sides, &x, &p, sigma_z, s);
+        let sol = solve_robust(&g, gnc, false)?;
+        x = sol.solution.x[..n].to_vec();
+        p = sol.solution.x[n..].to_vec();
+        weights = sol.weights;
+    }
+    // The echo noise from the kept factors' residuals, then the final solve with it.
+    let g = graph(input, &sides, &x, &p, sigma_z, s);
+    let xs: Vec<f64> = x.iter().chain(&p).copied().collect();
+    let r2: Vec<f64> =
+        (0..g.robust.len()).filter(|&k| weights.get(k).is_some_and(|&w| w > 0.0)).map(|k| g.residual(k, &xs).powi(2)).collect();
+    let scale = if r2.len() >= 3 { (crate::slam::metrics::median(&r2) / CHI2_1_MEDIAN).sqrt() } else { 1.0 };
+    let sigma_z = (sigma_z * scale).clamp(input.sigma_z_m * SCALE_BOUNDS.0, input.sigma_z_m * SCALE_BOUNDS.1);
+    let g = graph(input, &sides, &x, &p, sigma_z, s);
+    let sol = g.solve(&weights, true)?;
+    let rejected = weights.iter().filter(|&&w| w == 0.0).count();
+    // Factors were pushed side by side, observation by observation: edge e is the e-th.
+    let mut e = 0;
+    let mut tracks: Vec<SolvedTrack> = Vec::new();
+    let mut last_track = usize::MAX;
+    for (k, side) in sides.into_iter().enumerate() {
+        let kept: Vec<Observation> = side
+            .obs
+            .into_iter()
+            .filter(|_| {
+                e += 1;
+                weights[e - 1] > 0.0
+            })
+            .collect();
+        let (v, sd) = (sol.x[n + k], sol.sigma[n + k]);
+        if side.track == last_track
+            && let Some(t) = tracks.last_mut()
+        {
+            // The behind side of a crossed reflector.
+            t.width_m = Some(v - t.p);
+            t.p = 0.5 * (t.p + v);
+            t.sigma = 0.5 * (t.sigma.hypot(sd));
+            t.observations.extend(kept);
+        } else {
+            tracks.push(SolvedTrack { p: v, sigma: sd, width_m: None, observations: kept });
+        }
+        last_track = side.track;
+    }
+    tracks.retain(|t| !t.observations.is_empty());
+    Some(Solved {
+        x: sol.x[..n].to_vec(),
+        sigma: sol.sigma[..n].to_vec(),
+        tracks,
+        statics,
+        sigma_z_m: sigma_z,
+        used: weights.len() - rejected,
+        rejected,
+    })
+}

@@ -1,0 +1,550 @@
+//! The sequential pass: pose by pose, a beam of hypotheses, each a trajectory so far with its
+//! tracks and its echo-to-track association, scored by a likelihood ratio against clutter.
+//!
+//! For a hypothesis at x_{t−1} and the odometry u_t, the new pose's score over candidate
+//! positions x is
+//!
+//! S(x) = −(x − x_{t−1} − u_t)²/(2σu²) + Σ_k ln(1 − q_k + q_k·N(ξ*; μ_k(x), σ_k²)/λ),
+//!
+//! the odometry prior times, for every track k predicted in range, the chance that it is
+//! heard (q_k = existence × detection rate) at the echo ξ* nearest its prediction μ_k(x), or
+//! missed; λ is the density of echoes per metre at the pose, the clutter's. S is evaluated on a
+//! grid of σz/2 over the odometry window (its terms are Gaussian bumps around
+//! x = p_k ∓ ξ_i, so the cost is that of the bumps, not of grid × tracks). Each local maximum
+//! within `mode_drop` of the best becomes a child hypothesis: at its position the echoes are
+//! assigned to tracks one to one (greedily by likelihood gain; each echo explained at most
+//! once, the rest by clutter or a birth), the position is refined by least squares on the
+//! assigned echoes and the odometry, and the child's score adds the step's log-likelihood
+//! ratio. The best `beam` children, at least σz/2 apart, carry on. Competing alignments —
+//! the ghost shift a lateral invites, a periodic run of joints — are thus kept until later
+//! poses decide between them.
+
+use super::EchoSlamSettings;
+use super::tracks::{Track, TrackKind};
+use crate::slam::Input;
+
+/// One echo assigned to a track.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Assignment {
+    /// Index of the echo in its pose's set.
+    pub echo: usize,
+    /// The track's id.
+    pub track: u32,
+    /// The track's kind.
+    pub kind: TrackKind,
+    /// +1 when the (point) track lay ahead of the pose, −1 behind; 0 for a static.
+    pub side: f64,
+}
+
+/// A surviving hypothesis at the end of the pass.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hypothesis {
+    /// Positions, m.
+    pub x: Vec<f64>,
+    /// Per pose, the echoes assigned to tracks, births included (a born echo is assigned to
+    /// each of its three interpretations).
+    pub assignments: Vec<Vec<Assignment>>,
+    /// The tracks this lineage confirmed.
+    pub confirmed: Vec<u32>,
+    /// Log-likelihood ratio against all-clutter, nats.
+    pub score: f64,
+}
+
+/// A node of the hypothesis tree: one pose of one lineage.
+struct Node {
+    parent: Option<usize>,
+    x: f64,
+    assignments: Vec<Assignment>,
+    confirmed: Vec<u32>,
+}
+
+/// A hypothesis in the beam.
+#[derive(Clone)]
+struct Live {
+    node: usize,
+    x: f64,
+    tracks: Vec<Track>,
+    score: f64,
+}
+
+/// What a step makes of one hypothesis at one candidate position.
+struct Step {
+    x: f64,
+    assignments: Vec<Assignment>,
+    score: f64,
+}
+
+/// The pose's echoes and what scoring them needs.
+struct Echoes<'a> {
+    d: &'a [f64],
+    a: &'a [f64],
+    /// Clutter density, echoes per metre.
+    lambda: f64,
+}
+
+/// Per-track quantities of one step at the pose's predicted position.
+struct Pred {
+    q: f64,
+    sigma: f64,
+}
+
+/// The id of the reflector known at the start.
+pub const KNOWN_START_ID: u32 = u32::MAX;
+
+/// Echoes nearer than this are the direct sound, blanked by the front end, m.
+const BLANK_M: f64 = 0.4;
+
+/// A track's chance of being heard when predicted in range: its existence (1 when
+/// confirmed) times the prior detection probability. The probability is the same for every
+/// track: estimated from a track's own hits, it would reward a hypothesis for retiring the
+/// tracks that miss.
+fn pred(t: &Track, x: f64, s: &EchoSlamSettings, sigma_z: f64) -> Pred {
+    let existence = if t.confirmed() { 1.0 } else { s.tentative_existence };
+    Pred { q: existence * s.detection_probability, sigma: (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt() }
+}
+
+fn in_range(mu: f64, range_m: f64) -> bool {
+    mu > BLANK_M && mu <= range_m
+}
+
+/// Indices of the sorted `d` within [lo, hi].
+fn within(d: &[f64], lo: f64, hi: f64) -> std::ops::Range<usize> {
+    let a = d.partition_point(|&v| v < lo);
+    let b = d.partition_point(|&v| v <= hi);
+    a..b.max(a)
+}
+
+/// The gain ln(1 − q + q·N(ξ*; μ, σ²)/λ) − ln(1 − q) of a track at prediction μ over a miss,
+/// with ξ* the echo nearest μ (0 when no echo lies within `gate`·σ).
+fn gain_at(mu: f64, p: &Pred, sigma: f64, e: &Echoes, gate: f64) -> f64 {
+    let i = e.d.partition_point(|&v| v < mu);
+    let near =
+        [i.checked_sub(1), (i < e.d.len()).then_some(i)].into_iter().flatten().map(|k| (e.d[k] - mu).abs()).fold(f64::INFINITY, f64::min);
+    if near > gate * sigma {
+        return 0.0;
+    }
+    let peak = p.q / ((2.0 * std::f64::consts::PI).sqrt() * sigma * e.lambda);
+    let z = near / sigma;
+    (1.0 - p.q + peak * (-0.5 * z * z).exp()).ln() - (1.0 - p.q).ln()
+}
+
+/// The score S(x) on `grid`, up to a constant: the odometry prior plus each track's gain over
+/// a miss. The three interpretations of a tentative group explain one echo, so the group
+/// contributes the best of them (a mixture), not their sum: a static echo, which its static
+/// interpretation explains at every x, then adds the same everywhere instead of voting twice
+/// for "the robot did not move".
+#[allow(clippy::too_many_arguments)]
+fn grid_scores(live: &Live, grid: &[f64], x_pred: f64, sigma_pred: f64, e: &Echoes, preds: &[Pred], range_m: f64, gate: f64) -> Vec<f64> {
+    let step = if grid.len() > 1 { grid[1] - grid[0] } else { 1.0 };
+    let (lo, hi) = (grid[0], grid[grid.len() - 1]);
+    let mut s: Vec<f64> = grid.iter().map(|&x| -(x - x_pred).powi(2) / (2.0 * sigma_pred * sigma_pred)).collect();
+    // Per tentative group: the gain of its static member (the same at every x), and the grid
+    // stretch its point members touch with their best gain there.
+    let mut groups: std::collections::BTreeMap<u32, (f64, usize, Vec<f64>)> = std::collections::BTreeMap::new();
+    let mut best: Vec<f64> = Vec::new();
+    for (t, p) in live.tracks.iter().zip(preds) {
+        // A bump narrower than the grid would fall between its points: blur it to the step.
+        let sigma = p.sigma.max(step);
+        if t.kind == TrackKind::Static {
+            if let Some(g) = t.group {
+                groups.entry(g).or_insert((0.0, 0, Vec::new())).0 = gain_at(t.value, p, sigma, e, gate);
+            }
+            continue;
+        }
+        let reach = gate * sigma;
+        let peak = p.q / ((2.0 * std::f64::consts::PI).sqrt() * sigma * e.lambda);
+        let base = (1.0 - p.q).ln();
+        // Bump centres x = v ∓ ξ for the echoes that can be this track's within the window.
+        let v = t.value;
+        let mut centres: Vec<f64> = Vec::new();
+        for i in within(e.d, v - hi - reach, v - lo + reach) {
+            centres.push(v - e.d[i]);
+        }
+        for i in within(e.d, lo - v - reach, hi - v + reach) {
+            centres.push(v + e.d[i]);
+        }
+        if centres.is_empty() {
+            continue;
+        }
+        let k0 = (((centres.iter().copied().fold(f64::INFINITY, f64::min) - reach - lo) / step).floor().max(0.0)) as usize;
+        let k1 = ((((centres.iter().copied().fold(f64::NEG_INFINITY, f64::max) + reach - lo) / step).ceil()) as usize + 1).min(grid.len());
+        if k0 >= k1 {
+            continue;
+        }
+        best.clear();
+        best.resize(k1 - k0, 0.0);
+        for &c in &centres {
+            let a = (((c - reach - lo) / step).floor().max(k0 as f64)) as usize;
+            let b = ((((c + reach - lo) / step).ceil()) as usize + 1).min(k1);
+            for k in a..b {
+                let mu = (v - grid[k]).abs();
+                if !in_range(mu, range_m) {
+                    continue;
+                }
+                let z = (grid[k] - c) / sigma;
+                let gain = (1.0 - p.q + peak * (-0.5 * z * z).exp()).ln() - base;
+                let slot = &mut best[k - k0];
+                *slot = slot.max(gain);
+            }
+        }
+        match t.group {
+            None => {
+                for (k, g) in best.iter().enumerate() {
+                    s[k0 + k] += g;
+                }
+            }
+            Some(g) => {
+                let entry = groups.entry(g).or_insert((0.0, 0, Vec::new()));
+                // Merge this member's stretch into the group's (the union of the two).
+                let (start, vals) = (&mut entry.1, &mut entry.2);
+                if vals.is_empty() {
+                    *start = k0;
+                    vals.extend_from_slice(&best);
+                } else {
+                    let (lo_k, hi_k) = ((*start).min(k0), (*start + vals.len()).max(k1));
+                    let mut merged = vec![0.0; hi_k - lo_k];
+                    for (k, v) in vals.iter().enumerate() {
+                        merged[*start + k - lo_k] = *v;
+                    }
+                    for (k, v) in best.iter().enumerate() {
+                        let m = &mut merged[k0 + k - lo_k];
+                        *m = m.max(*v);
+                    }
+                    *start = lo_k;
+                    *vals = merged;
+                }
+            }
+        }
+    }
+    for (g_static, start, vals) in groups.values() {
+        for (k, v) in vals.iter().enumerate() {
+            s[start + k] += (v - g_static).max(0.0);
+        }
+    }
+    s
+}
+
+/// Assigns the echoes to tracks at robot position `x`, one to one, greedily by likelihood
+/// gain over a miss, with each track's σ floored at `sigma_floor` (the resolution `x` is known
+/// to). Returns (track index, echo index, gain) triples.
+fn assign(live: &Live, x: f64, e: &Echoes, preds: &[Pred], range_m: f64, gate: f64, sigma_floor: f64) -> Vec<(usize, usize, f64)> {
+    let mut cands: Vec<(usize, usize, f64)> = Vec::new();
+    for (k, (t, p)) in live.tracks.iter().zip(preds).enumerate() {
+        let (mu, _) = t.predict(x);
+        let sigma = p.sigma.max(sigma_floor);
+        if !in_range(mu, range_m + gate * sigma) {
+            continue;
+        }
+        let peak = p.q / ((2.0 * std::f64::consts::PI).sqrt() * sigma * e.lambda);
+        for i in within(e.d, mu - gate * sigma, mu + gate * sigma) {
+            let z = (e.d[i] - mu) / sigma;
+            let gain = (peak * (-0.5 * z * z).exp()).ln() - (1.0 - p.q).ln();
+            if gain > 0.0 {
+                cands.push((k, i, gain));
+            }
+        }
+    }
+    cands.sort_by(|a, b| b.2.total_cmp(&a.2).then(a.0.cmp(&b.0)).then(a.1.cmp(&b.1)));
+    let mut used_echo = vec![false; e.d.len()];
+    let mut used_track = vec![false; live.tracks.len()];
+    let mut used_group: Vec<u32> = Vec::new();
+    let mut out = Vec::new();
+    for (k, i, g) in cands {
+        let group = live.tracks[k].group;
+        if used_echo[i] || used_track[k] || group.is_some_and(|g| used_group.contains(&g)) {
+            continue;
+        }
+        used_echo[i] = true;
+        used_track[k] = true;
+        if let Some(g) = group {
+            used_group.push(g);
+        }
+        out.push((k, i, g));
+    }
+    out
+}
+
+/// Whether track `t` may have vanished because the robot, moving from `from` to `to`, crossed
+/// a confirmed point track of `live` (a reflector) that lies between itself and `t`. An
+/// echo's path that detours through a lateral exists only while its junction lies between the
+/// robot and the far feature, so crossing the junction removes such copies; nothing else may
+/// make a point vanish.
+fn may_vanish(live: &Live, t: &Track, from: f64, to: f64, s: &EchoSlamSettings) -> bool {
+    if t.kind != TrackKind::Point {
+        return false;
+    }
+    let (lo, hi) = if from <= to { (from, to) } else { (to, from) };
+    // Only a reflector the robot was heard approaching — last heard within a step or two of
+    // it — can be crossed; a track merely lying between two poses cannot.
+    let approach = s.crossing_approach_m.max(2.0 * (to - from).abs());
+    live.tracks.iter().any(|c| {
+        c.confirmed()
+            && c.kind == TrackKind::Point
+            && c.id != t.id
+            && c.value > lo
+            && c.value < hi
+            && c.last_distance_m <= approach
+            && (t.value - c.value) * (c.value - from) > 0.0
+    })
+}
+
+/// The step's log-likelihood ratio at `x` given an assignment: the odometry prior, the
+/// assigned echoes, and the misses of the other tracks predicted in range — except those a
+/// crossing may have removed ([`may_vanish`]), which retire at no cost.
+#[allow(clippy::too_many_arguments)]
+fn step_score(
+    live: &Live,
+    x: f64,
+    x_pred: f64,
+    sigma_pred: f64,
+    pairs: &[(usize, usize, f64)],
+    preds: &[Pred],
+    range_m: f64,
+    s: &EchoSlamSettings,
+) -> f64 {
+    let mut score = -(x - x_pred).powi(2) / (2.0 * sigma_pred * sigma_pred);
+    let assigned: Vec<usize> = pairs.iter().map(|p| p.0).collect();
+    for (k, (t, p)) in live.tracks.iter().zip(preds).enumerate() {
+        if in_range(t.predict(x).0, range_m) && !assigned.contains(&k) && !may_vanish(live, t, live.x, x, s) {
+            score += (1.0 - p.q).ln();
+        }
+    }
+    score + pairs.iter().map(|p| p.2 - (1.0 - preds[p.0].q).ln()).sum::<f64>()
+}
+
+/// Refines a candidate position known to `resolution`: assign at that resolution, least
+/// squares on the assigned point echoes and the odometry prior, assign again at the tracks' σ.
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    live: &Live,
+    x0: f64,
+    resolution: f64,
+    x_pred: f64,
+    sigma_pred: f64,
+    e: &Echoes,
+    preds: &[Pred],
+    range_m: f64,
+    s: &EchoSlamSettings,
+    fixed: bool,
+) -> Step {
+    let mut x = x0;
+    let mut pairs = assign(live, x, e, preds, range_m, s.gate_sigmas, resolution);
+    if !fixed {
+        for _ in 0..2 {
+            let (mut num, mut den) = (x_pred / (sigma_pred * sigma_pred), 1.0 / (sigma_pred * sigma_pred));
+            for &(k, i, _) in &pairs {
+                let t = &live.tracks[k];
+                if t.kind == TrackKind::Point {
+                    let side = (t.value - x).signum();
+                    let w = 1.0 / (preds[k].sigma * preds[k].sigma);
+                    num += w * (t.value - side * e.d[i]);
+                    den += w;
+                }
+            }
+            x = num / den;
+            pairs = assign(live, x, e, preds, range_m, s.gate_sigmas, 0.0);
+        }
+    }
+    let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, s);
+    let assignments = pairs
+        .iter()
+        .map(|&(k, i, _)| {
+            let tr = &live.tracks[k];
+            Assignment { echo: i, track: tr.id, kind: tr.kind, side: tr.predict(x).1 }
+        })
+        .collect();
+    Step { x, assignments, score }
+}
+
+/// Candidate positions: the local maxima of S within `mode_drop` of the best, best first.
+fn modes(grid: &[f64], scores: &[f64], s: &EchoSlamSettings) -> Vec<f64> {
+    let top = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut m: Vec<(f64, f64)> = (0..grid.len())
+        .filter(|&k| {
+            let v = scores[k];
+            v >= top - s.mode_drop && (k == 0 || scores[k - 1] < v) && (k + 1 == grid.len() || scores[k + 1] <= v)
+        })
+        .map(|k| (grid[k], scores[k]))
+        .collect();
+    m.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.total_cmp(&b.0)));
+    m.truncate(s.modes_per_step);
+    m.into_iter().map(|v| v.0).collect()
+}
+
+/// The counters that give tracks and groups unique ids.
+struct Ids {
+    track: u32,
+    group: u32,
+}
+
+/// What a step does to a hypothesis' tracks.
+struct Advanced {
+    tracks: Vec<Track>,
+    /// Assignments of the echoes born at this step (one per interpretation).
+    births: Vec<Assignment>,
+    /// Ids confirmed at this step.
+    confirmed: Vec<u32>,
+}
+
+/// The child's tracks after a step: assigned tracks observe, tentative ones the robot moved
+/// far enough from are confirmed (their siblings go), missed tentative tracks go, confirmed
+/// ones retire after `max_misses`, and unassigned echoes are born as tentative groups.
+#[allow(clippy::too_many_arguments)]
+fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z: f64, s: &EchoSlamSettings, ids: &mut Ids) -> Advanced {
+    let x = step.x;
+    let mut tracks = live.tracks.clone();
+    let mut heard = vec![false; tracks.len()];
+    let mut used = vec![false; e.d.len()];
+    let mut confirmed_groups: Vec<u32> = Vec::new();
+    let mut confirmed = Vec::new();
+    for a in &step.assignments {
+        let Some(k) = tracks.iter().position(|tr| tr.id == a.track) else { continue };
+        used[a.echo] = true;
+        heard[k] = true;
+        let tr = &mut tracks[k];
+        tr.observe(x, e.d[a.echo], e.a[a.echo], sigma_z, s.reflector_width_sigma_m);
+        if let Some(g) = tr.group
+            && tr.hits >= s.confirm_hits
+            && (x - tr.born.1).abs() >= s.confirm_motion_m
+        {
+            tr.group = None;
+            confirmed_groups.push(g);
+            confirmed.push(tr.id);
+        }
+    }
+    let mut keep = Vec::with_capacity(tracks.len() + 3 * e.d.len());
+    for (k, mut tr) in tracks.into_iter().enumerate() {
+        if tr.group.is_some_and(|g| confirmed_groups.contains(&g)) {
+            continue;
+        }
+        if !heard[k] && in_range(tr.predict(x).0, range_m) {
+            if may_vanish(live, &tr, live.x, x, s) {
+                continue;
+            }
+            tr.miss();
+            if !tr.confirmed() || tr.misses_in_row > s.max_misses {
+                continue;
+            }
+        }
+        keep.push(tr);
+    }
+    let mut births = Vec::new();
+    for i in (0..e.d.len()).filter(|&i| !used[i]) {
+        let g = ids.group;
+        ids.group += 1;
+        for (kind, sign) in [(TrackKind::Point, 1.0), (TrackKind::Point, -1.0), (TrackKind::Static, 0.0)] {
+            keep.push(Track::tentative(ids.track, g, kind, sign, t, x, e.d[i], e.a[i], sigma_z));
+            births.push(Assignment { echo: i, track: ids.track, kind, side: sign });
+            ids.track += 1;
+        }
+    }
+    if keep.len() > s.max_tracks {
+        // Pathological echo sets: keep the best-established tracks.
+        keep.sort_by_key(|t| std::cmp::Reverse((t.confirmed(), t.hits, t.id)));
+        keep.truncate(s.max_tracks);
+        keep.sort_by_key(|t| t.id);
+    }
+    Advanced { tracks: keep, births, confirmed }
+}
+
+/// Where the pass searches each new pose.
+#[derive(Debug, Clone, Copy)]
+pub enum Search<'a> {
+    /// Around the odometry's prediction, ± `window_sigmas`·σu.
+    Odometry,
+    /// Around a reference trajectory, moved with the hypothesis: pose t is searched within
+    /// ± `window_sigmas`·σ of x_{t−1} + (ref_t − ref_{t−1}). The score still takes the
+    /// odometry prior, so that hypotheses of every search compare.
+    Guided {
+        /// The reference positions.
+        reference: &'a [f64],
+        /// Its per-step uncertainty, m.
+        sigma_m: f64,
+    },
+}
+
+/// Runs the pass over `input` with echo noise `sigma_z`, searching as `search` says, and
+/// returns the surviving hypotheses, best first.
+pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) -> Vec<Hypothesis> {
+    let n = input.echoes.len();
+    let sigma_u = input.sigma_u().max(sigma_z);
+    let range = input.range_m;
+    let mut ids = Ids { track: 0, group: 0 };
+    let mut nodes: Vec<Node> = Vec::new();
+    let echoes_at =
+        |t: usize| Echoes { d: &input.echoes[t], a: &input.amplitudes[t], lambda: (input.echoes[t].len().max(1) as f64 / range).max(1e-3) };
+    // Pose 0 is the known start, beside the reflector the robot entered at when it is known;
+    // the start's echoes are assigned to it or born.
+    let known: Vec<Track> =
+        input.start_reflector_m.map(|p| Track::known(KNOWN_START_ID, p, s.start_reflector_sigma_m)).into_iter().collect();
+    let root = Live { node: 0, x: input.start_m, tracks: known, score: 0.0 };
+    let e0 = echoes_at(0);
+    let preds0: Vec<Pred> = root.tracks.iter().map(|tr| pred(tr, input.start_m, s, sigma_z)).collect();
+    let step0 = refine(&root, input.start_m, 0.0, input.start_m, sigma_u, &e0, &preds0, range, s, true);
+    let first = advance(&root, &step0, 0, &e0, range, sigma_z, s, &mut ids);
+    let mut assignments0 = step0.assignments.clone();
+    assignments0.extend(first.births);
+    nodes.push(Node { parent: None, x: input.start_m, assignments: assignments0, confirmed: root.tracks.iter().map(|t| t.id).collect() });
+    let mut beam = vec![Live { node: 0, x: input.start_m, tracks: first.tracks, score: step0.score }];
+    let grid_step = (sigma_z / 2.0).max(1e-3);
+    for t in 1..n {
+        let e = echoes_at(t);
+        let last = t + 1 == n;
+        let mut children: Vec<(f64, usize, Step)> = Vec::new();
+        for (h, live) in beam.iter().enumerate() {
+            let x_pred = live.x + input.odometry[t - 1];
+            let preds: Vec<Pred> = live.tracks.iter().map(|tr| pred(tr, x_pred, s, sigma_z)).collect();
+            if let (true, Some(end)) = (last, input.end_m) {
+                let st = refine(live, end, 0.0, x_pred, sigma_u, &e, &preds, range, s, true);
+                children.push((live.score + st.score, h, st));
+                continue;
+            }
+            let (centre, spread) = match search {
+                Search::Odometry => (x_pred, sigma_u),
+                Search::Guided { reference, sigma_m } => (live.x + reference[t] - reference[t - 1], sigma_m.max(sigma_z)),
+            };
+            let half = (s.window_sigmas * spread).min(s.max_window_m);
+            let count = ((2.0 * half / grid_step).ceil() as usize + 1).min(s.max_grid);
+            let step = 2.0 * half / (count - 1).max(1) as f64;
+            let grid: Vec<f64> = (0..count).map(|k| centre - half + k as f64 * step).collect();
+            let scores = grid_scores(live, &grid, x_pred, sigma_u, &e, &preds, range, s.gate_sigmas);
+            for x0 in modes(&grid, &scores, s) {
+                let st = refine(live, x0, step, x_pred, sigma_u, &e, &preds, range, s, false);
+                children.push((live.score + st.score, h, st));
+            }
+        }
+        children.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.x.total_cmp(&b.2.x)));
+        let mut next: Vec<Live> = Vec::new();
+        for (score, h, st) in children {
+            if next.len() >= s.beam {
+                break;
+            }
+            if next.iter().any(|l| (l.x - st.x).abs() < s.dedupe_sigmas * sigma_z) {
+                continue;
+            }
+            let parent = &beam[h];
+            let adv = advance(parent, &st, t, &e, range, sigma_z, s, &mut ids);
+            let mut assignments = st.assignments;
+            assignments.extend(adv.births);
+            nodes.push(Node { parent: Some(parent.node), x: st.x, assignments, confirmed: adv.confirmed });
+            next.push(Live { node: nodes.len() - 1, x: st.x, tracks: adv.tracks, score });
+        }
+        beam = next;
+    }
+    beam.iter()
+        .map(|l| {
+            let (mut x, mut assignments, mut confirmed) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::new());
+            let mut k = Some(l.node);
+            while let Some(i) = k {
+                x.push(nodes[i].x);
+                assignments.push(nodes[i].assignments.clone());
+                confirmed.extend_from_slice(&nodes[i].confirmed);
+                k = nodes[i].parent;
+            }
+            x.reverse();
+            assignments.reverse();
+            confirmed.sort_unstable();
+            Hypothesis { x, assignments, confirmed, score: l.score }
+        })
+        .collect()
+}

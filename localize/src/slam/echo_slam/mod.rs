@@ -1,0 +1,302 @@
+//! **echo-slam**: joint estimation of the robot's poses and of the reflectors its echoes come
+//! from, with a generative model of the echo sets and calibrated uncertainty.
+//!
+//! ## The echo model
+//! In a network of pipes carrying plane waves, an echo's path leaves the robot, reflects at a
+//! sequence of features, and returns. Its one-way distance is ξ = (first leg + last leg +
+//! inner legs)/2. The inner legs (between reflections, through laterals and detours) do not
+//! depend on where the robot is, because the robot is transparent to the wave. So, as long as
+//! the robot stays between the same features:
+//! * if the first and last reflections lie on the **same side** of the robot, both legs change
+//!   with x together and ξ = |x − p| for a fixed virtual point p: a *point*. Direct echoes of
+//!   manholes and junctions (p = m), lateral far ends (p = m ± l), detour copies (p = m + l
+//!   beyond a lateral), the images of a feature in a manhole (p = 2m₁ − m₂), echoes of any order;
+//! * if they lie on **opposite sides**, one leg grows as the other shrinks and ξ is constant: a
+//!   *static* echo (the paper's second-order echoes, and their higher orders).
+//!
+//! This is exact, not an approximation: every detected echo is a point, a static or clutter.
+//! A point changes only where the robot crosses a feature (a far end that was ahead appears
+//! behind, a detour copy vanishes). Ghost echoes are therefore not outliers to reject but
+//! landmarks in their own right, each consistent with the true trajectory. What goes wrong
+//! with pairwise correlations — a lateral's detour copies lining up with the direct echoes of
+//! the next pose at a shift of exactly l — becomes, here, a choice between two associations of
+//! the same echoes, one of which the odometry and the later poses reject.
+//!
+//! ## The algorithm
+//! 1. **Sequential pass** ([`filter`]): pose by pose, a beam of hypotheses; each scores the
+//!    new pose's position over the odometry window by the likelihood of its echoes under the
+//!    hypothesis' tracks (each echo explained at most once, the rest by a clutter density: a
+//!    likelihood ratio, not a count) and keeps the distinct local maxima as competing children.
+//!    Unexplained echoes are born as tentative points ahead and behind and as a static; motion
+//!    confirms one ([`tracks`]).
+//! 2. **Joint solve** ([`batch`]): the best hypothesis' poses and point tracks as one sparse
+//!    linear least-squares problem, one factor per echo, solved robustly (GNC-TLS), then every
+//!    echo re-assigned to the solved map and solved again; the echo noise is estimated from the
+//!    residuals.
+//! 3. **Uncertainty**: the marginal σ of each pose from the selected inverse of the joint
+//!    information matrix, widened by the spread of the competing hypotheses the beam kept
+//!    (weighted by their likelihood: the mixture's variance). Warnings mark poses where
+//!    another association is nearly as likely, where the echoes move the robot far from its
+//!    odometry, and where strong echoes are left unexplained.
+//! 4. **Map** ([`interpret`]): the reflectors and laterals the point tracks reveal, with σ.
+//!
+//! Its settings are the same for echoes detected in recordings and for the measurement
+//! model's: both are echo sets, and the model above covers both.
+
+pub mod batch;
+pub mod filter;
+pub mod interpret;
+pub mod tracks;
+
+use super::{Constraints, Estimate, Input, Warning};
+
+/// Settings of echo-slam (defaults in brackets).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EchoSlamSettings {
+    /// Hypotheses the sequential pass keeps (8).
+    pub beam: usize,
+    /// Children per hypothesis and pose: local maxima of the pose score (3).
+    pub modes_per_step: usize,
+    /// Children closer than this many σz are one (the better kept) (0.5).
+    pub dedupe_sigmas: f64,
+    /// A local maximum this many nats below the best is not a child (12).
+    pub mode_drop: f64,
+    /// Half-width of the pose search window in σu (4).
+    pub window_sigmas: f64,
+    /// Largest half-width of the window, m (25).
+    pub max_window_m: f64,
+    /// Most grid points of the pose search (4000).
+    pub max_grid: usize,
+    /// Association gate in σ (3); also the truncation of the robust loss.
+    pub gate_sigmas: f64,
+    /// Prior probability of each of a newborn echo's three interpretations (0.3).
+    pub tentative_existence: f64,
+    /// Probability that a track predicted in range is heard (0.8).
+    pub detection_probability: f64,
+    /// A reflector last heard within this distance can be crossed, hiding the copies of
+    /// features beyond it, m (3).
+    pub crossing_approach_m: f64,
+    /// Echoes (birth included) that confirm a tentative track (3).
+    pub confirm_hits: u32,
+    /// Motion since birth that confirms a track, m (0.3): below it, a point and a static
+    /// predict the same echo.
+    pub confirm_motion_m: f64,
+    /// Predicted poses a confirmed track may go unheard before it retires (3).
+    pub max_misses: u32,
+    /// Uncertainty of the start reflector's position, m (0.3: the end corrections of manholes
+    /// and open ends move their echoes by a few tenths of a metre).
+    pub start_reflector_sigma_m: f64,
+    /// How far the virtual points a crossed reflector shows from its two sides may differ, m
+    /// (0.3): a blockage echoes from its near face, a manhole with its end correction.
+    pub reflector_width_sigma_m: f64,
+    /// Most tracks one hypothesis holds (600): a bound for pathological echo sets.
+    pub max_tracks: usize,
+    /// Rounds of re-association after the first joint solve (2).
+    pub reassociation_rounds: usize,
+    /// Competing hypotheses within this many nats of the best widen σ (10).
+    pub ambiguity_nats: f64,
+    /// An odometry step the estimate departs from by more than this many σu is warned of (4).
+    pub odometry_warning_sigmas: f64,
+    /// Point tracks with at least this many echoes are considered for the map (3).
+    pub map_min_hits: usize,
+    /// Features closer than this are one; also the lateral-pairing tolerance, m (0.5).
+    pub map_tolerance_m: f64,
+}
+
+impl Default for EchoSlamSettings {
+    fn default() -> Self {
+        Self {
+            beam: 8,
+            modes_per_step: 3,
+            dedupe_sigmas: 0.5,
+            mode_drop: 12.0,
+            window_sigmas: 4.0,
+            max_window_m: 25.0,
+            max_grid: 4000,
+            gate_sigmas: 3.0,
+            tentative_existence: 0.3,
+            detection_probability: 0.8,
+            crossing_approach_m: 3.0,
+            confirm_hits: 3,
+            confirm_motion_m: 0.3,
+            max_misses: 3,
+            start_reflector_sigma_m: 0.3,
+            reflector_width_sigma_m: 0.3,
+            max_tracks: 600,
+            reassociation_rounds: 2,
+            ambiguity_nats: 10.0,
+            odometry_warning_sigmas: 4.0,
+            map_min_hits: 3,
+            map_tolerance_m: 0.5,
+        }
+    }
+}
+
+impl EchoSlamSettings {
+    /// Checks the ranges; the message names the setting.
+    pub fn check(&self) -> Result<(), String> {
+        let pos =
+            |v: f64, name: &str| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("echo_slam.{name} must be positive, got {v}")) };
+        if self.beam == 0 || self.modes_per_step == 0 || self.max_grid < 3 || self.max_tracks == 0 {
+            return Err("echo_slam.beam, modes_per_step and max_tracks must be ≥ 1, max_grid ≥ 3".into());
+        }
+        pos(self.mode_drop, "mode_drop")?;
+        pos(self.dedupe_sigmas, "dedupe_sigmas")?;
+        pos(self.window_sigmas, "window_sigmas")?;
+        pos(self.max_window_m, "max_window_m")?;
+        pos(self.gate_sigmas, "gate_sigmas")?;
+        pos(self.confirm_motion_m, "confirm_motion_m")?;
+        pos(self.ambiguity_nats, "ambiguity_nats")?;
+        pos(self.odometry_warning_sigmas, "odometry_warning_sigmas")?;
+        pos(self.map_tolerance_m, "map_tolerance_m")?;
+        pos(self.crossing_approach_m, "crossing_approach_m")?;
+        pos(self.start_reflector_sigma_m, "start_reflector_sigma_m")?;
+        pos(self.reflector_width_sigma_m, "reflector_width_sigma_m")?;
+        for (v, name) in [(self.tentative_existence, "tentative_existence"), (self.detection_probability, "detection_probability")] {
+            if !(v > 0.0 && v < 1.0) {
+                return Err(format!("echo_slam.{name} must lie in (0, 1), got {v}"));
+            }
+        }
+        if self.confirm_hits < 2 {
+            return Err("echo_slam.confirm_hits must be at least 2".into());
+        }
+        Ok(())
+    }
+}
+
+/// The input with each pose's echoes sorted by distance (their amplitudes alongside), as the
+/// association's searches need.
+fn sorted(input: &Input) -> Input {
+    let mut out = input.clone();
+    for (z, a) in out.echoes.iter_mut().zip(out.amplitudes.iter_mut()) {
+        let mut pairs: Vec<(f64, f64)> = z.iter().copied().zip(a.iter().copied()).collect();
+        pairs.sort_by(|p, q| p.0.total_cmp(&q.0));
+        (*z, *a) = pairs.into_iter().unzip();
+    }
+    out
+}
+
+/// Per-step uncertainty of a guided search around a reference trajectory, m.
+const GUIDE_SIGMA_M: f64 = 0.3;
+
+/// Runs echo-slam on `input` into `est`; `paper` settings make the paper's estimates that
+/// guide some of the candidate searches.
+pub fn run(input: &Input, s: &EchoSlamSettings, paper: &super::PaperSettings, est: &mut Estimate) {
+    let input = &sorted(input);
+    // The echo noise: the survey's nominal σz, then what the first solution's residuals show.
+    let sz0 = input.sigma_z_m;
+    let first = filter::run(input, sz0, filter::Search::Odometry, s);
+    let Some(first_solved) = first.first().and_then(|best| batch::solve(input, best, sz0, s)) else {
+        fallback(input, est);
+        return;
+    };
+    let sigma_z = first_solved.sigma_z_m;
+    // Candidates at that noise, from searches that start from different guesses; the most
+    // likely wins (the likelihood, not the search, decides between them).
+    let mut guides: Vec<Vec<f64>> = vec![first_solved.x.clone()];
+    for alg in [super::Algorithm::Advanced, super::Algorithm::Simple] {
+        let mut e = Estimate::new(alg, input.echoes.len());
+        if alg == super::Algorithm::Advanced {
+            super::advanced::run(input, paper, &mut e)
+        } else {
+            super::simple::run(input, paper, &mut e)
+        }
+        guides.push(e.x);
+    }
+    let mut hyps = filter::run(input, sigma_z, filter::Search::Odometry, s);
+    for g in &guides {
+        hyps.extend(filter::run(input, sigma_z, filter::Search::Guided { reference: g, sigma_m: GUIDE_SIGMA_M }, s));
+    }
+    hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
+    let best = &hyps[0];
+    let Some(solved) = batch::solve(input, best, sigma_z, s) else {
+        fallback(input, est);
+        return;
+    };
+    let n = input.echoes.len();
+    let mut var: Vec<f64> = solved.sigma.iter().map(|v| v * v).collect();
+    // The competing hypotheses: their spread, weighted by likelihood, widens σ.
+    let competing: Vec<&filter::Hypothesis> = hyps[1..].iter().filter(|h| best.score - h.score <= s.ambiguity_nats).collect();
+    let weights: Vec<f64> = competing.iter().map(|h| (h.score - best.score).exp()).collect();
+    let total = 1.0 + weights.iter().sum::<f64>();
+    let mut spread = vec![0.0_f64; n];
+    for (h, w) in competing.iter().zip(&weights) {
+        for t in 0..n {
+            let d = h.x[t] - best.x[t];
+            var[t] += w / total * d * d;
+            spread[t] = spread[t].max(d.abs());
+        }
+    }
+    for r in runs(&spread, |v| v > 0.5) {
+        let m = spread[r.clone()].iter().copied().fold(0.0, f64::max);
+        est.warnings.push(Warning::Ambiguous { poses: r, spread_m: m });
+    }
+    for t in 1..n {
+        let sig = ((solved.x[t] - solved.x[t - 1]) - input.odometry[t - 1]).abs() / input.sigma_u();
+        if sig > s.odometry_warning_sigmas {
+            est.warnings.push(Warning::OdometryDisagrees { pose: t, sigmas: sig });
+        }
+    }
+    let explained = explained_share(input, &solved);
+    for r in runs(&explained, |v| v < 0.5) {
+        let mean = explained[r.clone()].iter().sum::<f64>() / r.len() as f64;
+        est.warnings.push(Warning::Unexplained { poses: r, unexplained_share: 1.0 - mean });
+    }
+    est.features = interpret::features(&solved, s.map_min_hits, s.map_tolerance_m);
+    est.sigma = var.iter().map(|v| v.sqrt()).collect();
+    est.x = solved.x;
+    est.constraints = Constraints { used: solved.used, rejected: solved.rejected };
+}
+
+/// Echoes at least this strong count as strong in the consistency check.
+const STRONG_ECHO: f64 = 0.25;
+
+/// Per pose, the share of its strong echoes that the solved map explains.
+fn explained_share(input: &Input, solved: &batch::Solved) -> Vec<f64> {
+    let mut used: Vec<Vec<bool>> = input.echoes.iter().map(|z| vec![false; z.len()]).collect();
+    for t in &solved.tracks {
+        for o in &t.observations {
+            used[o.pose][o.echo] = true;
+        }
+    }
+    for (_, obs) in &solved.statics {
+        for &(p, i) in obs {
+            used[p][i] = true;
+        }
+    }
+    input
+        .amplitudes
+        .iter()
+        .zip(&used)
+        .map(|(a, u)| {
+            let strong: Vec<bool> = a.iter().zip(u).filter(|(a, _)| **a >= STRONG_ECHO).map(|(_, u)| *u).collect();
+            if strong.is_empty() { 1.0 } else { strong.iter().filter(|&&u| u).count() as f64 / strong.len() as f64 }
+        })
+        .collect()
+}
+
+/// The maximal runs of consecutive indices where `pred` holds.
+fn runs(v: &[f64], pred: impl Fn(f64) -> bool) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for (t, &x) in v.iter().enumerate() {
+        match (pred(x), start) {
+            (true, None) => start = Some(t),
+            (false, Some(s)) => {
+                out.push(s..t);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        out.push(s..v.len());
+    }
+    out
+}
+
+/// No usable association: odometry with the known ends, and a warning.
+fn fallback(input: &Input, est: &mut Estimate) {
+    est.warnings.push(Warning::NoEchoConstraint);
+    (est.x, est.sigma) = super::baselines::odometry_with_ends(input);
+}

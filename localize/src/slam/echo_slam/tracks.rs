@@ -1,0 +1,182 @@
+//! Tracks: what an echo can come from, as the sequential pass believes it.
+//!
+//! A *point* track is a virtual reflector at p along the pipe: its echo at pose x lies at
+//! |p − x|. A *static* track is an echo at a fixed distance c. By the geometry of plane waves in
+//! a 1-D network (see [`super`]) every echo is one or the other, whatever its order: a point
+//! when its path's first and last reflections lie on the same side of the robot, a static when
+//! they lie on opposite sides.
+//!
+//! An echo nothing explains is *born* as a tentative group of three interpretations — a point
+//! ahead at x + ξ, a point behind at x − ξ, a static at ξ — of which the next poses confirm at
+//! most one. A track the robot has moved away from without hearing it again for
+//! `max_misses` predicted poses retires.
+
+/// What a track is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrackKind {
+    /// A virtual reflector at a position: ξ = |p − x|.
+    Point,
+    /// An echo at a fixed distance: ξ = c.
+    Static,
+}
+
+/// A track of one hypothesis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Track {
+    /// Unique id across the run (shared by a track's copies in descendant hypotheses).
+    pub id: u32,
+    /// Point or static.
+    pub kind: TrackKind,
+    /// Point: position p, m. Static: distance c, m.
+    pub value: f64,
+    /// Information (1/variance) of `value`, 1/m².
+    pub info: f64,
+    /// Echoes observed.
+    pub n_obs: u32,
+    /// Poses at which it was predicted within range.
+    pub predicted: u32,
+    /// Poses at which it was heard.
+    pub hits: u32,
+    /// Predicted poses since it was last heard.
+    pub misses_in_row: u32,
+    /// The pose it was born at and the robot's position there.
+    pub born: (usize, f64),
+    /// The tentative group it belongs to; `None` once confirmed.
+    pub group: Option<u32>,
+    /// Mean log-amplitude of its echoes.
+    pub log_amplitude: f64,
+    /// The distance at which it was last heard, m.
+    pub last_distance_m: f64,
+    /// The side (+1 ahead, −1 behind) it was last heard from; 0 before it is heard.
+    pub side_heard: f64,
+}
+
+impl Track {
+    /// A confirmed point track known in advance: a reflector at `p_m` with standard deviation
+    /// `sigma_m`, not yet heard (the route's start, where the robot enters).
+    pub fn known(id: u32, p_m: f64, sigma_m: f64) -> Self {
+        Track {
+            id,
+            kind: TrackKind::Point,
+            value: p_m,
+            info: 1.0 / (sigma_m * sigma_m),
+            n_obs: 0,
+            predicted: 0,
+            hits: 0,
+            misses_in_row: 0,
+            born: (0, p_m),
+            group: None,
+            log_amplitude: 0.0,
+            last_distance_m: 0.0,
+            side_heard: 0.0,
+        }
+    }
+
+    /// A tentative track of `group`, born at pose `t` (robot at `x`) from an echo at distance
+    /// `d` with amplitude `a` and noise `sigma_z`, interpreted as `kind` (a point at
+    /// x + `sign`·d, or a static).
+    #[allow(clippy::too_many_arguments)]
+    pub fn tentative(id: u32, group: u32, kind: TrackKind, sign: f64, t: usize, x: f64, d: f64, a: f64, sigma_z: f64) -> Self {
+        let value = match kind {
+            TrackKind::Point => x + sign * d,
+            TrackKind::Static => d,
+        };
+        Track {
+            id,
+            kind,
+            value,
+            info: 1.0 / (sigma_z * sigma_z),
+            n_obs: 1,
+            predicted: 1,
+            hits: 1,
+            misses_in_row: 0,
+            born: (t, x),
+            group: Some(group),
+            log_amplitude: a.max(1e-6).ln(),
+            last_distance_m: d,
+            side_heard: if kind == TrackKind::Point { sign } else { 0.0 },
+        }
+    }
+
+    /// The echo distance predicted at robot position `x`, and the side (+1 ahead, −1 behind,
+    /// 0 for a static).
+    pub fn predict(&self, x: f64) -> (f64, f64) {
+        match self.kind {
+            TrackKind::Point => ((self.value - x).abs(), (self.value - x).signum()),
+            TrackKind::Static => (self.value, 0.0),
+        }
+    }
+
+    /// Whether the track is confirmed (heard at two poses whose interpretations differ).
+    pub fn confirmed(&self) -> bool {
+        self.group.is_none()
+    }
+
+    /// The standard deviation of the track's value, m.
+    pub fn sigma(&self) -> f64 {
+        self.info.recip().sqrt()
+    }
+
+    /// The uncertainty of the value as seen from robot position `x`: a point heard only from
+    /// the other side is a reflector of finite extent crossed by the robot, whose echo comes
+    /// from its near face (a blockage's) or with its end correction (a manhole's), so its
+    /// virtual point on this side lies an unknown `width_sigma_m` away.
+    pub fn variance_from(&self, x: f64, width_sigma_m: f64) -> f64 {
+        let crossed = self.kind == TrackKind::Point && self.side_heard != 0.0 && (self.value - x).signum() != self.side_heard;
+        self.info.recip() + if crossed { width_sigma_m * width_sigma_m } else { 0.0 }
+    }
+
+    /// Adds an observation: an echo at `d` with amplitude `a` and noise `sigma_z` heard from
+    /// `x` (an information-form update of the value; heard from a new side, the value first
+    /// loses the information the width hides).
+    pub fn observe(&mut self, x: f64, d: f64, a: f64, sigma_z: f64, width_sigma_m: f64) {
+        let side = if self.value - x >= 0.0 { 1.0 } else { -1.0 };
+        let obs = match self.kind {
+            TrackKind::Point => {
+                self.info = self.variance_from(x, width_sigma_m).recip();
+                self.side_heard = side;
+                x + side * d
+            }
+            TrackKind::Static => d,
+        };
+        let w = 1.0 / (sigma_z * sigma_z);
+        self.value = (self.value * self.info + obs * w) / (self.info + w);
+        self.info += w;
+        let n = self.n_obs as f64;
+        self.log_amplitude = (self.log_amplitude * n + a.max(1e-6).ln()) / (n + 1.0);
+        self.n_obs += 1;
+        self.last_distance_m = d;
+        self.hits += 1;
+        self.predicted += 1;
+        self.misses_in_row = 0;
+    }
+
+    /// Records a miss: predicted within range but not heard.
+    pub fn miss(&mut self) {
+        self.predicted += 1;
+        self.misses_in_row += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_point_track_follows_the_robot_past_its_reflector() {
+        // Born ahead: the robot at 2 hears an echo at 5 → p = 7.
+        let mut t = Track::tentative(1, 1, TrackKind::Point, 1.0, 0, 2.0, 5.0, 0.5, 0.1);
+        assert_eq!(t.predict(4.0), (3.0, 1.0));
+        t.observe(4.0, 3.1, 0.5, 0.1, 0.3);
+        assert!((t.sigma() - 0.1 / 2f64.sqrt()).abs() < 1e-12);
+        assert!((t.value - 7.05).abs() < 1e-12);
+        // Past the reflector the echo comes from behind at the same position, known to its width.
+        let (d, side) = t.predict(9.0);
+        assert!((d - 1.95).abs() < 1e-12 && side == -1.0);
+        assert!((t.variance_from(9.0, 0.3) - (t.sigma().powi(2) + 0.09)).abs() < 1e-12);
+        assert!((t.variance_from(6.0, 0.3) - t.sigma().powi(2)).abs() < 1e-15);
+        let s = Track::tentative(2, 1, TrackKind::Static, 0.0, 0, 2.0, 5.0, 0.5, 0.1);
+        assert_eq!(s.predict(30.0), (5.0, 0.0));
+        assert_eq!(t.last_distance_m, 3.1);
+    }
+}
