@@ -226,8 +226,19 @@ fn grid_scores(live: &Live, grid: &[f64], x_pred: f64, sigma_pred: f64, e: &Echo
 
 /// Assigns the echoes to tracks at robot position `x`, one to one, greedily by likelihood
 /// gain over a miss, with each track's σ floored at `sigma_floor` (the resolution `x` is known
-/// to). Returns (track index, echo index, gain) triples.
-fn assign(live: &Live, x: f64, e: &Echoes, preds: &[Pred], range_m: f64, gate: f64, sigma_floor: f64) -> Vec<(usize, usize, f64)> {
+/// to). Echoes within the gate whose gain is negative are assigned only to tentative tracks
+/// and only when `lenient`. Returns (track index, echo index, gain) triples.
+#[allow(clippy::too_many_arguments)]
+fn assign(
+    live: &Live,
+    x: f64,
+    e: &Echoes,
+    preds: &[Pred],
+    range_m: f64,
+    gate: f64,
+    sigma_floor: f64,
+    lenient: bool,
+) -> Vec<(usize, usize, f64)> {
     let mut cands: Vec<(usize, usize, f64)> = Vec::new();
     for (k, (t, p)) in live.tracks.iter().zip(preds).enumerate() {
         let (mu, _) = t.predict(x);
@@ -239,7 +250,7 @@ fn assign(live: &Live, x: f64, e: &Echoes, preds: &[Pred], range_m: f64, gate: f
         for i in within(e.d, mu - gate * sigma, mu + gate * sigma) {
             let z = (e.d[i] - mu) / sigma;
             let gain = (peak * (-0.5 * z * z).exp()).ln() - (1.0 - p.q).ln();
-            if gain > 0.0 {
+            if gain > 0.0 || (lenient && !t.confirmed()) {
                 cands.push((k, i, gain));
             }
         }
@@ -326,9 +337,10 @@ fn refine(
     range_m: f64,
     s: &EchoSlamSettings,
     fixed: bool,
+    lenient: bool,
 ) -> Step {
     let mut x = x0;
-    let mut pairs = assign(live, x, e, preds, range_m, s.gate_sigmas, resolution);
+    let mut pairs = assign(live, x, e, preds, range_m, s.gate_sigmas, resolution, lenient);
     if !fixed {
         for _ in 0..2 {
             let (mut num, mut den) = (x_pred / (sigma_pred * sigma_pred), 1.0 / (sigma_pred * sigma_pred));
@@ -342,7 +354,7 @@ fn refine(
                 }
             }
             x = num / den;
-            pairs = assign(live, x, e, preds, range_m, s.gate_sigmas, 0.0);
+            pairs = assign(live, x, e, preds, range_m, s.gate_sigmas, 0.0, lenient);
         }
     }
     let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, s);
@@ -417,13 +429,20 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
         if tr.group.is_some_and(|g| confirmed_groups.contains(&g)) {
             continue;
         }
-        if !heard[k] && in_range(tr.predict(x).0, range_m) {
-            if may_vanish(live, &tr, live.x, x, s) {
+        if !heard[k] {
+            // A tentative interpretation must be heard at every pose until confirmed, wherever
+            // it now predicts its echo (beyond the range it would otherwise linger forever).
+            if !tr.confirmed() {
                 continue;
             }
-            tr.miss();
-            if !tr.confirmed() || tr.misses_in_row > s.max_misses {
-                continue;
+            if in_range(tr.predict(x).0, range_m) {
+                if may_vanish(live, &tr, live.x, x, s) {
+                    continue;
+                }
+                tr.miss();
+                if tr.misses_in_row > s.max_misses {
+                    continue;
+                }
             }
         }
         keep.push(tr);
@@ -447,9 +466,20 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
     Advanced { tracks: keep, births, confirmed }
 }
 
-/// Where the pass searches each new pose.
+/// How the pass searches: where each new pose is looked for, and how echoes are assigned.
 #[derive(Debug, Clone, Copy)]
-pub enum Search<'a> {
+pub struct Search<'a> {
+    /// Where each new pose is looked for.
+    pub around: Around<'a>,
+    /// Whether tentative tracks may take echoes whose likelihood ratio is below their miss's
+    /// (needed to confirm any track in dense echo sets, where a tentative's ratio never
+    /// exceeds its miss). Either way the hypotheses are scored by the same likelihood.
+    pub lenient: bool,
+}
+
+/// Where the pass looks for each new pose.
+#[derive(Debug, Clone, Copy)]
+pub enum Around<'a> {
     /// Around the odometry's prediction, ± `window_sigmas`·σu.
     Odometry,
     /// Around a reference trajectory, moved with the hypothesis: pose t is searched within
@@ -480,7 +510,7 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
     let root = Live { node: 0, x: input.start_m, tracks: known, score: 0.0 };
     let e0 = echoes_at(0);
     let preds0: Vec<Pred> = root.tracks.iter().map(|tr| pred(tr, input.start_m, s, sigma_z)).collect();
-    let step0 = refine(&root, input.start_m, 0.0, input.start_m, sigma_u, &e0, &preds0, range, s, true);
+    let step0 = refine(&root, input.start_m, 0.0, input.start_m, sigma_u, &e0, &preds0, range, s, true, search.lenient);
     let first = advance(&root, &step0, 0, &e0, range, sigma_z, s, &mut ids);
     let mut assignments0 = step0.assignments.clone();
     assignments0.extend(first.births);
@@ -495,13 +525,13 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
             let x_pred = live.x + input.odometry[t - 1];
             let preds: Vec<Pred> = live.tracks.iter().map(|tr| pred(tr, x_pred, s, sigma_z)).collect();
             if let (true, Some(end)) = (last, input.end_m) {
-                let st = refine(live, end, 0.0, x_pred, sigma_u, &e, &preds, range, s, true);
+                let st = refine(live, end, 0.0, x_pred, sigma_u, &e, &preds, range, s, true, search.lenient);
                 children.push((live.score + st.score, h, st));
                 continue;
             }
-            let (centre, spread) = match search {
-                Search::Odometry => (x_pred, sigma_u),
-                Search::Guided { reference, sigma_m } => (live.x + reference[t] - reference[t - 1], sigma_m.max(sigma_z)),
+            let (centre, spread) = match search.around {
+                Around::Odometry => (x_pred, sigma_u),
+                Around::Guided { reference, sigma_m } => (live.x + reference[t] - reference[t - 1], sigma_m.max(sigma_z)),
             };
             let half = (s.window_sigmas * spread).min(s.max_window_m);
             let count = ((2.0 * half / grid_step).ceil() as usize + 1).min(s.max_grid);
@@ -509,7 +539,7 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
             let grid: Vec<f64> = (0..count).map(|k| centre - half + k as f64 * step).collect();
             let scores = grid_scores(live, &grid, x_pred, sigma_u, &e, &preds, range, s.gate_sigmas);
             for x0 in modes(&grid, &scores, s) {
-                let st = refine(live, x0, step, x_pred, sigma_u, &e, &preds, range, s, false);
+                let st = refine(live, x0, step, x_pred, sigma_u, &e, &preds, range, s, false, search.lenient);
                 children.push((live.score + st.score, h, st));
             }
         }

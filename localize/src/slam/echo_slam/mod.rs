@@ -71,6 +71,9 @@ pub struct EchoSlamSettings {
     pub gate_sigmas: f64,
     /// Prior probability of each of a newborn echo's three interpretations (0.3).
     pub tentative_existence: f64,
+    /// When the strict pass explains less than this share of the echoes, a lenient pass joins
+    /// the candidates (1/3; see [`filter::Search::lenient`]).
+    pub bootstrap_share: f64,
     /// Probability that a track predicted in range is heard (0.8).
     pub detection_probability: f64,
     /// A reflector last heard within this distance can be crossed, hiding the copies of
@@ -115,6 +118,7 @@ impl Default for EchoSlamSettings {
             max_grid: 4000,
             gate_sigmas: 3.0,
             tentative_existence: 0.3,
+            bootstrap_share: 1.0 / 3.0,
             detection_probability: 0.8,
             crossing_approach_m: 3.0,
             confirm_hits: 3,
@@ -152,7 +156,11 @@ impl EchoSlamSettings {
         pos(self.crossing_approach_m, "crossing_approach_m")?;
         pos(self.start_reflector_sigma_m, "start_reflector_sigma_m")?;
         pos(self.reflector_width_sigma_m, "reflector_width_sigma_m")?;
-        for (v, name) in [(self.tentative_existence, "tentative_existence"), (self.detection_probability, "detection_probability")] {
+        for (v, name) in [
+            (self.tentative_existence, "tentative_existence"),
+            (self.detection_probability, "detection_probability"),
+            (self.bootstrap_share, "bootstrap_share"),
+        ] {
             if !(v > 0.0 && v < 1.0) {
                 return Err(format!("echo_slam.{name} must lie in (0, 1), got {v}"));
             }
@@ -185,7 +193,8 @@ pub fn run(input: &Input, s: &EchoSlamSettings, paper: &super::PaperSettings, es
     let input = &sorted(input);
     // The echo noise: the survey's nominal σz, then what the first solution's residuals show.
     let sz0 = input.sigma_z_m;
-    let first = filter::run(input, sz0, filter::Search::Odometry, s);
+    let strict = filter::Search { around: filter::Around::Odometry, lenient: false };
+    let first = filter::run(input, sz0, strict, s);
     let Some(first_solved) = first.first().and_then(|best| batch::solve(input, best, sz0, s)) else {
         fallback(input, est);
         return;
@@ -203,9 +212,20 @@ pub fn run(input: &Input, s: &EchoSlamSettings, paper: &super::PaperSettings, es
         }
         guides.push(e.x);
     }
-    let mut hyps = filter::run(input, sigma_z, filter::Search::Odometry, s);
+    let mut hyps = filter::run(input, sigma_z, strict, s);
+    // Strict assignment cannot confirm a track where echoes are so dense that a tentative
+    // track's likelihood ratio never beats its miss: its best hypothesis then explains almost
+    // nothing. Only then the lenient pass joins the candidates.
+    if hyps.first().is_none_or(|h| explained(h, input) < s.bootstrap_share) {
+        hyps.extend(filter::run(input, sigma_z, filter::Search { lenient: true, ..strict }, s));
+    }
     for g in &guides {
-        hyps.extend(filter::run(input, sigma_z, filter::Search::Guided { reference: g, sigma_m: GUIDE_SIGMA_M }, s));
+        hyps.extend(filter::run(
+            input,
+            sigma_z,
+            filter::Search { around: filter::Around::Guided { reference: g, sigma_m: GUIDE_SIGMA_M }, lenient: false },
+            s,
+        ));
     }
     hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
     let best = &hyps[0];
@@ -246,6 +266,13 @@ pub fn run(input: &Input, s: &EchoSlamSettings, paper: &super::PaperSettings, es
     est.sigma = var.iter().map(|v| v.sqrt()).collect();
     est.x = solved.x;
     est.constraints = Constraints { used: solved.used, rejected: solved.rejected };
+}
+
+/// The share of all echoes a hypothesis assigns to the tracks it confirmed.
+fn explained(h: &filter::Hypothesis, input: &Input) -> f64 {
+    let total: usize = input.echoes.iter().map(Vec::len).sum();
+    let assigned = h.assignments.iter().flatten().filter(|a| h.confirmed.binary_search(&a.track).is_ok()).count();
+    assigned as f64 / total.max(1) as f64
 }
 
 /// Echoes at least this strong count as strong in the consistency check.
