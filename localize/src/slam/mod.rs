@@ -289,8 +289,9 @@ pub enum Warning {
         /// How far, in σu.
         sigmas: f64,
     },
-    /// Poses whose position the echoes leave ambiguous: another association, nearly as
-    /// likely, puts them up to `spread_m` away (their σ includes it).
+    /// Poses whose position the echoes leave ambiguous: other associations, together likely
+    /// enough, put them more than the error threshold away, up to `spread_m` (their σ
+    /// includes it).
     Ambiguous {
         /// The poses.
         poses: Range<usize>,
@@ -319,7 +320,7 @@ impl fmt::Display for Warning {
             }
             Warning::Ambiguous { poses, spread_m } => write!(
                 f,
-                "poses {}–{}: the echoes allow another, nearly as likely, placement up to {spread_m:.2} m away (included in σ)",
+                "poses {}–{}: the echoes leave another placement up to {spread_m:.2} m away likely enough to matter (included in σ)",
                 poses.start,
                 poses.end.saturating_sub(1)
             ),
@@ -506,7 +507,7 @@ impl Localizer {
             }
             Algorithm::Simple => simple::run(input, &s.paper, &mut est),
             Algorithm::Advanced => advanced::run(input, &s.paper, &mut est),
-            Algorithm::EchoSlam => echo_slam::run(input, &s.echo_slam, &s.paper, &mut est),
+            Algorithm::EchoSlam => echo_slam::run(input, &s.echo_slam, &mut est),
         }
         Ok(est)
     }

@@ -13,10 +13,10 @@
 //! assigned again — one to one per pose, to the nearest prediction of a point or a static
 //! within the gate — and the graph is solved again.
 //!
-//! The echo noise is then estimated from the data: the robust scale of the kept factors'
-//! normalised residuals, σ̂z = σz·√(median(r²)/0.455) (0.455 is the median of χ²₁), bounded to
-//! [σz/4, 4σz] of the survey's nominal σz. The last solve uses σ̂z, so that the marginal σ of
-//! every pose (the diagonal of the selected inverse) follows the noise the echoes show.
+//! The echo noise is then estimated from the data ([`noise`]: a Gaussian-plus-clutter mixture
+//! fitted to the residuals around every prediction), bounded to [σz/4, 4σz] of the survey's
+//! nominal σz. The last solve uses σ̂z, so that the marginal σ of every pose (the diagonal of
+//! the selected inverse) follows the noise the echoes show.
 
 use super::EchoSlamSettings;
 use super::filter::{Hypothesis, KNOWN_START_ID};
@@ -71,8 +71,6 @@ pub struct Solved {
 
 /// The smallest and largest scale of σ̂z relative to the nominal σz.
 const SCALE_BOUNDS: (f64, f64) = (0.25, 4.0);
-/// The median of χ² with one degree of freedom.
-const CHI2_1_MEDIAN: f64 = 0.4549;
 
 /// A static echo distance c and the (pose, echo) pairs it explains.
 pub type Static = (f64, Vec<(usize, usize)>);
@@ -198,6 +196,46 @@ fn reassociate(
     (out, stat)
 }
 
+/// The echo noise σ the solution shows. Around every side's prediction at every pose that
+/// heard it, the residuals r of all echoes within ±W (W = 5σ of the current estimate) follow a
+/// mixture: the side's own echo, N(0, σ²), with weight w, and unrelated echoes, uniform over
+/// [−W, W]. Taking only the nearest echo would bias σ low where echoes are dense (an
+/// unrelated echo is often nearer than the true one: threefold at a metre's spacing of
+/// echoes with σ = 0.1 m); the mixture's σ, fitted by expectation–maximisation, is not.
+/// Returns `sigma_z` when there are too few residuals.
+fn noise(input: &Input, x: &[f64], sides: &[Side], p: &[f64], sigma_z: f64) -> f64 {
+    let w_half = 5.0 * sigma_z;
+    let mut r: Vec<f64> = Vec::new();
+    for (side, &v) in sides.iter().zip(p) {
+        for b in &side.obs {
+            let mu = side.side * (v - x[b.pose]);
+            let z = &input.echoes[b.pose];
+            let lo = z.partition_point(|&d| d < mu - w_half);
+            r.extend(z[lo..].iter().take_while(|&&d| d <= mu + w_half).map(|&d| d - mu));
+        }
+    }
+    if r.len() < 10 {
+        return sigma_z;
+    }
+    let (mut sigma, mut w) = (sigma_z, 0.5);
+    let uniform = 1.0 / (2.0 * w_half);
+    for _ in 0..50 {
+        let (mut sw, mut swr2) = (0.0, 0.0);
+        for &ri in &r {
+            let g = w * (-0.5 * (ri / sigma).powi(2)).exp() / ((2.0 * std::f64::consts::PI).sqrt() * sigma);
+            let resp = g / (g + (1.0 - w) * uniform);
+            sw += resp;
+            swr2 += resp * ri * ri;
+        }
+        if sw <= 0.0 {
+            break;
+        }
+        w = (sw / r.len() as f64).clamp(1e-3, 1.0 - 1e-3);
+        sigma = (swr2 / sw).sqrt().max(1e-4 * sigma_z);
+    }
+    sigma
+}
+
 /// Solves a hypothesis jointly (see the module docs), starting from echo noise `sigma_z`;
 /// None if the graph is singular.
 pub fn solve(input: &Input, h: &Hypothesis, sigma_z: f64, s: &EchoSlamSettings) -> Option<Solved> {
@@ -221,13 +259,8 @@ pub fn solve(input: &Input, h: &Hypothesis, sigma_z: f64, s: &EchoSlamSettings) 
         p = sol.solution.x[n..].to_vec();
         weights = sol.weights;
     }
-    // The echo noise from the kept factors' residuals, then the final solve with it.
-    let g = graph(input, &sides, &x, &p, sigma_z, s);
-    let xs: Vec<f64> = x.iter().chain(&p).copied().collect();
-    let r2: Vec<f64> =
-        (0..g.robust.len()).filter(|&k| weights.get(k).is_some_and(|&w| w > 0.0)).map(|k| g.residual(k, &xs).powi(2)).collect();
-    let scale = if r2.len() >= 3 { (crate::slam::metrics::median(&r2) / CHI2_1_MEDIAN).sqrt() } else { 1.0 };
-    let sigma_z = (sigma_z * scale).clamp(input.sigma_z_m * SCALE_BOUNDS.0, input.sigma_z_m * SCALE_BOUNDS.1);
+    // The echo noise the solution shows, then the final solve with it.
+    let sigma_z = noise(input, &x, &sides, &p, sigma_z).clamp(input.sigma_z_m * SCALE_BOUNDS.0, input.sigma_z_m * SCALE_BOUNDS.1);
     let g = graph(input, &sides, &x, &p, sigma_z, s);
     let sol = g.solve(&weights, true)?;
     let rejected = weights.iter().filter(|&&w| w == 0.0).count();

@@ -86,10 +86,20 @@ struct Echoes<'a> {
 struct Pred {
     q: f64,
     sigma: f64,
+    /// ln(1 − q): the log-probability of a miss.
+    ln_miss: f64,
+}
+
+impl Pred {
+    /// ln(q/(√(2π)·σ·λ)): the log-likelihood ratio of an echo exactly at the prediction
+    /// against clutter, with σ floored at `sigma_floor`.
+    fn ln_peak(&self, sigma_floor: f64, lambda: f64) -> f64 {
+        (self.q / ((2.0 * std::f64::consts::PI).sqrt() * self.sigma.max(sigma_floor) * lambda)).ln()
+    }
 }
 
 /// The id of the reflector known at the start.
-pub const KNOWN_START_ID: u32 = u32::MAX;
+pub const KNOWN_START_ID: u32 = 0;
 
 /// Echoes nearer than this are the direct sound, blanked by the front end, m.
 const BLANK_M: f64 = 0.4;
@@ -100,7 +110,8 @@ const BLANK_M: f64 = 0.4;
 /// tracks that miss.
 fn pred(t: &Track, x: f64, s: &EchoSlamSettings, sigma_z: f64) -> Pred {
     let existence = if t.confirmed() { 1.0 } else { s.tentative_existence };
-    Pred { q: existence * s.detection_probability, sigma: (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt() }
+    let q = existence * s.detection_probability;
+    Pred { q, sigma: (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt(), ln_miss: (1.0 - q).ln() }
 }
 
 fn in_range(mu: f64, range_m: f64) -> bool {
@@ -123,9 +134,8 @@ fn gain_at(mu: f64, p: &Pred, sigma: f64, e: &Echoes, gate: f64) -> f64 {
     if near > gate * sigma {
         return 0.0;
     }
-    let peak = p.q / ((2.0 * std::f64::consts::PI).sqrt() * sigma * e.lambda);
     let z = near / sigma;
-    (1.0 - p.q + peak * (-0.5 * z * z).exp()).ln() - (1.0 - p.q).ln()
+    (p.ln_peak(sigma, e.lambda) - p.ln_miss - 0.5 * z * z).exp().ln_1p()
 }
 
 /// The score S(x) on `grid`, up to a constant: the odometry prior plus each track's gain over
@@ -152,8 +162,9 @@ fn grid_scores(live: &Live, grid: &[f64], x_pred: f64, sigma_pred: f64, e: &Echo
             continue;
         }
         let reach = gate * sigma;
-        let peak = p.q / ((2.0 * std::f64::consts::PI).sqrt() * sigma * e.lambda);
-        let base = (1.0 - p.q).ln();
+        // gain = ln(1 + a·e^{−z²/2}), a = peak/(1 − q): monotone in e^{−z²/2}, so the best
+        // bump at a grid point is the nearest centre, and one logarithm per point suffices.
+        let a = (p.ln_peak(sigma, e.lambda) - p.ln_miss).exp();
         // Bump centres x = v ∓ ξ for the echoes that can be this track's within the window.
         let v = t.value;
         let mut centres: Vec<f64> = Vec::new();
@@ -171,21 +182,20 @@ fn grid_scores(live: &Live, grid: &[f64], x_pred: f64, sigma_pred: f64, e: &Echo
         if k0 >= k1 {
             continue;
         }
+        // Per grid point, the smallest |x − centre| (f64::MAX where none reaches).
         best.clear();
-        best.resize(k1 - k0, 0.0);
+        best.resize(k1 - k0, f64::MAX);
         for &c in &centres {
-            let a = (((c - reach - lo) / step).floor().max(k0 as f64)) as usize;
-            let b = ((((c + reach - lo) / step).ceil()) as usize + 1).min(k1);
-            for k in a..b {
-                let mu = (v - grid[k]).abs();
-                if !in_range(mu, range_m) {
-                    continue;
-                }
-                let z = (grid[k] - c) / sigma;
-                let gain = (1.0 - p.q + peak * (-0.5 * z * z).exp()).ln() - base;
+            let lo_k = (((c - reach - lo) / step).floor().max(k0 as f64)) as usize;
+            let hi_k = ((((c + reach - lo) / step).ceil()) as usize + 1).min(k1);
+            for k in lo_k..hi_k {
                 let slot = &mut best[k - k0];
-                *slot = slot.max(gain);
+                *slot = slot.min((grid[k] - c).abs());
             }
+        }
+        for (k, slot) in best.iter_mut().enumerate() {
+            let in_reach = *slot <= reach && in_range((v - grid[k0 + k]).abs(), range_m);
+            *slot = if in_reach { (a * (-0.5 * (*slot / sigma).powi(2)).exp()).ln_1p() } else { 0.0 };
         }
         match t.group {
             None => {
@@ -246,10 +256,10 @@ fn assign(
         if !in_range(mu, range_m + gate * sigma) {
             continue;
         }
-        let peak = p.q / ((2.0 * std::f64::consts::PI).sqrt() * sigma * e.lambda);
+        let ln_peak = p.ln_peak(sigma, e.lambda);
         for i in within(e.d, mu - gate * sigma, mu + gate * sigma) {
             let z = (e.d[i] - mu) / sigma;
-            let gain = (peak * (-0.5 * z * z).exp()).ln() - (1.0 - p.q).ln();
+            let gain = ln_peak - 0.5 * z * z - p.ln_miss;
             if gain > 0.0 || (lenient && !t.confirmed()) {
                 cands.push((k, i, gain));
             }
@@ -275,28 +285,33 @@ fn assign(
     out
 }
 
-/// Whether track `t` may have vanished because the robot, moving from `from` to `to`, crossed
-/// a confirmed point track of `live` (a reflector) that lies between itself and `t`. An
-/// echo's path that detours through a lateral exists only while its junction lies between the
-/// robot and the far feature, so crossing the junction removes such copies; nothing else may
-/// make a point vanish.
-fn may_vanish(live: &Live, t: &Track, from: f64, to: f64, s: &EchoSlamSettings) -> bool {
-    if t.kind != TrackKind::Point {
-        return false;
-    }
+/// The reflectors the robot crossed moving from `from` to `to`: the confirmed point tracks
+/// of `live` between the two that it was heard approaching (last heard within a step or two of
+/// them; a track merely lying between two poses was not crossed). Returns their nearest and
+/// farthest positions from `from`, if any.
+fn crossed(live: &Live, from: f64, to: f64, s: &EchoSlamSettings) -> Option<(f64, f64)> {
     let (lo, hi) = if from <= to { (from, to) } else { (to, from) };
-    // Only a reflector the robot was heard approaching — last heard within a step or two of
-    // it — can be crossed; a track merely lying between two poses cannot.
     let approach = s.crossing_approach_m.max(2.0 * (to - from).abs());
-    live.tracks.iter().any(|c| {
-        c.confirmed()
-            && c.kind == TrackKind::Point
-            && c.id != t.id
-            && c.value > lo
-            && c.value < hi
-            && c.last_distance_m <= approach
-            && (t.value - c.value) * (c.value - from) > 0.0
-    })
+    let mut out: Option<(f64, f64)> = None;
+    for c in &live.tracks {
+        if c.confirmed() && c.kind == TrackKind::Point && c.value > lo && c.value < hi && c.last_distance_m <= approach {
+            let d = (c.value - from).abs();
+            out = Some(out.map_or((d, d), |(a, b)| (a.min(d), b.max(d))));
+        }
+    }
+    out
+}
+
+/// Whether point track `t` may have vanished because the robot crossed a reflector (`crossed`,
+/// as distances from the step's start `from`, towards `to`) that lies between its start and
+/// `t`. An echo's path that detours through a lateral exists only while its junction lies
+/// between the robot and the far feature, so crossing the junction removes such copies;
+/// nothing else may make a point vanish.
+fn may_vanish(t: &Track, crossed: Option<(f64, f64)>, from: f64, to: f64) -> bool {
+    let Some((nearest, _)) = crossed else { return false };
+    // Beyond the nearest crossed reflector, in the direction of motion (and not that
+    // reflector itself, which lies at exactly `nearest`).
+    t.kind == TrackKind::Point && (t.value - from) * (to - from).signum() > nearest + 1e-9
 }
 
 /// The step's log-likelihood ratio at `x` given an assignment: the odometry prior, the
@@ -314,13 +329,17 @@ fn step_score(
     s: &EchoSlamSettings,
 ) -> f64 {
     let mut score = -(x - x_pred).powi(2) / (2.0 * sigma_pred * sigma_pred);
-    let assigned: Vec<usize> = pairs.iter().map(|p| p.0).collect();
+    let mut assigned = vec![false; live.tracks.len()];
+    for p in pairs {
+        assigned[p.0] = true;
+    }
+    let cross = crossed(live, live.x, x, s);
     for (k, (t, p)) in live.tracks.iter().zip(preds).enumerate() {
-        if in_range(t.predict(x).0, range_m) && !assigned.contains(&k) && !may_vanish(live, t, live.x, x, s) {
-            score += (1.0 - p.q).ln();
+        if !assigned[k] && in_range(t.predict(x).0, range_m) && !may_vanish(t, cross, live.x, x) {
+            score += p.ln_miss;
         }
     }
-    score + pairs.iter().map(|p| p.2 - (1.0 - preds[p.0].q).ln()).sum::<f64>()
+    score + pairs.iter().map(|p| p.2 - preds[p.0].ln_miss).sum::<f64>()
 }
 
 /// Refines a candidate position known to `resolution`: assign at that resolution, least
@@ -409,8 +428,9 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
     let mut used = vec![false; e.d.len()];
     let mut confirmed_groups: Vec<u32> = Vec::new();
     let mut confirmed = Vec::new();
+    // Tracks are kept sorted by id, births appended with growing ids.
     for a in &step.assignments {
-        let Some(k) = tracks.iter().position(|tr| tr.id == a.track) else { continue };
+        let Ok(k) = tracks.binary_search_by_key(&a.track, |tr| tr.id) else { continue };
         used[a.echo] = true;
         heard[k] = true;
         let tr = &mut tracks[k];
@@ -424,6 +444,7 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
             confirmed.push(tr.id);
         }
     }
+    let cross = crossed(live, live.x, x, s);
     let mut keep = Vec::with_capacity(tracks.len() + 3 * e.d.len());
     for (k, mut tr) in tracks.into_iter().enumerate() {
         if tr.group.is_some_and(|g| confirmed_groups.contains(&g)) {
@@ -436,7 +457,7 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
                 continue;
             }
             if in_range(tr.predict(x).0, range_m) {
-                if may_vanish(live, &tr, live.x, x, s) {
+                if may_vanish(&tr, cross, live.x, x) {
                     continue;
                 }
                 tr.miss();
@@ -499,7 +520,7 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
     let n = input.echoes.len();
     let sigma_u = input.sigma_u().max(sigma_z);
     let range = input.range_m;
-    let mut ids = Ids { track: 0, group: 0 };
+    let mut ids = Ids { track: KNOWN_START_ID + 1, group: 0 };
     let mut nodes: Vec<Node> = Vec::new();
     let echoes_at =
         |t: usize| Echoes { d: &input.echoes[t], a: &input.amplitudes[t], lambda: (input.echoes[t].len().max(1) as f64 / range).max(1e-3) };

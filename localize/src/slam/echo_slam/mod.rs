@@ -34,8 +34,9 @@
 //!    echo re-assigned to the solved map and solved again; the echo noise is estimated from the
 //!    residuals.
 //! 3. **Uncertainty**: the marginal σ of each pose from the selected inverse of the joint
-//!    information matrix, widened by the spread of the competing hypotheses the beam kept
-//!    (weighted by their likelihood: the mixture's variance). Warnings mark poses where
+//!    information matrix, widened by the spread of the competing hypotheses the searches kept
+//!    (weighted by their tempered likelihood: the mixture's variance; see
+//!    [`EchoSlamSettings::evidence_temperature`]). Warnings mark poses where
 //!    another association is nearly as likely, where the echoes move the robot far from its
 //!    odometry, and where strong echoes are left unexplained.
 //! 4. **Map** ([`interpret`]): the reflectors and laterals the point tracks reveal, with σ.
@@ -48,6 +49,7 @@ pub mod filter;
 pub mod interpret;
 pub mod tracks;
 
+use super::metrics::ERROR_THRESHOLD_M;
 use super::{Constraints, Estimate, Input, Warning};
 
 /// Settings of echo-slam (defaults in brackets).
@@ -96,8 +98,17 @@ pub struct EchoSlamSettings {
     pub max_tracks: usize,
     /// Rounds of re-association after the first joint solve (2).
     pub reassociation_rounds: usize,
-    /// Competing hypotheses within this many nats of the best widen σ (10).
+    /// Competing hypotheses within this many tempered nats of the best widen σ (10).
     pub ambiguity_nats: f64,
+    /// The echoes of one pose are not independent evidence: images, detour copies and statics
+    /// repeat the same few reflectors, so the likelihood overstates how much better one
+    /// association is than another. The weights of the competing hypotheses that widen σ use
+    /// the log-likelihood difference divided by this (10, chosen on the tuning set so that the
+    /// share of pose errors within 2σ comes near 0.95; it changes σ, never the estimate).
+    pub evidence_temperature: f64,
+    /// Poses with a larger probability than this of lying farther than the error threshold
+    /// (0.5 m) from the estimate are warned of as ambiguous (0.3).
+    pub ambiguity_warning_probability: f64,
     /// An odometry step the estimate departs from by more than this many σu is warned of (4).
     pub odometry_warning_sigmas: f64,
     /// Point tracks with at least this many echoes are considered for the map (3).
@@ -129,6 +140,8 @@ impl Default for EchoSlamSettings {
             max_tracks: 600,
             reassociation_rounds: 2,
             ambiguity_nats: 10.0,
+            evidence_temperature: 10.0,
+            ambiguity_warning_probability: 0.3,
             odometry_warning_sigmas: 4.0,
             map_min_hits: 3,
             map_tolerance_m: 0.5,
@@ -151,6 +164,7 @@ impl EchoSlamSettings {
         pos(self.gate_sigmas, "gate_sigmas")?;
         pos(self.confirm_motion_m, "confirm_motion_m")?;
         pos(self.ambiguity_nats, "ambiguity_nats")?;
+        pos(self.evidence_temperature, "evidence_temperature")?;
         pos(self.odometry_warning_sigmas, "odometry_warning_sigmas")?;
         pos(self.map_tolerance_m, "map_tolerance_m")?;
         pos(self.crossing_approach_m, "crossing_approach_m")?;
@@ -160,6 +174,7 @@ impl EchoSlamSettings {
             (self.tentative_existence, "tentative_existence"),
             (self.detection_probability, "detection_probability"),
             (self.bootstrap_share, "bootstrap_share"),
+            (self.ambiguity_warning_probability, "ambiguity_warning_probability"),
         ] {
             if !(v > 0.0 && v < 1.0) {
                 return Err(format!("echo_slam.{name} must lie in (0, 1), got {v}"));
@@ -187,46 +202,22 @@ fn sorted(input: &Input) -> Input {
 /// Per-step uncertainty of a guided search around a reference trajectory, m.
 const GUIDE_SIGMA_M: f64 = 0.3;
 
-/// Runs echo-slam on `input` into `est`; `paper` settings make the paper's estimates that
-/// guide some of the candidate searches.
-pub fn run(input: &Input, s: &EchoSlamSettings, paper: &super::PaperSettings, est: &mut Estimate) {
+/// Runs echo-slam on `input` into `est`.
+pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     let input = &sorted(input);
     // The echo noise: the survey's nominal σz, then what the first solution's residuals show.
     let sz0 = input.sigma_z_m;
-    let strict = filter::Search { around: filter::Around::Odometry, lenient: false };
-    let first = filter::run(input, sz0, strict, s);
+    let first = odometry_pass(input, sz0, s);
     let Some(first_solved) = first.first().and_then(|best| batch::solve(input, best, sz0, s)) else {
         fallback(input, est);
         return;
     };
     let sigma_z = first_solved.sigma_z_m;
-    // Candidates at that noise, from searches that start from different guesses; the most
-    // likely wins (the likelihood, not the search, decides between them).
-    let mut guides: Vec<Vec<f64>> = vec![first_solved.x.clone()];
-    for alg in [super::Algorithm::Advanced, super::Algorithm::Simple] {
-        let mut e = Estimate::new(alg, input.echoes.len());
-        if alg == super::Algorithm::Advanced {
-            super::advanced::run(input, paper, &mut e)
-        } else {
-            super::simple::run(input, paper, &mut e)
-        }
-        guides.push(e.x);
-    }
-    let mut hyps = filter::run(input, sigma_z, strict, s);
-    // Strict assignment cannot confirm a track where echoes are so dense that a tentative
-    // track's likelihood ratio never beats its miss: its best hypothesis then explains almost
-    // nothing. Only then the lenient pass joins the candidates.
-    if hyps.first().is_none_or(|h| explained(h, input) < s.bootstrap_share) {
-        hyps.extend(filter::run(input, sigma_z, filter::Search { lenient: true, ..strict }, s));
-    }
-    for g in &guides {
-        hyps.extend(filter::run(
-            input,
-            sigma_z,
-            filter::Search { around: filter::Around::Guided { reference: g, sigma_m: GUIDE_SIGMA_M }, lenient: false },
-            s,
-        ));
-    }
+    // Candidates at that noise: a pass around the odometry and one around the first solution;
+    // the most likely wins (the likelihood, not the search, decides between them).
+    let mut hyps = odometry_pass(input, sigma_z, s);
+    let guided = filter::Search { around: filter::Around::Guided { reference: &first_solved.x, sigma_m: GUIDE_SIGMA_M }, lenient: false };
+    hyps.extend(filter::run(input, sigma_z, guided, s));
     hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
     let best = &hyps[0];
     let Some(solved) = batch::solve(input, best, sigma_z, s) else {
@@ -236,18 +227,27 @@ pub fn run(input: &Input, s: &EchoSlamSettings, paper: &super::PaperSettings, es
     let n = input.echoes.len();
     let mut var: Vec<f64> = solved.sigma.iter().map(|v| v * v).collect();
     // The competing hypotheses: their spread, weighted by likelihood, widens σ.
-    let competing: Vec<&filter::Hypothesis> = hyps[1..].iter().filter(|h| best.score - h.score <= s.ambiguity_nats).collect();
-    let weights: Vec<f64> = competing.iter().map(|h| (h.score - best.score).exp()).collect();
+    // The competing hypotheses' spread widens σ, each weighted by its tempered likelihood
+    // relative to the best (the mixture's variance).
+    let tau = s.evidence_temperature;
+    let competing: Vec<&filter::Hypothesis> = hyps[1..].iter().filter(|h| (best.score - h.score) / tau <= s.ambiguity_nats).collect();
+    let weights: Vec<f64> = competing.iter().map(|h| ((h.score - best.score) / tau).exp()).collect();
     let total = 1.0 + weights.iter().sum::<f64>();
+    // Per pose, the probability that it lies more than the error threshold from the estimate
+    // (the competing hypotheses' weight there), and their farthest placement.
+    let mut p_off = vec![0.0_f64; n];
     let mut spread = vec![0.0_f64; n];
     for (h, w) in competing.iter().zip(&weights) {
         for t in 0..n {
             let d = h.x[t] - best.x[t];
             var[t] += w / total * d * d;
-            spread[t] = spread[t].max(d.abs());
+            if d.abs() > ERROR_THRESHOLD_M {
+                p_off[t] += w / total;
+                spread[t] = spread[t].max(d.abs());
+            }
         }
     }
-    for r in runs(&spread, |v| v > 0.5) {
+    for r in runs(&p_off, |v| v > s.ambiguity_warning_probability) {
         let m = spread[r.clone()].iter().copied().fold(0.0, f64::max);
         est.warnings.push(Warning::Ambiguous { poses: r, spread_m: m });
     }
@@ -266,6 +266,19 @@ pub fn run(input: &Input, s: &EchoSlamSettings, paper: &super::PaperSettings, es
     est.sigma = var.iter().map(|v| v.sqrt()).collect();
     est.x = solved.x;
     est.constraints = Constraints { used: solved.used, rejected: solved.rejected };
+}
+
+/// The hypotheses of a pass around the odometry. Strict assignment cannot confirm a track where
+/// echoes are so dense that a tentative track's likelihood ratio never beats its miss: its
+/// best hypothesis then explains almost nothing, and only then a lenient pass joins.
+fn odometry_pass(input: &Input, sigma_z: f64, s: &EchoSlamSettings) -> Vec<filter::Hypothesis> {
+    let strict = filter::Search { around: filter::Around::Odometry, lenient: false };
+    let mut hyps = filter::run(input, sigma_z, strict, s);
+    if hyps.first().is_none_or(|h| explained(h, input) < s.bootstrap_share) {
+        hyps.extend(filter::run(input, sigma_z, filter::Search { lenient: true, ..strict }, s));
+        hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
+    }
+    hyps
 }
 
 /// The share of all echoes a hypothesis assigns to the tracks it confirmed.
