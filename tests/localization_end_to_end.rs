@@ -130,3 +130,35 @@ fn reduced_case_d_sweep_advanced_has_zero_median_error_rate_at_one_metre() {
     assert!(median(&col("simple", "1.0", 6)) > 0.3);
     std::fs::remove_dir_all(out).unwrap();
 }
+
+/// The Markdown table following the first line of `text` that contains `marker`: its header
+/// cells and its rows of cells.
+fn table_after(text: &str, marker: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let start = text.find(marker).unwrap_or_else(|| panic!("no `{marker}` in the text"));
+    let cells = |l: &str| l.trim().trim_matches('|').split('|').map(|c| c.trim().to_string()).collect::<Vec<_>>();
+    let mut lines = text[start..].lines().skip_while(|l| !l.starts_with('|'));
+    let header = cells(lines.next().unwrap_or_default());
+    let rows = lines.skip(1).take_while(|l| l.starts_with('|')).map(cells).collect();
+    (header, rows)
+}
+
+/// The paper's Advanced algorithm reproduces the journal's Table II exactly as
+/// docs/results.md documents it (the regression test of its figures): the sweep's summary and
+/// the documented table agree cell for cell in the advanced column.
+#[test]
+fn the_papers_advanced_reproduces_the_documented_table_ii() {
+    let out = tmp("tableii");
+    let run = echopipe(&["sweep", "--figure", "table2", "--out"], &out, "2");
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/results.md")).unwrap();
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    let (dh, drows) = table_after(&docs, "echopipe sweep --figure table2`");
+    let (sh, srows) = table_after(&summary, "# Sweep table2");
+    let (dc, sc) = (dh.iter().position(|h| h == "advanced").unwrap(), sh.iter().position(|h| h == "advanced").unwrap());
+    assert_eq!(drows.len(), srows.len());
+    for (d, s) in drows.iter().zip(&srows) {
+        assert_eq!(d[0], s[0], "the rows are the same σu");
+        assert_eq!(d[dc], s[sc], "advanced at σu = {}: documented {}, swept {}", d[0], d[dc], s[sc]);
+    }
+    std::fs::remove_dir_all(out).unwrap();
+}

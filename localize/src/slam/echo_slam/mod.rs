@@ -262,6 +262,9 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
         let mean = explained[r.clone()].iter().sum::<f64>() / r.len() as f64;
         est.warnings.push(Warning::Unexplained { poses: r, unexplained_share: 1.0 - mean });
     }
+    if solved.used == 0 {
+        est.warnings.push(Warning::NoEchoConstraint);
+    }
     est.features = interpret::features(&solved, s.map_min_hits, s.map_tolerance_m);
     est.sigma = var.iter().map(|v| v.sqrt()).collect();
     est.x = solved.x;
@@ -339,4 +342,80 @@ fn runs(v: &[f64], pred: impl Fn(f64) -> bool) -> Vec<std::ops::Range<usize>> {
 fn fallback(input: &Input, est: &mut Estimate) {
     est.warnings.push(Warning::NoEchoConstraint);
     (est.x, est.sigma) = super::baselines::odometry_with_ends(input);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::slam::{Algorithm, Localizer};
+
+    /// Echo sets of a pipe from 0 to 30 m with manholes at its ends and a lateral of length
+    /// `l` at `m`, with the detour copies the lateral adds: while the junction lies between
+    /// the robot and a feature, that feature's echo returns a second time, l later. These
+    /// copies line up with the next poses' direct echoes at a shift of exactly l — the
+    /// consistent wrong association that misleads pairwise correlations.
+    fn lateral_with_detours(x: f64, m: f64, l: f64) -> Vec<f64> {
+        let reflectors = [0.0, m, 30.0];
+        let mut z: Vec<f64> = reflectors.iter().map(|&r| (r - x).abs()).collect();
+        z.push((m - x).abs() + l);
+        for &r in &[0.0, 30.0] {
+            if (r - m) * (x - m) < 0.0 {
+                z.push((r - x).abs() + l);
+            }
+        }
+        z.retain(|&d| d > 0.4);
+        z.sort_by(f64::total_cmp);
+        z
+    }
+
+    fn run(input: &Input) -> Estimate {
+        Localizer::default().localize(input, Algorithm::EchoSlam, None).unwrap()
+    }
+
+    #[test]
+    fn the_lateral_ghost_shift_is_rejected() {
+        let (m, l) = (17.0, 2.2);
+        let x: Vec<f64> = (0..14).map(|t| 0.5 + 2.1 * t as f64).collect();
+        let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + [0.3, -0.25, 0.1, -0.4][t % 4]).collect();
+        let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, m, l)).collect();
+        let est = run(&Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], None, 40.0));
+        for (t, (a, b)) in est.x.iter().zip(&x).enumerate() {
+            assert!((a - b).abs() < 0.1, "pose {t}: {a:.2} vs {b:.2} (a shift of l = {l} would be the ghost)");
+        }
+        assert!(
+            est.features
+                .iter()
+                .any(|f| f.kind == crate::slam::map::FeatureKind::Lateral && (f.x_m - m).abs() < 0.3 && (f.l_m - l).abs() < 0.3),
+            "{:?}",
+            est.features
+        );
+    }
+
+    #[test]
+    fn bad_echo_sets_give_a_result_and_say_so() {
+        let x: Vec<f64> = (0..12).map(|t| 0.5 + 2.0 * t as f64).collect();
+        let u: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+        // No echoes: odometry, with the fallback's warning.
+        let e = run(&Input::without_amplitudes(vec![Vec::new(); x.len()], u.clone(), 0.1, 0.5, x[0], None, 40.0));
+        assert_eq!(e.x.len(), x.len());
+        assert!(e.warnings.contains(&Warning::NoEchoConstraint), "{:?}", e.warnings);
+        // All clutter: a result of the right length with finite σ.
+        let junk: Vec<Vec<f64>> = (0..x.len()).map(|t| (0..15).map(|k| ((t * 37 + k * 23) % 97) as f64 * 0.41 + 0.5).collect()).collect();
+        let e = run(&Input::without_amplitudes(junk, u.clone(), 0.1, 0.5, x[0], None, 40.0));
+        assert_eq!(e.x.len(), x.len());
+        assert!(e.sigma.iter().all(|s| s.is_finite()));
+        // Odometry that contradicts every echo: the echoes of a robot that drives 2 m a step,
+        // odometry that says 5 m (6σu more). Odometry and echoes cannot both hold: a result,
+        // with a warning that the estimate is unreliable.
+        let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, 13.0, 1.5)).collect();
+        let wrong: Vec<f64> = u.iter().map(|v| v + 3.0).collect();
+        let e = run(&Input::without_amplitudes(echoes, wrong, 0.02, 0.5, x[0], None, 40.0));
+        assert_eq!(e.x.len(), x.len());
+        assert!(
+            e.warnings.iter().any(|w| matches!(w, Warning::OdometryDisagrees { .. } | Warning::Unexplained { .. })),
+            "{:?} {:?}",
+            e.warnings,
+            e.x
+        );
+    }
 }
