@@ -1,7 +1,7 @@
 //! Baselines: odometry with the known ends, and idealised loop closures.
 
 use super::Input;
-use crate::pose_graph::{Edge, PoseGraph, Prior};
+use crate::pose_graph::Edge;
 use crate::{LocalizeError, Result};
 
 /// Odometry with both ends known, in closed form: the closure error e = x_end − (x₀ + Σu) is
@@ -45,14 +45,7 @@ pub fn loop_closure(input: &Input, truth: &LoopClosureTruth) -> Result<(Vec<f64>
     if truth.positions_m.len() != n {
         return Err(LocalizeError::Input(format!("truth has {} poses, the input {}", truth.positions_m.len(), n)));
     }
-    let mut g = PoseGraph { n, ..Default::default() };
-    for (t, &u) in input.odometry.iter().enumerate() {
-        g.fixed.push(Edge { i: t, j: t + 1, value: u, sigma: input.sigma_u_m.max(1e-3) });
-    }
-    g.priors.push(Prior { t: 0, value: input.start_m, sigma: 1e-3 });
-    if let Some(e) = input.end_m {
-        g.priors.push(Prior { t: n - 1, value: e, sigma: 1e-3 });
-    }
+    let mut g = input.base_graph();
     for &m in &truth.features_m {
         let near: Vec<usize> = (0..n).filter(|&t| (truth.positions_m[t] - m).abs() <= truth.range_m).collect();
         for (a, &i) in near.iter().enumerate() {
