@@ -8,6 +8,7 @@
 //! in `assets/`) for SVG and PNG pictures, anyhow for error context.
 
 mod commands;
+mod output;
 mod plot;
 mod progress;
 
@@ -50,7 +51,19 @@ enum Command {
 }
 
 fn main() -> std::process::ExitCode {
-    let cli = Cli::parse();
+    // Help and usage errors are printed here rather than by clap's `exit`, so that a closed
+    // stdout ends the program as every other output does (status 141).
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            if let Err(io) = e.print()
+                && io.kind() == std::io::ErrorKind::BrokenPipe
+            {
+                std::process::exit(output::BROKEN_PIPE_STATUS);
+            }
+            std::process::exit(e.exit_code());
+        }
+    };
     let result = match cli.command {
         Command::Demo(a) => commands::demo::run(a),
         Command::Network(a) => commands::network::run(a),

@@ -142,9 +142,7 @@ pub fn check_merge(shards: &[(String, RunManifest)]) -> Result<RunManifest, Stri
 /// (a `run.json`) unless `force`, in which case the old run's `files` and manifest are removed
 /// first so that a killed run never leaves a mixture that looks complete.
 pub fn claim_output(dir: &Path, force: bool, files: &[&str]) -> Result<(), String> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(format!("{}: the output folder is a file; give a folder", dir.display()));
-    }
+    localize::dataset::folder::check_output_folder(dir, force).map_err(|e| e.to_string())?;
     if dir.join(MANIFEST).exists() {
         if !force {
             return Err(format!(

@@ -43,9 +43,48 @@ pub fn write_json_atomic<T: serde::Serialize>(path: &Path, value: &T) -> Result<
     write_bytes_atomic(path, text.as_bytes())
 }
 
-/// Reads a JSON file.
+/// Largest text file (layout, survey.toml, echoes.json, truth.json, reflection table) read, in
+/// bytes: 64 MiB, a hundred times the echoes of a 7.5 km survey. A larger file is refused
+/// before it is read, so that a wrong path (`/dev/zero`, a disk image) costs nothing.
+pub const MAX_TEXT_BYTES: u64 = 64 << 20;
+
+/// Largest WAV file read, in samples: 2²⁵ (35 minutes at 16 kHz, 256 MiB as f64). Longer
+/// recordings are refused from their header, before their samples are read.
+pub const MAX_WAV_SAMPLES: u32 = 1 << 25;
+
+/// Refuses anything but a regular file (a FIFO would block the reader forever, a device would
+/// never end).
+pub fn check_regular_file(path: &Path) -> Result<()> {
+    let meta = std::fs::metadata(path).map_err(|e| LocalizeError::io(path, e))?;
+    if meta.is_file() {
+        Ok(())
+    } else if meta.is_dir() {
+        Err(LocalizeError::invalid(path, "is a folder, expected a file"))
+    } else {
+        Err(LocalizeError::invalid(path, "is not a regular file (a pipe, socket or device); expected a file"))
+    }
+}
+
+/// Reads a text file of at most [`MAX_TEXT_BYTES`], refusing anything but a regular file.
+pub fn read_text(path: &Path) -> Result<String> {
+    use std::io::Read;
+    check_regular_file(path)?;
+    let file = std::fs::File::open(path).map_err(|e| LocalizeError::io(path, e))?;
+    let mut bytes = Vec::new();
+    // Read one byte past the limit: a file that grew after the check is refused too.
+    file.take(MAX_TEXT_BYTES + 1).read_to_end(&mut bytes).map_err(|e| LocalizeError::io(path, e))?;
+    if bytes.len() as u64 > MAX_TEXT_BYTES {
+        return Err(LocalizeError::invalid(
+            path,
+            format!("is larger than {} MiB, the most a text file may hold here; is this the right file?", MAX_TEXT_BYTES >> 20),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| LocalizeError::invalid(path, format!("is not UTF-8 text: {e}")))
+}
+
+/// Reads a JSON file (bounded as [`read_text`]).
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(|e| LocalizeError::io(path, e))?;
+    let text = read_text(path)?;
     serde_json::from_str(&text).map_err(|e| LocalizeError::invalid(path, e.to_string()))
 }
 
@@ -70,9 +109,11 @@ pub struct Wav {
     pub sample_rate_hz: u32,
 }
 
-/// Reads a mono WAV file (integer or float samples, scaled to ±1). Rejects multichannel
-/// files, empty files and non-finite samples, naming the file.
+/// Reads a mono WAV file (integer or float samples, scaled to ±1). Rejects anything but a
+/// regular file, multichannel files, files longer than [`MAX_WAV_SAMPLES`], empty files and
+/// non-finite samples, naming the file.
 pub fn read_wav(path: &Path) -> Result<Wav> {
+    check_regular_file(path)?;
     let reader = hound::WavReader::open(path).map_err(|e| match e {
         hound::Error::IoError(io) => LocalizeError::io(path, io),
         other => LocalizeError::invalid(path, format!("not a readable WAV file: {other}")),
@@ -80,6 +121,12 @@ pub fn read_wav(path: &Path) -> Result<Wav> {
     let spec = reader.spec();
     if spec.channels != 1 {
         return Err(LocalizeError::invalid(path, format!("expected a mono recording, the file has {} channels", spec.channels)));
+    }
+    if reader.len() > MAX_WAV_SAMPLES {
+        return Err(LocalizeError::invalid(
+            path,
+            format!("holds {} samples, more than the {MAX_WAV_SAMPLES} a recording may hold here", reader.len()),
+        ));
     }
     let bad = |e: hound::Error| LocalizeError::invalid(path, format!("damaged WAV data: {e}"));
     let samples: Vec<f64> = match spec.sample_format {

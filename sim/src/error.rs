@@ -60,6 +60,9 @@ pub enum SimError {
     /// The exact frequency-domain solver failed.
     #[error(transparent)]
     Solver(#[from] crate::acoustics::exact_solver::SolverError),
+    /// A file could not be read or written by the dataset layer (it names the file).
+    #[error(transparent)]
+    File(#[from] localize::LocalizeError),
     /// A request that does not fit the network (a position off the route, say).
     #[error("{0}")]
     Request(String),

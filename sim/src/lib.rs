@@ -45,6 +45,7 @@
 
 pub mod acoustics;
 pub mod error;
+pub mod limits;
 pub mod network;
 pub mod robot;
 

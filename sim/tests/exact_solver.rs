@@ -27,8 +27,8 @@ fn relative_error(a: &[Complex64], b: &[Complex64]) -> f64 {
 /// All paths up to `order` reflections, with no amplitude or length cut.
 fn paths(s: &Synthesizer, x: f64, order: u32) -> Vec<sim::acoustics::paths::Path> {
     let on_route = vec![true; s.graph().segments.len()];
-    let limits = SearchLimits { max_order: order, amplitude_floor: 1e-300, max_length_m: 1e9, reference_hz: 800.0 };
-    enumerate(s.graph(), s.site(x).unwrap(), &on_route, limits)
+    let limits = SearchLimits { max_order: order, amplitude_floor: 1e-300, max_length_m: 1e9, reference_hz: 800.0, max_paths: u64::MAX };
+    enumerate(s.graph(), s.site(x).unwrap(), &on_route, limits).unwrap()
 }
 
 const HEADER: &str = r#"

@@ -183,7 +183,7 @@ fn recordings_stay_within_full_scale() {
 #[test]
 fn bad_survey_settings_name_the_field() {
     let check = |s: SurveySettings, field: &str, words: &str| {
-        let e = s.check(27.6, "lab.toml").unwrap_err().to_string();
+        let e = s.check(27.6, "lab.toml", &sim::limits::Limits::default()).unwrap_err().to_string();
         assert!(e.contains(field) && e.contains(words), "{e}");
     };
     let d = SurveySettings::default;

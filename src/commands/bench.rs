@@ -172,8 +172,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         for o in &outputs {
             if let (Some(survey), Some(first)) = (&o.survey, o.rows.first()) {
                 let dir = survey_dir(&a.out, first);
-                prepare_output(&dir, a.force)?;
-                survey.write(&dir, WriteOptions::default())?;
+                survey.write_claimed(prepare_output(&dir, a.force)?, WriteOptions::default())?;
             }
         }
     }
@@ -181,7 +180,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let timing: Vec<TimingRow> = outputs.iter().flat_map(|o| o.timing.iter().cloned()).collect();
     let manifest = RunManifest::new("bench", bench.manifest_settings(), jobs.len(), shard);
     let text = write_outputs(&a.out, &manifest, &rows, &timing)?;
-    println!("{text}");
+    crate::say!("{text}");
     let per_job = |f: fn(&TimingRow) -> f64| -> f64 {
         let mut seen = std::collections::BTreeMap::new();
         for t in &timing {
@@ -191,15 +190,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     let localize_s: f64 = timing.iter().map(|t| t.localize_s).sum();
     let of = if shard == Shard::WHOLE { String::new() } else { format!(" (shard {}/{})", shard.k, shard.n) };
-    println!(
+    crate::say!(
         "{mine} surveys{of} in {wall:.1} s wall; CPU time spent simulating {:.1} s, detecting {:.1} s, localizing {localize_s:.1} s",
         per_job(|t| t.simulate_s),
         per_job(|t| t.detect_s),
     );
     let failed = rows.iter().filter(|r| !r.error.is_empty()).count();
     if failed > 0 {
-        println!("{failed} row(s) failed; see the Failures section of summary.md");
+        crate::say!("{failed} row(s) failed; see the Failures section of summary.md");
     }
-    println!("wrote {}/bench.csv, timing.csv, summary.md, bench.svg/.png, {MANIFEST}", a.out.display());
+    crate::say!("wrote {}/bench.csv, timing.csv, summary.md, bench.svg/.png, {MANIFEST}", a.out.display());
     Ok(())
 }

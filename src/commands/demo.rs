@@ -55,25 +55,25 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         table.push((alg, run.metrics.ok_or_else(|| anyhow::anyhow!("{}: the demo survey has no truth.json", data.display()))?));
     }
     let detected: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();
-    println!("EchoPipe demo on {} ({}), route {} of {:.1} m", net.name, a.network.display(), route.label(&net), route.length_m);
-    println!();
-    println!("| stage | result |");
-    println!("|---|---|");
-    println!("| survey | {} recordings, mean SNR {:.1} dB, seed {} |", summary.recordings, summary.mean_snr_db, a.seed);
-    println!("| echoes detected | {detected} ({:.1} per recording) |", detected as f64 / summary.recordings as f64);
-    println!("| detection precision | {:.3} |", score.precision());
-    println!("| detection recall (first/second order) | {:.3} |", score.recall());
-    println!();
-    println!("| algorithm | error rate | median error (m) | max error (m) |");
-    println!("|---|---|---|---|");
+    crate::say!("EchoPipe demo on {} ({}), route {} of {:.1} m", net.name, a.network.display(), route.label(&net), route.length_m);
+    crate::say!();
+    crate::say!("| stage | result |");
+    crate::say!("|---|---|");
+    crate::say!("| survey | {} recordings, mean SNR {:.1} dB, seed {} |", summary.recordings, summary.mean_snr_db, a.seed);
+    crate::say!("| echoes detected | {detected} ({:.1} per recording) |", detected as f64 / summary.recordings as f64);
+    crate::say!("| detection precision | {:.3} |", score.precision());
+    crate::say!("| detection recall (first/second order) | {:.3} |", score.recall());
+    crate::say!();
+    crate::say!("| algorithm | error rate | median error (m) | max error (m) |");
+    crate::say!("|---|---|---|---|");
     for (alg, m) in &table {
-        println!("| {} | {:.3} | {:.3} | {:.3} |", alg.name(), m.error_rate, m.median_error_m, m.max_error_m);
+        crate::say!("| {} | {:.3} | {:.3} | {:.3} |", alg.name(), m.error_rate, m.median_error_m, m.max_error_m);
     }
-    println!();
-    println!(
+    crate::say!();
+    crate::say!(
         "wrote {}: network.svg, ir.svg, ir_stack.svg/.png, localize_*/ (result.json, trajectory.svg, map.svg/.png), survey/",
         a.out.display()
     );
-    println!("done in {:.1} s", started.elapsed().as_secs_f64());
+    crate::say!("done in {:.1} s", started.elapsed().as_secs_f64());
     Ok(())
 }

@@ -2,8 +2,10 @@
 
 use crate::plot::ir::{StackRow, draw_stack};
 use localize::dataset::echoes::Echoes;
+use localize::dataset::folder::check_output_file;
+use localize::dataset::survey::Survey;
 use localize::dataset::truth::Truth;
-use localize::files::{read_json, write_json_atomic};
+use localize::files::write_json_atomic;
 use localize::scoring::{Score, ScoreSettings, score_dataset};
 use localize::sensing::{FrontEndSettings, Processed, detect, load_survey};
 use std::path::{Path, PathBuf};
@@ -22,6 +24,9 @@ pub struct Args {
     /// Peak threshold relative to the strongest peak.
     #[arg(long, default_value_t = 0.02)]
     pub threshold: f64,
+    /// Write --out even over a file of a dataset (its manifest, recordings or truth).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Arguments of `echopipe plot-ir`.
@@ -32,6 +37,9 @@ pub struct PlotArgs {
     /// Output file stem (default DIR/ir_stack): writes .svg and .png.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write the pictures even over files of a dataset.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs the front-end, returning echoes and the processed recordings.
@@ -47,20 +55,22 @@ pub fn run_front_end(dir: &Path, threshold: f64) -> anyhow::Result<(Echoes, Vec<
 
 /// Precision and recall of `echoes` against DIR/truth.json.
 pub fn score_against_truth(dir: &Path, echoes: &Echoes) -> anyhow::Result<Score> {
-    let truth: Truth = read_json(&dir.join("truth.json"))?;
+    let survey = Survey::from_file(&dir.join("survey.toml"))?;
+    let truth = Truth::from_file_for(&dir.join("truth.json"), &survey)?;
     Ok(score_dataset(&truth, echoes, ScoreSettings::default(), &FrontEndSettings::default())?)
 }
 
 /// Runs `echopipe detect`.
 pub fn run(a: Args) -> anyhow::Result<()> {
+    let out = a.out.clone().unwrap_or_else(|| a.dir.join("echoes.json"));
+    check_output_file(&out, a.force)?;
     let (echoes, _) = run_front_end(&a.dir, a.threshold)?;
-    let out = a.out.unwrap_or_else(|| a.dir.join("echoes.json"));
     write_json_atomic(&out, &echoes)?;
     let n: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();
-    println!("{} echoes in {} recordings → {}", n, echoes.recordings.len(), out.display());
+    crate::say!("{} echoes in {} recordings → {}", n, echoes.recordings.len(), out.display());
     if a.score {
         let s = score_against_truth(&a.dir, &echoes)?;
-        println!(
+        crate::say!(
             "precision {:.3} ({} of {} detections), recall {:.3} ({} of {} first/second-order echoes)",
             s.precision(),
             s.true_positives,
@@ -76,8 +86,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
 /// Draws the envelope stack of a survey, offset by position (true if truth.json is there,
 /// else dead reckoning from the known start).
 pub fn draw_survey_stack(dir: &Path, processed: &[Processed], out_stem: &Path) -> anyhow::Result<()> {
-    let loaded = localize::dataset::survey::Survey::from_file(&dir.join("survey.toml"))?;
-    let positions: Vec<f64> = match read_json::<Truth>(&dir.join("truth.json")) {
+    let loaded = Survey::from_file(&dir.join("survey.toml"))?;
+    let positions: Vec<f64> = match Truth::from_file_for(&dir.join("truth.json"), &loaded) {
         Ok(t) => t.poses.iter().map(|p| p.x_m).collect(),
         Err(_) => {
             let mut x = loaded.start_position_m;
@@ -105,9 +115,12 @@ pub fn draw_survey_stack(dir: &Path, processed: &[Processed], out_stem: &Path) -
 
 /// Runs `echopipe plot-ir`.
 pub fn run_plot(a: PlotArgs) -> anyhow::Result<()> {
+    let stem = a.out.clone().unwrap_or_else(|| a.dir.join("ir_stack"));
+    for ext in ["svg", "png"] {
+        check_output_file(&stem.with_extension(ext), a.force)?;
+    }
     let (_, processed) = run_front_end(&a.dir, FrontEndSettings::default().threshold)?;
-    let stem = a.out.unwrap_or_else(|| a.dir.join("ir_stack"));
     draw_survey_stack(&a.dir, &processed, &stem)?;
-    println!("drew {}.svg and .png", stem.display());
+    crate::say!("drew {}.svg and .png", stem.display());
     Ok(())
 }

@@ -115,6 +115,7 @@ pub struct Args {
 /// Runs the command.
 pub fn run(a: Args) -> anyhow::Result<()> {
     let g = a.generator.checked()?;
+    localize::dataset::folder::check_output_file(&a.out, a.force)?;
     if a.out.exists() && !a.force {
         anyhow::bail!("{}: exists; choose another file or pass --force to replace it", a.out.display());
     }
@@ -126,7 +127,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let net = Network::from_toml(&layout.text, &a.out.display().to_string(), std::path::Path::new("."))?;
     write_bytes_atomic(&a.out, layout.text.as_bytes())?;
     let route = net.default_route()?;
-    println!("{} ({}): {}", a.out.display(), layout.family.name(), net.description);
-    println!("route {} of {:.1} m, {} features on its map", route.label(&net), route.length_m, route.map(&net).features.len());
+    crate::say!("{} ({}): {}", a.out.display(), layout.family.name(), net.description);
+    crate::say!("route {} of {:.1} m, {} features on its map", route.label(&net), route.length_m, route.map(&net).features.len());
     Ok(())
 }

@@ -23,6 +23,9 @@ pub struct Args {
     /// Output folder for ir.wav, arrivals.json and ir.svg.
     #[arg(long)]
     pub out: PathBuf,
+    /// Write into --out even when it holds a dataset.
+    #[arg(long)]
+    pub force: bool,
     #[command(flatten)]
     pub acoustics: super::AcousticsArgs,
 }
@@ -52,10 +55,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         settings.max_order = k;
     }
     a.acoustics.apply(&mut settings)?;
-    super::ensure_dir(&a.out)?;
+    localize::dataset::folder::check_output_folder(&a.out, a.force)?;
     let route_length_m = route.length_m;
     let synth = Synthesizer::new(&net, route, settings.clone());
     let ir = synth.impulse_response(a.at)?;
+    super::ensure_dir(&a.out)?;
     let samples: Vec<f32> = ir.samples.iter().map(|&v| v as f32).collect();
     write_wav_f32(&a.out.join("ir.wav"), &samples, settings.sample_rate_hz)?;
     let doc = ArrivalsFile {
@@ -67,7 +71,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     write_json_atomic(&a.out.join("arrivals.json"), &doc)?;
     crate::plot::ir::draw_single(&ir.samples, settings.sample_rate_hz, net.speed_of_sound_mps, &ir.arrivals, &a.out.join("ir.svg"))?;
-    println!(
+    crate::say!(
         "{} arrivals at x = {} m ({} method); wrote {}/ir.wav, arrivals.json, ir.svg",
         ir.arrivals.len(),
         a.at,
@@ -75,7 +79,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         a.out.display()
     );
     for arr in ir.arrivals.iter().filter(|x| x.amplitude.abs() > 0.02).take(12) {
-        println!(
+        crate::say!(
             "  ξ = {:>7.3} m  A = {:>+7.4}  order {}  {:?}{}",
             arr.distance_m,
             arr.amplitude,

@@ -1,9 +1,10 @@
 //! `echopipe localize`: the pose-graph algorithms on a survey folder.
 
 use localize::dataset::echoes::Echoes;
+use localize::dataset::folder::check_output_folder;
 use localize::dataset::survey::Survey;
 use localize::dataset::truth::Truth;
-use localize::files::{read_json, write_json_atomic};
+use localize::files::write_json_atomic;
 use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
 use localize::slam::map::MappedFeature;
 use localize::slam::metrics::{Metrics, metrics};
@@ -30,6 +31,9 @@ pub struct Args {
     /// Output folder (default DIR/localize_ALGORITHM).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write into --out even when it holds a dataset.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Serialize)]
@@ -77,7 +81,8 @@ pub fn run_on(dir: &Path, echoes: &Echoes, algorithm: Algorithm, end_known: bool
     let survey = Survey::from_file(&dir.join("survey.toml"))?;
     let priors = if end_known { Priors::StartAndEnd } else { Priors::Start };
     let input = Input::from_dataset(&survey, echoes, priors)?;
-    let truth: Option<Truth> = dir.join("truth.json").exists().then(|| read_json(&dir.join("truth.json"))).transpose()?;
+    let truth_file = dir.join("truth.json");
+    let truth = truth_file.exists().then(|| Truth::from_file_for(&truth_file, &survey)).transpose()?;
     let lc = truth.as_ref().map(|t| LoopClosureTruth {
         positions_m: t.poses.iter().map(|p| p.x_m).collect(),
         features_m: t.map.positions_m.clone(),
@@ -134,17 +139,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let algorithm = Algorithm::from_name(&a.algorithm).ok_or_else(|| {
         anyhow::anyhow!("unknown algorithm `{}`; the algorithms are: {}", a.algorithm, Algorithm::ALL.map(|x| x.name()).join(", "))
     })?;
+    let out = a.out.clone().unwrap_or_else(|| a.dir.join(format!("localize_{}", algorithm.name())));
+    check_output_folder(&out, a.force)?;
     let echoes: Echoes = match &a.echoes {
-        Some(p) => read_json(p)?,
+        Some(p) => Echoes::from_file(p)?,
         None => super::detect::run_front_end(&a.dir, localize::sensing::FrontEndSettings::default().threshold)?.0,
     };
     let run = run_on(&a.dir, &echoes, algorithm, a.end_known)?;
     for w in &run.estimate.warnings {
         eprintln!("warning: {w}");
     }
-    let out = a.out.unwrap_or_else(|| a.dir.join(format!("localize_{}", algorithm.name())));
     write_run(&run, &out)?;
-    println!(
+    crate::say!(
         "{}: {} poses, {} sections, {} mapped features",
         algorithm.name(),
         run.estimate.x.len(),
@@ -152,11 +158,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         run.estimate.features.len()
     );
     if let Some(m) = run.metrics {
-        println!(
+        crate::say!(
             "error rate {:.3}, median error {:.3} m, mean {:.3} m, max {:.3} m",
-            m.error_rate, m.median_error_m, m.mean_error_m, m.max_error_m
+            m.error_rate,
+            m.median_error_m,
+            m.mean_error_m,
+            m.max_error_m
         );
     }
-    println!("wrote {}/result.json, trajectory.svg/.png{}", out.display(), if run.estimate.maps() { ", map.svg/.png" } else { "" });
+    crate::say!("wrote {}/result.json, trajectory.svg/.png{}", out.display(), if run.estimate.maps() { ", map.svg/.png" } else { "" });
     Ok(())
 }

@@ -49,7 +49,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             sort_rows(&mut rows);
             sort_timing(&mut timing);
             super::bench::write_outputs(&a.out, &merged, &rows, &timing)?;
-            println!("merged {} shards: {} rows → {}/bench.csv, summary.md, bench.svg/.png", a.dirs.len(), rows.len(), a.out.display());
+            crate::say!("merged {} shards: {} rows → {}/bench.csv, summary.md, bench.svg/.png", a.dirs.len(), rows.len(), a.out.display());
         }
         "sweep" => {
             claim_output(&a.out, a.force, &super::sweep::OUTPUTS).map_err(anyhow::Error::msg)?;
@@ -63,7 +63,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             }
             evaluation::sweep::sort_rows(&settings, &mut rows);
             super::sweep::write_outputs(&a.out, &merged, &settings, &rows, trials)?;
-            println!("merged {} shards: {} rows → {}/sweep.csv, summary.md, sweep.svg/.png", a.dirs.len(), rows.len(), a.out.display());
+            crate::say!("merged {} shards: {} rows → {}/sweep.csv, summary.md, sweep.svg/.png", a.dirs.len(), rows.len(), a.out.display());
         }
         other => anyhow::bail!("{}: unknown command `{other}` in {MANIFEST}", a.dirs[0].display()),
     }

@@ -11,22 +11,28 @@ pub struct Args {
     /// Also draw the layout (plan coordinates) as an SVG file.
     #[arg(long)]
     pub svg: Option<PathBuf>,
+    /// Write --svg even over a file of a dataset.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs the command.
 pub fn run(a: Args) -> anyhow::Result<()> {
+    if let Some(svg) = &a.svg {
+        localize::dataset::folder::check_output_file(svg, a.force)?;
+    }
     let net = super::load_network(&a.network)?;
     let g = &net.graph;
-    println!("{} — {}", net.name, net.description);
-    println!("speed of sound {:.1} m/s; {} nodes, {} pipes", net.speed_of_sound_mps, g.node_count(), g.edge_count());
+    crate::say!("{} — {}", net.name, net.description);
+    crate::say!("speed of sound {:.1} m/s; {} nodes, {} pipes", net.speed_of_sound_mps, g.node_count(), g.edge_count());
     for n in g.node_indices() {
         let node = &g[n];
         let pipes: Vec<&str> = g.edges(n).map(|e| e.weight().id.as_str()).collect();
-        println!("  node {:<8} {:<11} pipes: {}", node.id, format!("{:?}", node.kind).to_lowercase(), pipes.join(", "));
+        crate::say!("  node {:<8} {:<11} pipes: {}", node.id, format!("{:?}", node.kind).to_lowercase(), pipes.join(", "));
     }
     for e in g.edge_references() {
         let p = e.weight();
-        println!(
+        crate::say!(
             "  pipe {:<8} {} → {}  {:.2} m, Ø {:.0} mm, {} feature(s)",
             p.id,
             g[p.from].id,
@@ -37,13 +43,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
     }
     let route = net.default_route()?;
-    println!("route {} ({:.2} m); map along it:", route.label(&net), route.length_m);
+    crate::say!("route {} ({:.2} m); map along it:", route.label(&net), route.length_m);
     for f in route.map(&net).features {
-        println!("  x = {:>7.2} m  l = {:>5.2} m  {}", f.position_m, f.lateral_length_m, f.id);
+        crate::say!("  x = {:>7.2} m  l = {:>5.2} m  {}", f.position_m, f.lateral_length_m, f.id);
     }
     if let Some(svg) = a.svg {
         plot::layout::draw(&net, &route, &svg)?;
-        println!("drew {}", svg.display());
+        crate::say!("drew {}", svg.display());
     }
     Ok(())
 }

@@ -45,6 +45,10 @@ pub struct Args {
     /// Measurement level: most false negatives per pose (θfn).
     #[arg(long, default_value_t = 2)]
     pub theta_fn: u32,
+    /// Most recordings the survey may make (default: the layout's [limits] max_recordings,
+    /// else 20000).
+    #[arg(long)]
+    pub max_recordings: Option<u64>,
     /// Measurement level: drop static (second-order) echoes.
     #[arg(long)]
     pub no_static: bool,
@@ -54,11 +58,16 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let net = super::load_network(&a.network)?;
+    let mut net = super::load_network(&a.network)?;
+    if let Some(n) = a.max_recordings {
+        anyhow::ensure!(n >= 1, "--max-recordings must be at least 1");
+        net.limits.max_recordings = n;
+    }
     let route = net.default_route()?;
-    let mut s = match &a.survey {
-        Some(p) => SurveySettings::from_file(p)?,
-        None => SurveySettings::from_table(net.survey.as_ref(), &net.source)?,
+    // Errors name the file the settings came from: the survey file, else the layout.
+    let (mut s, source) = match &a.survey {
+        Some(p) => (SurveySettings::from_file(p)?, p.display().to_string()),
+        None => (SurveySettings::from_table(net.survey.as_ref(), &net.source)?, net.source.clone()),
     };
     if let Some(v) = a.seed {
         s.seed = v;
@@ -69,7 +78,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(v) = a.sigma_u {
         s.sigma_u_m = v;
     }
-    s.check(route.length_m, &net.source)?;
+    s.check(route.length_m, &source, &net.limits)?;
     if a.measurements_only {
         let map = route.map(&net);
         let ms = MeasurementSettings {
@@ -85,9 +94,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             ..MeasurementSettings::default()
         };
         anyhow::ensure!(a.sigma_z.is_finite() && a.sigma_z > 0.0, "--sigma-z must be a positive number of m, got {}", a.sigma_z);
+        anyhow::ensure!(
+            a.theta_fp <= net.limits.max_false_echoes,
+            "--theta-fp {} false echoes per pose is more than the limit of {} (raise it with [limits] max_false_echoes in the layout)",
+            a.theta_fp,
+            net.limits.max_false_echoes
+        );
+        ms.check(route.length_m, &net.limits)?;
         let run = simulate(&PipeMap::new(map.positions_m(), map.lateral_lengths_m()), route.length_m, &ms, s.seed, 0);
         write_measurements(&run, route.length_m, net.speed_of_sound_mps, &ms, s.seed, &a.out, a.force)?;
-        println!("{} poses of echo sets written to {}/echoes.json (seed {})", run.echoes.len(), a.out.display(), s.seed);
+        crate::say!("{} poses of echo sets written to {}/echoes.json (seed {})", run.echoes.len(), a.out.display(), s.seed);
         return Ok(());
     }
     let mut synthesis = net.synthesis.clone();
@@ -96,7 +112,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let pb = progress::bar(n_est, "simulating");
     let summary = write_dataset(&net, route, synthesis, &s, &a.out, WriteOptions { write_ir: a.write_ir, force: a.force }, &|_| pb.inc(1))?;
     pb.finish_and_clear();
-    println!(
+    crate::say!(
         "{} recordings written to {} (seed {}, mean SNR {:.1} dB, recorder gain {:.3})",
         summary.recordings,
         a.out.display(),

@@ -77,7 +77,7 @@ fn score_setting(
     fe_settings: &FrontEndSettings,
 ) -> anyhow::Result<(Score, Trace)> {
     let route = net.default_route()?;
-    s.check(route.length_m, &net.source)?;
+    s.check(route.length_m, &net.source, &net.limits)?;
     let traj = drive(s, route.length_m);
     let mut synthesis = synthesis.clone();
     synthesis.duration_s = s.recording_s - s.chirp.duration_s;
@@ -118,6 +118,7 @@ fn score_setting(
 pub fn run(a: Args) -> anyhow::Result<()> {
     anyhow::ensure!(a.snr_db.is_finite(), "--snr-db must be a number of dB");
     let net = super::load_network(&a.network)?;
+    localize::dataset::folder::check_output_folder(&a.out, false)?;
     super::ensure_dir(&a.out)?;
     let base = SurveySettings { seed: a.seed, ..SurveySettings::from_table(net.survey.as_ref(), &net.source)? };
     match a.which {
@@ -148,10 +149,10 @@ fn sensor_position(a: &Args, net: &sim::network::Network, base: &SurveySettings)
     pb.finish_and_clear();
     let (lo, hi) = (low_pass.band_hz.1, wide.band_hz.1);
     let mut csv = String::from("radius_ratio,band_top_hz,precision,recall\n");
-    println!("| r/a | precision, band to {hi:.0} Hz | recall | precision, low-passed to {lo:.0} Hz | recall |\n|---|---|---|---|---|");
+    crate::say!("| r/a | precision, band to {hi:.0} Hz | recall | precision, low-passed to {lo:.0} Hz | recall |\n|---|---|---|---|---|");
     for (rho, w, f) in &rows {
         csv.push_str(&format!("{rho},{hi},{:.4},{:.4}\n{rho},{lo},{:.4},{:.4}\n", w.precision(), w.recall(), f.precision(), f.recall()));
-        println!("| {rho:.2} | {:.3} | {:.3} | {:.3} | {:.3} |", w.precision(), w.recall(), f.precision(), f.recall());
+        crate::say!("| {rho:.2} | {:.3} | {:.3} | {:.3} | {:.3} |", w.precision(), w.recall(), f.precision(), f.recall());
     }
     write_bytes_atomic(&a.out.join("sensor_position.csv"), csv.as_bytes())?;
     for ext in ["svg", "png"] {
@@ -196,7 +197,7 @@ fn sensor_position(a: &Args, net: &sim::network::Network, base: &SurveySettings)
         })?;
     }
     draw_traces(&traces, (hi, lo), &a.out.join("sensor_position_envelopes.png"))?;
-    println!("wrote {}/sensor_position.csv, .svg, .png and sensor_position_envelopes.png", a.out.display());
+    crate::say!("wrote {}/sensor_position.csv, .svg, .png and sensor_position_envelopes.png", a.out.display());
     Ok(())
 }
 
@@ -276,10 +277,10 @@ fn sensing(a: &Args, net: &sim::network::Network, base: &SurveySettings) -> anyh
     }
     pb.finish_and_clear();
     let mut csv = String::from("study,value,snr_db,precision,recall\n");
-    println!("| study | value | SNR (dB) | precision | recall |\n|---|---|---|---|---|");
+    crate::say!("| study | value | SNR (dB) | precision | recall |\n|---|---|---|---|---|");
     for (k, v, snr, sc) in &rows {
         csv.push_str(&format!("{k},{v},{snr:.2},{:.4},{:.4}\n", sc.precision(), sc.recall()));
-        println!("| {k} | {v} | {snr:.1} | {:.3} | {:.3} |", sc.precision(), sc.recall());
+        crate::say!("| {k} | {v} | {snr:.1} | {:.3} | {:.3} |", sc.precision(), sc.recall());
     }
     write_bytes_atomic(&a.out.join("sensing.csv"), csv.as_bytes())?;
     let path = a.out.join("sensing.svg");
@@ -316,6 +317,6 @@ fn sensing(a: &Args, net: &sim::network::Network, base: &SurveySettings) -> anyh
         c2.draw_series(LineSeries::new(snr.iter().map(|p| (p.0, p.1)), crate::plot::colour(1).stroke_width(2))).map_err(crate::plot::pe)?;
         c2.draw_series(LineSeries::new(snr.iter().map(|p| (p.0, p.2)), crate::plot::colour(0).stroke_width(2))).map_err(crate::plot::pe)?;
     })?;
-    println!("wrote {}/sensing.csv and sensing.svg", a.out.display());
+    crate::say!("wrote {}/sensing.csv and sensing.svg", a.out.display());
     Ok(())
 }

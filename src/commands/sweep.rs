@@ -107,9 +107,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     pb.finish_and_clear();
     let manifest = RunManifest::new("sweep", manifest_settings(&a.figure, trials, a.seed, &a.network), total, shard);
     let text = write_outputs(&a.out, &manifest, &settings, &rows, trials)?;
-    println!("{text}");
+    crate::say!("{text}");
     let of = if shard == Shard::WHOLE { String::new() } else { format!(" (shard {}/{})", shard.k, shard.n) };
-    println!(
+    crate::say!(
         "{mine} trials{of} in {:.1} s; wrote {}/sweep.csv, summary.md, sweep.svg/.png, {MANIFEST}",
         started.elapsed().as_secs_f64(),
         a.out.display()

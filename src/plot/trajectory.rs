@@ -92,14 +92,11 @@ pub fn draw_map(
         if let Some(map) = map {
             let c = map.cell_m;
             chart
-                .draw_series((0..map.nl).flat_map(|il| (0..map.nx).map(move |ix| (ix, il))).filter(|&(ix, il)| map.at(ix, il) > 0.06).map(
-                    |(ix, il)| {
-                        let v = map.at(ix, il);
-                        let x = map.x0_m + ix as f64 * c;
-                        let l = il as f64 * c;
-                        Rectangle::new([(x, l), (x + c, l + c)], ViridisRGB::get_color(v).filled())
-                    },
-                ))
+                .draw_series(map.cells().filter(|&(_, _, v)| v > 0.06).map(|(ix, il, v)| {
+                    let x = map.x0_m + ix as f64 * c;
+                    let l = il as f64 * c;
+                    Rectangle::new([(x, l), (x + c, l + c)], ViridisRGB::get_color(v).filled())
+                }))
                 .map_err(super::pe)?;
         }
         if let Some((xs, ls)) = truth {

@@ -2,5 +2,6 @@
 //! (echoes.json), and the simulator's ground truth (truth.json).
 
 pub mod echoes;
+pub mod folder;
 pub mod survey;
 pub mod truth;

@@ -89,7 +89,7 @@ pub struct Survey {
 impl Survey {
     /// Reads and checks `survey.toml`.
     pub fn from_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| LocalizeError::io(path, e))?;
+        let text = crate::files::read_text(path)?;
         let s: Survey = toml::from_str(&text).map_err(|e| LocalizeError::invalid(path, e.to_string()))?;
         s.check().map_err(|m| LocalizeError::invalid(path, m))?;
         Ok(s)
@@ -120,9 +120,26 @@ impl Survey {
         if self.recordings.is_empty() {
             return Err("field `recordings`: the survey lists no recordings".into());
         }
+        let max_span = crate::slam::MAX_SPAN_M;
+        for (f, v) in [("route_length_m", self.route_length_m), ("sigma_u_m", self.sigma_u_m), ("sigma_z_m", self.sigma_z_m)] {
+            if v > max_span {
+                return Err(format!("field `{f}`: {v:.3e} m is more than the {max_span} m a survey may span; are the units metres?"));
+            }
+        }
+        if self.recordings.len() > crate::slam::MAX_POSES {
+            return Err(format!(
+                "field `recordings`: {} recordings, more than the {} one survey may hold",
+                self.recordings.len(),
+                crate::slam::MAX_POSES
+            ));
+        }
         for (i, r) in self.recordings.iter().enumerate() {
-            if !r.odometry_m.is_finite() {
-                return Err(format!("field `recordings[{i}].odometry_m`: must be a finite number, got {}", r.odometry_m));
+            // A step longer than the whole route cannot be driven between two recordings.
+            if !(r.odometry_m.is_finite() && r.odometry_m.abs() <= self.route_length_m) {
+                return Err(format!(
+                    "field `recordings[{i}].odometry_m`: must be a number of m no longer than the route ({} m), got {}",
+                    self.route_length_m, r.odometry_m
+                ));
             }
         }
         Ok(())

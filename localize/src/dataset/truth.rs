@@ -3,7 +3,10 @@
 //! The simulator writes it; the localizer reads it only to score itself. The arrival records
 //! are the same as in `arrivals.json` written by `echopipe ir`.
 
+use crate::dataset::survey::Survey;
+use crate::error::{LocalizeError, Result};
 use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 /// What kind of path an arrival took.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -73,4 +76,39 @@ pub struct Truth {
     /// Seed of the run that made the dataset.
     #[serde(default)]
     pub seed: u64,
+}
+
+impl Truth {
+    /// Reads `truth.json` and checks that it is the truth of `survey`: one pose per recording,
+    /// named as the recordings in the same order, at finite positions. A truth of another
+    /// survey (a folder mixed by an interrupted run) is an error, not a shorter score.
+    pub fn from_file_for(path: &Path, survey: &Survey) -> Result<Self> {
+        let t: Truth = crate::files::read_json(path)?;
+        if t.poses.len() != survey.recordings.len() {
+            return Err(LocalizeError::invalid(
+                path,
+                format!(
+                    "field `poses`: {} poses, but survey.toml lists {} recordings — the truth belongs to another survey",
+                    t.poses.len(),
+                    survey.recordings.len()
+                ),
+            ));
+        }
+        if let Some((i, (p, r))) = t.poses.iter().zip(&survey.recordings).enumerate().find(|(_, (p, r))| p.recording != r.file) {
+            return Err(LocalizeError::invalid(
+                path,
+                format!(
+                    "field `poses[{i}].recording`: `{}`, but survey.toml lists `{}` there — the truth belongs to another survey",
+                    p.recording, r.file
+                ),
+            ));
+        }
+        if let Some((i, p)) = t.poses.iter().enumerate().find(|(_, p)| !p.x_m.is_finite()) {
+            return Err(LocalizeError::invalid(path, format!("field `poses[{i}].x_m`: must be a finite number, got {}", p.x_m)));
+        }
+        if t.map.positions_m.len() != t.map.lateral_lengths_m.len() {
+            return Err(LocalizeError::invalid(path, "field `map`: positions_m and lateral_lengths_m must have one entry per feature"));
+        }
+        Ok(t)
+    }
 }

@@ -58,9 +58,7 @@ impl Deconvolver {
     /// The band-passed impulse response (first `out_len` samples, lags 0, 1, …; the output is
     /// not longer than the FFT).
     pub fn impulse_response(&self, recording: &[f64], out_len: usize) -> Vec<f64> {
-        let mut h = self.filter.apply(recording, out_len);
-        h.truncate(out_len.min(self.filter.n_fft()));
-        h
+        self.filter.apply(recording, out_len.min(self.filter.n_fft()))
     }
 }
 

@@ -89,6 +89,19 @@ impl Priors {
     }
 }
 
+/// Most echoes of one pose the localizer uses: the strongest (the nearest on a tie). The
+/// richest echo sets of the benchmark (long_pipe from WAVs) hold about 95; the cap bounds the
+/// cost of association and correlation per pose pair whatever the input (a warning says when
+/// it bites).
+pub const MAX_ECHOES_PER_POSE: usize = 256;
+
+/// Largest distance any position, step, σ or range of an input may span, m (1000 km). Beyond
+/// it a value is a unit or file error, not a survey, and would only cost memory.
+pub const MAX_SPAN_M: f64 = 1.0e6;
+
+/// Most poses of one input.
+pub const MAX_POSES: usize = 1_000_000;
+
 /// Echo sets farther than this beyond the farthest echo heard are out of range, m: the
 /// sensing range of a dataset is its farthest echo plus this margin.
 pub const RANGE_FROM_ECHOES_MARGIN_M: f64 = 1.0;
@@ -146,6 +159,9 @@ impl Input {
         if self.echoes.is_empty() {
             return bad("no poses: the echo list is empty".into());
         }
+        if self.echoes.len() > MAX_POSES {
+            return bad(format!("{} poses, more than the {MAX_POSES} one run may localize; split the survey", self.echoes.len()));
+        }
         if self.odometry.len() + 1 != self.echoes.len() {
             return bad(format!(
                 "odometry has {} steps but there are {} poses (expected {})",
@@ -161,8 +177,8 @@ impl Input {
             return bad(format!("odometry step {} is not a finite number", t + 1));
         }
         for (t, z) in self.echoes.iter().enumerate() {
-            if let Some(v) = z.iter().find(|v| !v.is_finite()) {
-                return bad(format!("pose {t}: echo distance {v} is not a finite number"));
+            if let Some(v) = z.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+                return bad(format!("pose {t}: echo distance {v} is not a number ≥ 0"));
             }
         }
         if let Some((t, v)) =
@@ -181,7 +197,45 @@ impl Input {
         if !self.start_m.is_finite() || self.end_m.is_some_and(|e| !e.is_finite()) {
             return bad("the start and end positions must be finite numbers".into());
         }
+        let driven: f64 = self.odometry.iter().map(|u| u.abs()).sum();
+        for (name, v) in [
+            ("the odometry (the sum of its steps)", driven),
+            ("sigma_u_m", self.sigma_u_m),
+            ("range_m", self.range_m),
+            ("sigma_z_m", self.sigma_z_m),
+            ("start_m", self.start_m.abs()),
+            ("end_m", self.end_m.unwrap_or(0.0).abs()),
+        ] {
+            if v > MAX_SPAN_M {
+                return bad(format!("{name} spans {v:.3e} m, more than the {MAX_SPAN_M} m a survey may span; are the units metres?"));
+            }
+        }
         Ok(())
+    }
+
+    /// The input the algorithms see: each pose's echoes sorted, copies closer than
+    /// [`ECHO_RESOLUTION_M`](crate::dataset::echoes::ECHO_RESOLUTION_M) merged, and at most
+    /// [`MAX_ECHOES_PER_POSE`] kept. Also returns how many poses lost echoes to the cap.
+    pub fn bounded(&self) -> (Input, usize) {
+        let mut capped = 0;
+        let (echoes, amplitudes) = self
+            .echoes
+            .iter()
+            .zip(&self.amplitudes)
+            .map(|(z, a)| {
+                let (mut z, mut a) = crate::dataset::echoes::merge_close_echoes(z, a);
+                if z.len() > MAX_ECHOES_PER_POSE {
+                    capped += 1;
+                    let mut order: Vec<usize> = (0..z.len()).collect();
+                    order.sort_by(|&i, &j| a[j].total_cmp(&a[i]).then(z[i].total_cmp(&z[j])));
+                    order.truncate(MAX_ECHOES_PER_POSE);
+                    order.sort_unstable();
+                    (z, a) = (order.iter().map(|&k| z[k]).collect(), order.iter().map(|&k| a[k]).collect());
+                }
+                (z, a)
+            })
+            .unzip();
+        (Input { echoes, amplitudes, ..self.clone() }, capped)
     }
 
     /// Dead reckoning from the start.
@@ -298,6 +352,12 @@ pub enum Warning {
         /// Largest distance to the other association's estimate, m.
         spread_m: f64,
     },
+    /// Poses heard more echoes than the localizer uses ([`MAX_ECHOES_PER_POSE`]): only the
+    /// strongest were kept.
+    EchoesCapped {
+        /// How many poses.
+        poses: usize,
+    },
     /// Poses whose echoes the model explains poorly: strong echoes left unexplained, or
     /// residuals far beyond their σ.
     Unexplained {
@@ -324,6 +384,12 @@ impl fmt::Display for Warning {
                 poses.start,
                 poses.end.saturating_sub(1)
             ),
+            Warning::EchoesCapped { poses } => {
+                write!(
+                    f,
+                    "{poses} pose(s) have more than {MAX_ECHOES_PER_POSE} echoes; only the strongest {MAX_ECHOES_PER_POSE} of each were used"
+                )
+            }
             Warning::Unexplained { poses, unexplained_share } => write!(
                 f,
                 "poses {}–{}: {:.0} % of the strong echoes are not explained by the map; the estimate there is unreliable",
@@ -479,8 +545,13 @@ impl Localizer {
     /// only by the loop-closure baseline.
     pub fn localize(&self, input: &Input, algorithm: Algorithm, truth: Option<&baselines::LoopClosureTruth>) -> Result<Estimate> {
         input.check()?;
+        let (bounded, capped) = input.bounded();
+        let input = &bounded;
         let n = input.echoes.len();
         let mut est = Estimate::new(algorithm, n);
+        if capped > 0 {
+            est.warnings.push(Warning::EchoesCapped { poses: capped });
+        }
         if n == 1 && matches!(algorithm, Algorithm::EchoSlam | Algorithm::Advanced | Algorithm::Simple) {
             est.x = vec![input.start_m];
             est.sigma = vec![PRIOR_SIGMA_M];
@@ -556,6 +627,31 @@ mod tests {
         }
     }
 
+    /// Thousands of copies of one distance, and duplicates under a huge σu (inputs that once
+    /// took minutes), are merged before the algorithms see them: the result equals that of the
+    /// merged echoes, and an echo set beyond the cap keeps its strongest echoes and warns.
+    #[test]
+    fn duplicate_echoes_are_merged_and_oversized_sets_capped() {
+        let (x, u) = drive();
+        let clean: Vec<Vec<f64>> = x.iter().map(|&p| long_map().expected(p, true)).collect();
+        let copies: Vec<Vec<f64>> = clean.iter().map(|z| z.iter().flat_map(|&d| std::iter::repeat_n(d, 40)).collect()).collect();
+        let mut noisy = Input::without_amplitudes(copies, u.clone(), 0.1, 50.0, x[0], None, 75.0);
+        let merged = Input { echoes: clean.clone(), amplitudes: clean.iter().map(|z| vec![1.0; z.len()]).collect(), ..noisy.clone() };
+        for alg in [Algorithm::Advanced, Algorithm::EchoSlam, Algorithm::Simple] {
+            let a = Localizer::default().localize(&noisy, alg, None).unwrap();
+            let b = Localizer::default().localize(&merged, alg, None).unwrap();
+            assert_eq!(a.x, b.x, "{}", alg.name());
+        }
+        noisy.echoes[0] = (0..5000).map(|k| 0.5 + k as f64 * 0.01).collect();
+        noisy.amplitudes[0] = (0..5000).map(|k| if k == 4321 { 2.0 } else { 1.0 }).collect();
+        let (b, capped) = noisy.bounded();
+        assert_eq!((capped, b.echoes[0].len()), (1, MAX_ECHOES_PER_POSE));
+        assert!(b.echoes[0].contains(&(0.5 + 4321.0 * 0.01)), "the strongest echo was dropped");
+        assert!(b.echoes[0].windows(2).all(|w| w[0] < w[1]));
+        let e = Localizer::default().localize(&noisy, Algorithm::EchoSlam, None).unwrap();
+        assert!(e.warnings.contains(&Warning::EchoesCapped { poses: 1 }), "{:?}", e.warnings);
+    }
+
     #[test]
     fn odometry_baselines_by_hand() {
         let (x, u) = drive();
@@ -597,8 +693,20 @@ mod tests {
         assert!(e.contains("odometry has 27 steps") && e.contains("29 poses"), "{e}");
         let mut bad = vec![vec![1.0]; x.len()];
         bad[4] = vec![f64::NAN];
-        let e = loc.localize(&input(bad, u, x[0]), Algorithm::Simple, None).unwrap_err().to_string();
-        assert!(e.contains("pose 4") && e.contains("not a finite number"), "{e}");
+        let e = loc.localize(&input(bad, u.clone(), x[0]), Algorithm::Simple, None).unwrap_err().to_string();
+        assert!(e.contains("pose 4") && e.contains("not a number ≥ 0"), "{e}");
+        // A step of 1e20 m is a unit error, refused by name; one of 1e5 m is localized
+        // without a map as wide as the step (the map is sparse).
+        let mut far = u.clone();
+        far[3] = 1e20;
+        let e = loc.localize(&input(junk.clone(), far.clone(), x[0]), Algorithm::Advanced, None).unwrap_err().to_string();
+        assert!(e.contains("odometry") && e.contains("are the units metres"), "{e}");
+        far[3] = 1e5;
+        for alg in Algorithm::ALL.into_iter().filter(|a| *a != Algorithm::LoopClosure) {
+            let e = loc.localize(&input(junk.clone(), far.clone(), x[0]), alg, None).unwrap();
+            assert!(e.x.iter().chain(&e.sigma).all(|v| v.is_finite()), "{}", alg.name());
+            assert!(e.map.as_ref().is_none_or(|m| m.cells().count() < 1_000_000), "{}", alg.name());
+        }
         let e = Settings { paper: PaperSettings { min_echo_amplitude: 2.0, ..PaperSettings::default() }, ..Settings::default() }
             .check()
             .unwrap_err()

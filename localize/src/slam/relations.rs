@@ -122,9 +122,9 @@ pub fn best_shift(a: &[Hypothesis], b: &[Hypothesis], sigma_c: f64, lo: f64, hi:
     let grid: Vec<(f64, f64)> = if n_grid <= MAX_GRID {
         kernel_sum_on_grid(&cands, lo, hi, step, n_grid, sigma_c)
     } else {
-        // With a window of more than MAX_GRID steps (a tiny σz) the candidates themselves are
-        // the grid: the kernel sum peaks next to them.
-        cands.iter().map(|c| c.0).filter(|&d| d >= lo && d <= hi).map(|g| (g, density(g))).collect()
+        // With a window of more than MAX_GRID steps (a tiny σz, a huge σu) only the grid points
+        // within reach of a candidate are evaluated: the kernel sum is zero elsewhere.
+        sparse_kernel_sum(&cands, lo, hi, step, n_grid, sigma_c)
     };
     let &(start, top) = grid.iter().max_by(|x, y| x.1.total_cmp(&y.1))?;
     if top <= 0.0 {
@@ -176,6 +176,36 @@ fn kernel_sum_on_grid(cands: &[(f64, f64)], lo: f64, hi: f64, step: f64, n: usiz
         sum[n - 1] = cands.iter().filter(|c| (c.0 - hi).abs() <= reach).map(|c| c.1 * fast_exp(-(c.0 - hi).powi(2) / two_var)).sum();
     }
     (0..n).map(|k| ((lo + k as f64 * step).min(hi), sum[k])).collect()
+}
+
+/// C(δ_k) as [`kernel_sum_on_grid`] gives it, at the grid points within 3σ of a candidate
+/// only: time and memory follow the candidates, not the width of the window.
+fn sparse_kernel_sum(cands: &[(f64, f64)], lo: f64, hi: f64, step: f64, n: usize, sigma: f64) -> Vec<(f64, f64)> {
+    let reach = 3.0 * sigma;
+    let two_var = 2.0 * sigma * sigma;
+    let mut terms: Vec<(usize, f64)> = Vec::new();
+    for &(d, w) in cands {
+        let k0 = ((d - reach - lo) / step).ceil().max(0.0) as usize;
+        let k1 = ((((d + reach - lo) / step).floor().max(-1.0) + 1.0) as usize).min(n);
+        for k in k0..k1 {
+            let x = (lo + k as f64 * step).min(hi) - d;
+            terms.push((k, w * fast_exp(-x * x / two_var)));
+        }
+    }
+    terms.sort_by_key(|t| t.0);
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut last = usize::MAX;
+    for (k, v) in terms {
+        if k == last {
+            if let Some(o) = out.last_mut() {
+                o.1 += v;
+            }
+        } else {
+            out.push(((lo + k as f64 * step).min(hi), v));
+            last = k;
+        }
+    }
+    out
 }
 
 /// A relative-pose measurement between poses i < j.
@@ -282,6 +312,23 @@ mod tests {
     }
 
     /// The recurrence gives the same kernel sums as direct evaluation.
+    #[test]
+    fn the_sparse_kernel_sum_equals_the_dense_one_where_it_is_not_zero() {
+        let cands = [(0.3, 1.0), (0.31, 0.5), (2.0, 0.7), (-1.0, 0.2)];
+        let (lo, hi, sigma): (f64, f64, f64) = (-1.5, 2.5, 0.05);
+        let step = sigma / 2.0;
+        let n = ((hi - lo) / step).ceil() as usize + 1;
+        let dense = kernel_sum_on_grid(&cands, lo, hi, step, n, sigma);
+        let sparse = sparse_kernel_sum(&cands, lo, hi, step, n, sigma);
+        assert!(sparse.len() < n / 2, "{} of {n} points", sparse.len());
+        for &(g, v) in &sparse {
+            let k = dense.iter().position(|d| (d.0 - g).abs() < 1e-12).unwrap();
+            assert!((dense[k].1 - v).abs() < 1e-9 * v.max(1.0), "at {g}: {} vs {v}", dense[k].1);
+        }
+        let covered: f64 = dense.iter().filter(|d| !sparse.iter().any(|s| (s.0 - d.0).abs() < 1e-12)).map(|d| d.1).sum();
+        assert!(covered < 1e-9, "{covered}");
+    }
+
     #[test]
     fn kernel_sum_on_the_grid_equals_the_direct_sum() {
         let cands = vec![(-0.31, 1.0), (0.02, 0.5), (0.4, 0.8), (1.13, 1.0), (1.14, 0.3), (2.9, 1.0)];

@@ -10,6 +10,9 @@
 //! * the path's amplitude at the reference frequency falls below `amplitude_floor`, or
 //! * the path is longer than the impulse response (`max_length_m`).
 //!
+//! and gives up when it has explored more than `max_paths` branches (a `max_order` of 50 with
+//! an `amplitude_floor` of 1e-300 would otherwise enumerate billions).
+//!
 //! The amplitude test prunes on the current amplitude; since a transmission into a narrower
 //! pipe can raise the pressure amplitude (T up to 2), a pruned path could in principle grow
 //! back above the floor. This is an approximation; the exact solver is the reference for it.
@@ -28,7 +31,13 @@ pub struct SearchLimits {
     pub max_length_m: f64,
     /// Frequency at which amplitudes are evaluated, in Hz.
     pub reference_hz: f64,
+    /// Most branches (complete or partial paths) the search may explore.
+    pub max_paths: u64,
 }
+
+/// The search explored more than [`SearchLimits::max_paths`] branches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TooManyPaths;
 
 /// One path from the robot back to the robot.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,6 +74,7 @@ struct Walk<'a> {
     out: Vec<Path>,
     factors: Vec<(u32, u8, u8)>,
     visited: Vec<u32>,
+    explored: u64,
 }
 
 #[derive(Clone, Copy)]
@@ -81,7 +91,7 @@ struct State {
 
 /// All paths from the robot at `site` back to it, within `limits`, sorted by delay.
 /// `on_route[s]` says whether segment `s` belongs to the route (to tell laterals apart).
-pub fn enumerate(graph: &AcousticGraph, site: RobotSite, on_route: &[bool], limits: SearchLimits) -> Vec<Path> {
+pub fn enumerate(graph: &AcousticGraph, site: RobotSite, on_route: &[bool], limits: SearchLimits) -> Result<Vec<Path>, TooManyPaths> {
     let c = graph.speed_of_sound_mps;
     let nominal = graph
         .vertices
@@ -101,6 +111,7 @@ pub fn enumerate(graph: &AcousticGraph, site: RobotSite, on_route: &[bool], limi
         out: Vec::new(),
         factors: Vec::new(),
         visited: Vec::new(),
+        explored: 0,
     };
     let seg = &graph.segments[site.segment];
     for end in 0..2 {
@@ -117,9 +128,12 @@ pub fn enumerate(graph: &AcousticGraph, site: RobotSite, on_route: &[bool], limi
         };
         walk.arrive(seg.ends[end], seg.port[end], st);
     }
+    if walk.explored > limits.max_paths {
+        return Err(TooManyPaths);
+    }
     let mut out = walk.out;
     out.sort_by(|a, b| (a.length_m / c + a.bulk_delay_s).total_cmp(&(b.length_m / c + b.bulk_delay_s)));
-    out
+    Ok(out)
 }
 
 impl Walk<'_> {
@@ -157,6 +171,10 @@ impl Walk<'_> {
             let arrival_loss = st.loss_length + to_robot.unwrap_or(0.0) * seg.loss_per_m;
             if amplitude(arrival_loss) < self.limits.amplitude_floor {
                 continue;
+            }
+            self.explored += 1;
+            if self.explored > self.limits.max_paths {
+                return;
             }
             let constant = vertex.scatter.is_constant();
             if constant {

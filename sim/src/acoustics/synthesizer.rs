@@ -52,6 +52,7 @@ impl<'a> Synthesizer<'a> {
             amplitude_floor: settings.amplitude_floor,
             max_length_m: settings.duration_s * net.speed_of_sound_mps,
             reference_hz: settings.reference_frequency_hz,
+            max_paths: net.limits.max_paths,
         };
         let exact = (settings.method == SynthesisMethod::Exact || settings.sensor_radius_ratio > 0.0)
             .then(|| ExactSolver::new(&graph, settings.sample_rate_hz as f64, samples_of(&settings)));
@@ -85,7 +86,24 @@ impl<'a> Synthesizer<'a> {
 
     /// The paths at route position `x_m`.
     pub fn paths(&self, x_m: f64) -> Result<Vec<Path>> {
-        Ok(enumerate(&self.graph, self.site(x_m)?, &self.on_route, self.limits))
+        self.enumerate(self.site(x_m)?, x_m)
+    }
+
+    fn enumerate(&self, site: RobotSite, x_m: f64) -> Result<Vec<Path>> {
+        enumerate(&self.graph, site, &self.on_route, self.limits).map_err(|_| {
+            crate::limits::exceeded(
+                &self.net.source,
+                "synthesis",
+                "amplitude_floor",
+                format!(
+                    "at x = {x_m} m the path search (max_order = {}, amplitude_floor = {:e}) explores more paths",
+                    self.limits.max_order, self.limits.amplitude_floor
+                ),
+                format!("{} paths", self.limits.max_paths),
+                "raise amplitude_floor or lower max_order, or raise [limits] max_paths",
+            )
+            .into()
+        })
     }
 
     /// Labels paths as arrivals.
@@ -118,7 +136,7 @@ impl<'a> Synthesizer<'a> {
     /// The impulse response at route position `x_m`.
     pub fn impulse_response(&self, x_m: f64) -> Result<ImpulseResponse> {
         let site = self.site(x_m)?;
-        let paths = enumerate(&self.graph, site, &self.on_route, self.limits);
+        let paths = self.enumerate(site, x_m)?;
         let ratio = self.settings.sensor_radius_ratio;
         let samples = match (&self.exact, self.settings.method) {
             (Some(exact), SynthesisMethod::Exact) => exact.impulse_response(site, ratio)?,

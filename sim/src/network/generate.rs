@@ -508,6 +508,7 @@ impl<'a, R: Rng> Builder<'a, R> {
             route: Some(RouteSpec { from: Some("START".into()), to: Some("END".into()), pipes: None }),
             synthesis: Default::default(),
             survey: Some(survey),
+            limits: None,
         }
     }
 }

@@ -32,6 +32,9 @@ pub struct Layout {
     pub synthesis: SynthesisSpec,
     /// Survey settings, read by `echopipe simulate` (see `sim::robot::survey`).
     pub survey: Option<toml::Table>,
+    /// Limits on the work the layout may ask for (default [`crate::limits::Limits::default`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<crate::limits::Limits>,
 }
 
 /// The `[medium]` table.

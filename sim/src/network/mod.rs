@@ -23,6 +23,10 @@ pub use route::{MapFeature, Route, RouteMap};
 
 /// Default internal pipe diameter in m (150 mm, the paper's lab pipe).
 pub const DEFAULT_PIPE_DIAMETER_M: f64 = 0.15;
+/// Widest pipe or manhole a layout may give, m: the largest sewer tunnels are about 15 m
+/// across. A wider value is a unit error, and would overflow the wall-loss and end-correction
+/// formulas into arrivals without a delay.
+pub const MAX_PIPE_DIAMETER_M: f64 = 20.0;
 /// Default manhole shaft diameter in m.
 pub const DEFAULT_MANHOLE_DIAMETER_M: f64 = 1.2;
 /// Default open-area ratio of a joint: a lip that narrows the bore by 5 % of its area.
@@ -170,6 +174,8 @@ pub struct Network {
     pub synthesis: SynthesisSettings,
     /// The layout's `[survey]` table, if any (read by `robot::survey`).
     pub survey: Option<toml::Table>,
+    /// Limits on the work the layout may ask for.
+    pub limits: crate::limits::Limits,
     route_spec: Option<layout::RouteSpec>,
     nodes_by_id: HashMap<String, NodeIndex>,
     pipes_by_id: HashMap<String, EdgeIndex>,
@@ -179,7 +185,7 @@ impl Network {
     /// Reads and validates a layout file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+        let text = localize::files::read_text(path)?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Self::from_toml(&text, &path.display().to_string(), &base)
     }
@@ -210,6 +216,8 @@ impl Network {
             (None, None) => DEFAULT_SPEED_OF_SOUND_MPS,
         };
         let synthesis = check_synthesis(&layout.synthesis, source)?;
+        let limits = layout.limits.unwrap_or_default();
+        limits.check(source)?;
         let mut graph = UnGraph::<Node, Pipe>::new_undirected();
         let mut nodes_by_id = HashMap::new();
         let mut ids_seen: HashMap<String, String> = HashMap::new();
@@ -232,7 +240,17 @@ impl Network {
             }
             let diameter_m = match (n.kind, n.diameter_m) {
                 (NodeKind::Manhole, None) => DEFAULT_MANHOLE_DIAMETER_M,
-                (NodeKind::Manhole, Some(d)) => positive(d, &table, "diameter_m", source)?,
+                (NodeKind::Manhole, Some(d)) => {
+                    let d = positive(d, &table, "diameter_m", source)?;
+                    if d > MAX_PIPE_DIAMETER_M {
+                        return Err(err(
+                            table,
+                            "diameter_m",
+                            format!("{d:.3e} m is wider than any manhole ({MAX_PIPE_DIAMETER_M} m); is the unit metres?"),
+                        ));
+                    }
+                    d
+                }
                 (_, Some(_)) => {
                     return Err(err(table, "diameter_m", "only manholes take a diameter (a pipe's diameter belongs to the pipe)".into()));
                 }
@@ -272,7 +290,27 @@ impl Network {
                 return Err(err(table, "to", format!("a pipe must join two different nodes, both ends are `{}`", p.from)));
             }
             let length_m = positive(p.length_m, &table, "length_m", source)?;
+            if length_m > limits.max_pipe_length_m {
+                return Err(crate::limits::exceeded(
+                    source,
+                    &table,
+                    "length_m",
+                    format!("a pipe of {length_m:.3e} m"),
+                    format!("{} m", limits.max_pipe_length_m),
+                    "is the unit metres? A longer pipe needs [limits] max_pipe_length_m",
+                )
+                .into());
+            }
             let diameter_m = positive(p.diameter_m.unwrap_or(DEFAULT_PIPE_DIAMETER_M), &table, "diameter_m", source)?;
+            if diameter_m > MAX_PIPE_DIAMETER_M {
+                return Err(err(
+                    table,
+                    "diameter_m",
+                    format!(
+                        "{diameter_m:.3e} m is wider than any pipe ({MAX_PIPE_DIAMETER_M} m, the largest tunnels); is the unit metres?"
+                    ),
+                ));
+            }
             let loss_multiplier = p.loss_multiplier.unwrap_or(1.0);
             if !(loss_multiplier.is_finite() && loss_multiplier >= 0.0) {
                 return Err(err(table, "loss_multiplier", format!("must be a number ≥ 0, got {loss_multiplier}")));
@@ -297,11 +335,36 @@ impl Network {
             }
             if let Some(s) = p.joint_spacing_m {
                 let s = positive(s, &table, "joint_spacing_m", source)?;
+                let joints = (length_m / s).ceil() - 1.0;
+                if joints > limits.max_joints_per_pipe as f64 {
+                    return Err(crate::limits::exceeded(
+                        source,
+                        &table,
+                        "joint_spacing_m",
+                        format!("joints every {s} m along {length_m} m make {joints:.0} joints"),
+                        limits.max_joints_per_pipe,
+                        "use a wider spacing, or raise [limits] max_joints_per_pipe",
+                    )
+                    .into());
+                }
+                if s <= DEFAULT_JOINT_LENGTH_M {
+                    return Err(err(
+                        table,
+                        "joint_spacing_m",
+                        format!(
+                            "joints every {s} m would overlap: each joint is {DEFAULT_JOINT_LENGTH_M} m long; give a spacing above that"
+                        ),
+                    ));
+                }
                 let mut k = 1;
                 while (k as f64) * s < length_m - 1e-9 {
                     let id = format!("{}.joint@{:.2}", p.id, k as f64 * s);
                     claim(&id, table.clone())?;
-                    features.push(feature(FeatureKind::Joint, id, k as f64 * s, None, None, None, length_m, &table, source, base_dir)?);
+                    // The last joint can fall within half a joint of the pipe's end: it is
+                    // the pipe's end, not a joint, and is left out.
+                    if k as f64 * s + DEFAULT_JOINT_LENGTH_M / 2.0 < length_m {
+                        features.push(feature(FeatureKind::Joint, id, k as f64 * s, None, None, None, length_m, &table, source, base_dir)?);
+                    }
                     k += 1;
                 }
             }
@@ -325,6 +388,7 @@ impl Network {
             graph,
             synthesis,
             survey: layout.survey,
+            limits,
             route_spec: layout.route,
             nodes_by_id,
             pipes_by_id,
@@ -432,8 +496,8 @@ fn reflection(r: &ReflectionSpec, table: &str, source: &str, base_dir: &Path) ->
         }
         ReflectionSpec::Table(file) => {
             let path: PathBuf = base_dir.join(file);
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| ConfigError::new(source, table, "reflection", format!("cannot read table {}: {e}", path.display())))?;
+            let text = localize::files::read_text(&path)
+                .map_err(|e| ConfigError::new(source, table, "reflection", format!("cannot read the table: {e}")))?;
             Ok(Reflection::Table(Arc::new(ReflectionTable::parse(&text, &path.display().to_string(), table, "reflection")?)))
         }
     }

@@ -153,17 +153,21 @@ impl Route {
         if ends.len() < 2 {
             ends = pick(&|k| matches!(k, NodeKind::Manhole | NodeKind::ClosedEnd | NodeKind::OpenEnd));
         }
-        let mut best: Option<Route> = None;
+        // One Dijkstra per end gives its distance to every other end: O(E·(V log V)) per
+        // end instead of one A* search per pair (a 1000-manhole chain took 81 s). The first
+        // pair in (i, j) order that is longer than every earlier one by over 1e-9 m wins.
+        let mut best: Option<(f64, NodeIndex, NodeIndex)> = None;
         for (i, &a) in ends.iter().enumerate() {
+            let dist = petgraph::algo::dijkstra(&net.graph, a, None, |e| e.weight().length_m);
             for &b in &ends[i + 1..] {
-                if let Some(r) = Self::shortest(net, a, b)
-                    && best.as_ref().is_none_or(|x| r.length_m > x.length_m + 1e-9)
+                if let Some(&d) = dist.get(&b)
+                    && best.is_none_or(|(x, _, _)| d > x + 1e-9)
                 {
-                    best = Some(r);
+                    best = Some((d, a, b));
                 }
             }
         }
-        best.ok_or_else(|| {
+        best.and_then(|(_, a, b)| Self::shortest(net, a, b)).ok_or_else(|| {
             SimError::from(ConfigError::new(
                 &net.source,
                 "route",

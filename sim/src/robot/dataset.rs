@@ -5,7 +5,10 @@
 //! are the same whatever the thread count. All recordings share one recorder gain, chosen so
 //! the loudest sample of the survey sits at 0.9 of full scale, as a real recorder's fixed
 //! gain would. Files are written to temporary names and renamed; survey.toml, written last,
-//! marks a complete dataset.
+//! marks a complete dataset. The folder is claimed, replaced and cleaned by the rules of
+//! [`localize::dataset::folder`]: one writer at a time, no foreign folder without `force`, an
+//! old manifest removed before any recording is replaced, nothing deleted that was no
+//! dataset's.
 
 use super::chirp::chirp;
 use super::measurements::{MeasurementRun, MeasurementSettings};
@@ -16,6 +19,7 @@ use crate::acoustics::synthesizer::Synthesizer;
 use crate::error::{Result, SimError};
 use crate::network::{Network, Route, SynthesisSettings};
 use localize::dataset::echoes::{Echoes, RecordingEchoes};
+use localize::dataset::folder::DatasetWriter;
 use localize::dataset::survey::{ChirpInfo, RecordingEntry, Survey};
 use localize::dataset::truth::{Truth, TruthMap, TruthPose};
 use localize::files::{write_bytes_atomic, write_json_atomic, write_wav_f32};
@@ -46,24 +50,14 @@ fn rec_name(i: usize) -> String {
     format!("rec_{i:04}.wav")
 }
 
-/// Refuses a path that is a file, or a folder that already holds a dataset (unless `force`).
-pub fn prepare_output(dir: &Path, force: bool) -> Result<()> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(SimError::Request(format!("{}: the output folder is a file; give a folder", dir.display())));
-    }
-    for marker in ["survey.toml", "truth.json", "echoes.json"] {
-        if dir.join(marker).exists() && !force {
-            return Err(SimError::Request(format!(
-                "{}: already holds a dataset ({marker}); refusing to mix datasets — choose another folder or pass --force",
-                dir.display()
-            )));
-        }
-    }
-    std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))
+fn ir_name(i: usize) -> String {
+    format!("ir_{i:04}.wav")
 }
 
-fn io(e: localize::LocalizeError) -> SimError {
-    SimError::Request(e.to_string())
+/// Claims `dir` for a new dataset (see [`localize::dataset::folder`]): refuses a file, a
+/// folder being written by another run, and a non-empty folder unless `force`.
+pub fn prepare_output(dir: &Path, force: bool) -> Result<DatasetWriter> {
+    Ok(DatasetWriter::claim(dir, force)?)
 }
 
 fn survey_manifest(s: &SurveySettings, c: f64, route: &Route, traj: &Trajectory) -> Survey {
@@ -121,25 +115,70 @@ impl SimulatedSurvey {
         }
     }
 
-    /// Writes the dataset into `dir`, which [`prepare_output`] must have accepted: WAVs first
-    /// (in parallel), then truth.json, and survey.toml last, which marks a complete dataset.
+    /// Writes the dataset into `dir` (claimed with `opts.force` as [`prepare_output`] does).
     pub fn write(&self, dir: &Path, opts: WriteOptions) -> Result<()> {
+        self.write_claimed(prepare_output(dir, opts.force)?, opts)
+    }
+
+    /// Writes the dataset into a claimed folder: WAVs first (in parallel), then truth.json, and
+    /// survey.toml last, which marks a complete dataset.
+    pub fn write_claimed(&self, mut writer: DatasetWriter, opts: WriteOptions) -> Result<()> {
+        self.check_finite()?;
+        let dir = writer.dir().to_path_buf();
+        let n = self.recordings.len();
+        let mut files = vec![self.manifest.chirp_file.clone(), "truth.json".to_string(), "survey.toml".to_string()];
+        files.extend((0..n).map(rec_name));
+        if opts.write_ir {
+            files.extend((0..n).map(ir_name));
+        }
+        writer.announce(files)?;
         let fs = self.manifest.sample_rate_hz;
-        write_wav_f32(&dir.join(&self.manifest.chirp_file), &self.chirp, fs).map_err(io)?;
+        write_wav_f32(&dir.join(&self.manifest.chirp_file), &self.chirp, fs)?;
         self.recordings
             .par_iter()
             .enumerate()
             .map(|(i, rec)| {
-                write_wav_f32(&dir.join(rec_name(i)), rec, fs).map_err(io)?;
+                write_wav_f32(&dir.join(rec_name(i)), rec, fs)?;
                 if opts.write_ir {
-                    write_wav_f32(&dir.join(format!("ir_{i:04}.wav")), &self.impulse_responses[i], fs).map_err(io)?;
+                    write_wav_f32(&dir.join(ir_name(i)), &self.impulse_responses[i], fs)?;
                 }
                 Ok(())
             })
             .collect::<Result<Vec<()>>>()?;
-        remove_stale(dir, self.recordings.len())?;
-        write_json_atomic(&dir.join("truth.json"), &self.truth).map_err(io)?;
-        write_bytes_atomic(&dir.join("survey.toml"), self.manifest.to_toml().as_bytes()).map_err(io)
+        writer.remove_replaced()?;
+        write_json_atomic(&dir.join("truth.json"), &self.truth)?;
+        write_bytes_atomic(&dir.join("survey.toml"), self.manifest.to_toml().as_bytes())?;
+        Ok(())
+    }
+
+    /// Refuses recordings, impulse responses or labels that are not finite numbers (settings
+    /// that overflow: an SNR of −1e308 dB, a direct coupling of 1e300), before anything is
+    /// written.
+    fn check_finite(&self) -> Result<()> {
+        let bad = |what: String| -> SimError {
+            SimError::Request(format!(
+                "{what} is not a finite number; the survey settings overflow (check snr_db, direct_coupling, hum_db and chirp.amplitude) or the layout's pipe sizes do (diameter_m, length_m)"
+            ))
+        };
+        for (i, r) in self.recordings.iter().enumerate() {
+            if let Some(k) = r.iter().position(|v| !v.is_finite()) {
+                return Err(bad(format!("sample {k} of {}", rec_name(i))));
+            }
+        }
+        for (i, r) in self.impulse_responses.iter().enumerate() {
+            if let Some(k) = r.iter().position(|v| !v.is_finite()) {
+                return Err(bad(format!("sample {k} of impulse response {}", ir_name(i))));
+            }
+        }
+        for p in &self.truth.poses {
+            if !p.x_m.is_finite() {
+                return Err(bad(format!("the position of {}", p.recording)));
+            }
+            if let Some(a) = p.arrivals.iter().find(|a| !(a.delay_s.is_finite() && a.amplitude.is_finite())) {
+                return Err(bad(format!("an arrival of {} (path {:?})", p.recording, a.path)));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -153,7 +192,7 @@ pub fn simulate_survey(
     s: &SurveySettings,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<SimulatedSurvey> {
-    s.check(route.length_m, &net.source)?;
+    s.check(route.length_m, &net.source, &net.limits)?;
     let traj = drive(s, route.length_m);
     let manifest = survey_manifest(s, net.speed_of_sound_mps, &route, &traj);
     let map = route.map(net);
@@ -201,8 +240,9 @@ pub fn simulate_survey(
     })
 }
 
-/// Simulates a survey of `route` and writes it to `dir`: the folder is checked first (so a
-/// refusal costs no simulation), then [`simulate_survey`], then [`SimulatedSurvey::write`].
+/// Simulates a survey of `route` and writes it to `dir`: the folder is claimed first (so a
+/// refusal costs no simulation, and no other run can write into it meanwhile), then
+/// [`simulate_survey`], then [`SimulatedSurvey::write_claimed`].
 pub fn write_dataset(
     net: &Network,
     route: Route,
@@ -212,28 +252,11 @@ pub fn write_dataset(
     opts: WriteOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<DatasetSummary> {
-    s.check(route.length_m, &net.source)?;
-    prepare_output(dir, opts.force)?;
+    s.check(route.length_m, &net.source, &net.limits)?;
+    let writer = prepare_output(dir, opts.force)?;
     let survey = simulate_survey(net, route, synthesis, s, progress)?;
-    survey.write(dir, opts)?;
+    survey.write_claimed(writer, opts)?;
     Ok(survey.summary)
-}
-
-/// Removes recordings and impulse responses left from an earlier, longer dataset (`--force`).
-fn remove_stale(dir: &Path, count: usize) -> Result<()> {
-    let entries = std::fs::read_dir(dir).map_err(|e| SimError::io(dir, e))?;
-    for e in entries.flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        let index = name
-            .strip_prefix("rec_")
-            .or_else(|| name.strip_prefix("ir_"))
-            .and_then(|r| r.strip_suffix(".wav"))
-            .and_then(|n| n.parse::<usize>().ok());
-        if index.is_some_and(|i| i >= count) {
-            std::fs::remove_file(e.path()).map_err(|err| SimError::io(e.path(), err))?;
-        }
-    }
-    Ok(())
 }
 
 /// Writes a measurement-level dataset: survey.toml (no WAVs), echoes.json and truth.json
@@ -248,7 +271,7 @@ pub fn write_measurements(
     dir: &Path,
     force: bool,
 ) -> Result<()> {
-    prepare_output(dir, force)?;
+    let mut writer = prepare_output(dir, force)?;
     let s = SurveySettings { sigma_u_m: ms.sigma_u_m, sigma_z_m: ms.sigma_z_m, seed, ..SurveySettings::default() };
     let route_stub = Route { legs: Vec::new(), nodes: Vec::new(), length_m: route_length_m };
     let mut manifest = survey_manifest(&s, c, &route_stub, &run.trajectory);
@@ -275,7 +298,10 @@ pub fn write_measurements(
             .collect(),
         seed,
     };
-    write_json_atomic(&dir.join("echoes.json"), &echoes).map_err(io)?;
-    write_json_atomic(&dir.join("truth.json"), &truth).map_err(io)?;
-    write_bytes_atomic(&dir.join("survey.toml"), manifest.to_toml().as_bytes()).map_err(io)
+    writer.announce(["echoes.json", "truth.json", "survey.toml"].map(String::from))?;
+    writer.remove_replaced()?;
+    write_json_atomic(&dir.join("echoes.json"), &echoes)?;
+    write_json_atomic(&dir.join("truth.json"), &truth)?;
+    write_bytes_atomic(&dir.join("survey.toml"), manifest.to_toml().as_bytes())?;
+    Ok(())
 }

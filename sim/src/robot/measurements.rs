@@ -9,6 +9,8 @@
 
 use super::settings::SurveySettings;
 use super::trajectory::{Trajectory, drive};
+use crate::error::{ConfigError, Result};
+use crate::limits::Limits;
 use localize::measurement_model::PipeMap;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -61,6 +63,46 @@ impl Default for MeasurementSettings {
     }
 }
 
+impl MeasurementSettings {
+    /// The drive of these settings, as survey settings (the acoustic fields at their defaults).
+    fn drive_settings(&self, seed: u64) -> SurveySettings {
+        SurveySettings {
+            step_m: self.step_m,
+            step_jitter_m: self.step_jitter_m,
+            start_offset_m: self.start_offset_m,
+            end_offset_m: self.end_offset_m,
+            sigma_u_m: self.sigma_u_m,
+            sigma_z_m: self.sigma_z_m,
+            seed,
+            ..SurveySettings::default()
+        }
+    }
+
+    /// Checks the settings on a route of `route_length_m` against `limits` (what [`simulate`]
+    /// needs of them); errors name the field.
+    pub fn check(&self, route_length_m: f64, limits: &Limits) -> Result<()> {
+        const WHAT: &str = "measurement settings";
+        self.drive_settings(0).check(route_length_m, WHAT, limits)?;
+        if self.theta_fp > limits.max_false_echoes {
+            return Err(crate::limits::exceeded(
+                WHAT,
+                "measurements",
+                "theta_fp",
+                format!("{} false echoes per pose", self.theta_fp),
+                limits.max_false_echoes,
+                "raise [limits] max_false_echoes in the layout",
+            )
+            .into());
+        }
+        if let Some(r) = self.max_range_m
+            && !(r.is_finite() && r > 0.0 && r <= localize::slam::MAX_SPAN_M)
+        {
+            return Err(ConfigError::new(WHAT, "measurements", "max_range_m", format!("must be a positive number of m, got {r}")).into());
+        }
+        Ok(())
+    }
+}
+
 /// One simulated trajectory with its measurements.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeasurementRun {
@@ -83,19 +125,12 @@ pub fn effective_map(map: &PipeMap, route_length_m: f64, with_laterals: bool) ->
     if with_laterals { map.clone() } else { PipeMap::new(vec![0.0, route_length_m], vec![0.0, 0.0]) }
 }
 
-/// Simulates trial `trial` of a setting. Each trial has its own random stream derived from
-/// (seed, trial), so results do not depend on thread count or order.
+/// Simulates trial `trial` of a setting, which must have passed [`MeasurementSettings::check`].
+/// Each trial has its own random stream derived from (seed, trial), so results do not depend
+/// on thread count or order.
 pub fn simulate(map: &PipeMap, route_length_m: f64, s: &MeasurementSettings, seed: u64, trial: u64) -> MeasurementRun {
     let map = effective_map(map, route_length_m, s.with_laterals);
-    let drive_settings = SurveySettings {
-        step_m: s.step_m,
-        step_jitter_m: s.step_jitter_m,
-        start_offset_m: s.start_offset_m,
-        end_offset_m: s.end_offset_m,
-        sigma_u_m: s.sigma_u_m,
-        seed: seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(trial),
-        ..SurveySettings::default()
-    };
+    let drive_settings = s.drive_settings(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(trial));
     let trajectory = drive(&drive_settings, route_length_m);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(trial.wrapping_add(1 << 40));

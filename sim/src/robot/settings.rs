@@ -3,7 +3,15 @@
 //! precedence. Every field is optional; defaults below.
 
 use crate::error::{ConfigError, Result, SimError};
+use crate::limits::{Limits, num};
 use serde::Deserialize;
+
+/// Largest level in dB a setting may take (`snr_db`, `hum_db`): 10^30 in power, far beyond
+/// any recorder, and well inside the range of a double.
+pub const MAX_LEVEL_DB: f64 = 300.0;
+
+/// Largest direct speaker-to-microphone coupling, relative to the free-field unit pulse.
+pub const MAX_DIRECT_COUPLING: f64 = 1000.0;
 
 /// Chirp sweep law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -127,7 +135,7 @@ impl SurveySettings {
 
     /// Reads a separate survey file (a `[survey]` table, or the fields at top level).
     pub fn from_file(path: &std::path::Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+        let text = localize::files::read_text(path)?;
         let file = path.display().to_string();
         let mut t: toml::Table = toml::from_str(&text).map_err(|e| SimError::Parse { file: file.clone(), message: e.to_string() })?;
         let table = match t.remove("survey") {
@@ -137,8 +145,20 @@ impl SurveySettings {
         Self::from_table(Some(&table), &file)
     }
 
-    /// Checks every field against the route length; errors name the field.
-    pub fn check(&self, route_length_m: f64, file: &str) -> Result<()> {
+    /// The number of recordings the settings imply on a route of `route_length_m`: the span
+    /// over the nominal step, plus the first and the last.
+    pub fn implied_recordings(&self, route_length_m: f64) -> f64 {
+        ((route_length_m - self.start_offset_m - self.end_offset_m) / self.step_m).floor() + 2.0
+    }
+
+    /// Samples of one recording.
+    pub fn samples_per_recording(&self) -> f64 {
+        (self.recording_s * self.sample_rate_hz as f64).round()
+    }
+
+    /// Checks every field against the route length and the sizes they imply against `limits`;
+    /// errors name `file` (where the settings were read) and the field.
+    pub fn check(&self, route_length_m: f64, file: &str, limits: &Limits) -> Result<()> {
         let e = |f: &str, m: String| -> SimError { ConfigError::new(file, "survey", f, m).into() };
         let finite_nonneg = |v: f64, f: &str| {
             if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(e(f, format!("must be a number ≥ 0, got {v}"))) }
@@ -198,14 +218,68 @@ impl SurveySettings {
                 format!("the recording ({} s) must be longer than the chirp ({} s)", self.recording_s, c.duration_s),
             ));
         }
-        if !self.snr_db.is_finite() {
-            return Err(e("snr_db", format!("must be a number of dB, got {}", self.snr_db)));
+        // Levels beyond ±MAX_LEVEL_DB overflow the power ratios (10^(dB/10)) into infinities.
+        if !(self.snr_db.is_finite() && self.snr_db.abs() <= MAX_LEVEL_DB) {
+            return Err(e("snr_db", format!("must be a number of dB in [−{MAX_LEVEL_DB}, {MAX_LEVEL_DB}], got {}", num(self.snr_db))));
         }
-        if !(self.hum_hz.is_finite() && self.hum_hz > 0.0) || !self.hum_db.is_finite() {
-            return Err(e("hum_hz", "hum_hz must be positive and hum_db a number".into()));
+        if !(self.hum_hz.is_finite() && self.hum_hz > 0.0) {
+            return Err(e("hum_hz", format!("must be a positive number of Hz, got {}", self.hum_hz)));
         }
-        if !(self.direct_coupling.is_finite() && self.direct_coupling >= 0.0) {
-            return Err(e("direct_coupling", format!("must be a number ≥ 0, got {}", self.direct_coupling)));
+        if !(self.hum_db.is_finite() && self.hum_db.abs() <= MAX_LEVEL_DB) {
+            return Err(e("hum_db", format!("must be a number of dB in [−{MAX_LEVEL_DB}, {MAX_LEVEL_DB}], got {}", num(self.hum_db))));
+        }
+        if self.hum_harmonics > 0 && self.hum_hz * self.hum_harmonics as f64 >= nyq {
+            return Err(e(
+                "hum_harmonics",
+                format!(
+                    "{} harmonics of {} Hz reach {} Hz, above Nyquist ({nyq} Hz); at most {} fit",
+                    self.hum_harmonics,
+                    self.hum_hz,
+                    self.hum_hz * self.hum_harmonics as f64,
+                    ((nyq / self.hum_hz).ceil() as u64).saturating_sub(1)
+                ),
+            ));
+        }
+        if !(self.direct_coupling.is_finite() && (0.0..=MAX_DIRECT_COUPLING).contains(&self.direct_coupling)) {
+            return Err(e(
+                "direct_coupling",
+                format!("must lie in [0, {MAX_DIRECT_COUPLING}] (1 is the free-field pulse), got {}", num(self.direct_coupling)),
+            ));
+        }
+        let samples = self.samples_per_recording();
+        if samples > limits.max_samples_per_recording as f64 {
+            return Err(crate::limits::exceeded(
+                file,
+                "survey",
+                "recording_s",
+                format!("{} s at {} Hz is {samples:.0} samples per recording", self.recording_s, self.sample_rate_hz),
+                limits.max_samples_per_recording,
+                "record less, or raise [limits] max_samples_per_recording in the layout",
+            )
+            .into());
+        }
+        let recordings = self.implied_recordings(route_length_m);
+        if recordings > limits.max_recordings as f64 {
+            return Err(crate::limits::exceeded(
+                file,
+                "survey",
+                "step_m",
+                format!("a step of {} m over the {span:.2} m the robot drives makes {recordings:.0} recordings", self.step_m),
+                limits.max_recordings,
+                "take a longer step, or raise the limit with --max-recordings or [limits] max_recordings in the layout",
+            )
+            .into());
+        }
+        if recordings * samples > limits.max_survey_samples as f64 {
+            return Err(crate::limits::exceeded(
+                file,
+                "survey",
+                "recording_s",
+                format!("{recordings:.0} recordings of {samples:.0} samples are {:.0} samples in all", recordings * samples),
+                limits.max_survey_samples,
+                "record less, take longer steps, or raise [limits] max_survey_samples in the layout",
+            )
+            .into());
         }
         Ok(())
     }
