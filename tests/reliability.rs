@@ -130,7 +130,16 @@ fn absurd_settings_are_refused_before_the_work_starts() {
     let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
         (
             vec!["simulate".into(), "networks/lab.toml".into(), "--survey".into(), survey("hum.toml", "hum_harmonics = 4000000000")],
-            vec!["hum.toml", "hum_harmonics", "Nyquist"],
+            vec!["hum.toml", "hum_harmonics", "at most 100"],
+        ),
+        (
+            vec![
+                "simulate".into(),
+                "networks/lab.toml".into(),
+                "--survey".into(),
+                survey("high_hum.toml", "hum_hz = 1000\nhum_harmonics = 50"),
+            ],
+            vec!["high_hum.toml", "hum_harmonics", "Nyquist"],
         ),
         (
             vec!["simulate".into(), "networks/lab.toml".into(), "--survey".into(), survey("rec.toml", "recording_s = 1e6")],

@@ -1,10 +1,14 @@
 //! Bench of localization time against the number of poses T = 30, 300, 3000, on a long route
 //! with a lateral about every 12 m, echoes from the measurement model within 75 m (σz = 0.1 m,
 //! up to 4 false positives and 1 missing echo per pose) and σu = 0.5 m.
+//!
+//! And the worst case: every pose hears as many echoes as the localizer keeps
+//! (`MAX_ECHOES_PER_POSE`), all of them clutter uniform over 75 m, and σu = 50 m makes every
+//! correlation window span the whole range; T = 15 and 60 show the time growing linearly.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use localize::measurement_model::PipeMap;
-use localize::slam::{Algorithm, Input, Localizer};
+use localize::slam::{Algorithm, Input, Localizer, MAX_ECHOES_PER_POSE};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -67,5 +71,26 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+fn worst_case(poses: usize) -> Input {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let echoes = (0..poses).map(|_| (0..MAX_ECHOES_PER_POSE).map(|_| rng.random::<f64>() * RANGE_M).collect()).collect();
+    Input::without_amplitudes(echoes, vec![2.5; poses - 1], 0.1, 50.0, 0.5, None, RANGE_M)
+}
+
+fn bench_worst(c: &mut Criterion) {
+    let loc = Localizer::default();
+    for alg in [Algorithm::EchoSlam, Algorithm::Advanced, Algorithm::Simple] {
+        let mut g = c.benchmark_group(format!("worst_{}", alg.name()));
+        g.sample_size(10);
+        for poses in [15usize, 60] {
+            let input = worst_case(poses);
+            g.bench_with_input(BenchmarkId::from_parameter(poses), &input, |b, inp| {
+                b.iter(|| black_box(loc.localize(inp, alg, None).expect("valid input")))
+            });
+        }
+        g.finish();
+    }
+}
+
+criterion_group!(benches, bench, bench_worst);
 criterion_main!(benches);

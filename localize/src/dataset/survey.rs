@@ -5,7 +5,7 @@
 //! speed_of_sound_mps = 343.0
 //! chirp_file = "chirp.wav"
 //! sigma_u_m = 0.1          # odometry noise per step, m
-//! sigma_z_m = 0.1          # echo-distance uncertainty, m
+//! sigma_z_m = 0.1          # echo-distance uncertainty, m (at least 0.001)
 //! start_position_m = 0.5   # known position of the first recording along the pipe
 //! end_position_m = 27.1    # known position of the last recording (optional)
 //! route_length_m = 27.6    # distance between the pipe's ends (manholes), m
@@ -109,6 +109,10 @@ impl Survey {
         pos(self.speed_of_sound_mps, "speed_of_sound_mps")?;
         nonneg(self.sigma_u_m, "sigma_u_m")?;
         pos(self.sigma_z_m, "sigma_z_m")?;
+        let resolution = crate::dataset::echoes::ECHO_RESOLUTION_M;
+        if self.sigma_z_m < resolution {
+            return Err(format!("field `sigma_z_m`: must be at least the echo resolution, {resolution} m, got {}", self.sigma_z_m));
+        }
         pos(self.route_length_m, "route_length_m")?;
         if let Some(r) = self.sensing_range_m {
             pos(r, "sensing_range_m")?;

@@ -77,23 +77,41 @@ impl PoseGraph {
         order
     }
 
+    /// The rank of every variable in the factorisation order.
+    fn ranks(&self) -> Vec<usize> {
+        let mut rank = vec![0; self.n];
+        for (k, &v) in self.order().iter().enumerate() {
+            rank[v] = k;
+        }
+        rank
+    }
+
+    /// The first column of every row of the envelope the edges give.
+    fn envelope_first<'a>(&self, rank: &[usize], edges: impl Iterator<Item = &'a Edge>) -> Vec<usize> {
+        let mut first: Vec<usize> = (0..self.n).collect();
+        for e in edges {
+            let (a, b) = (rank[e.i], rank[e.j]);
+            let (hi, lo) = if a >= b { (a, b) } else { (b, a) };
+            first[hi] = first[hi].min(lo);
+        }
+        first
+    }
+
+    /// The cost of a factorisation with every edge active: Σᵢ wᵢ² over the envelope's row
+    /// widths (multiply-adds, up to a constant; the selected inverse costs as much).
+    pub fn factorisation_cost(&self) -> u64 {
+        let first = self.envelope_first(&self.ranks(), self.fixed.iter().chain(&self.robust));
+        first.iter().enumerate().map(|(i, &f)| ((i - f + 1) as u64).pow(2)).sum()
+    }
+
     /// Solves with weight `w[k]` ∈ [0, 1] on robust edge k; None if the system is singular
     /// (a variable that no factor ties to a prior). Marginal σ are computed only when
     /// `with_sigma`.
     pub fn solve(&self, w: &[f64], with_sigma: bool) -> Option<Solution> {
         let n = self.n;
-        let order = self.order();
-        let mut rank = vec![0; n];
-        for (k, &v) in order.iter().enumerate() {
-            rank[v] = k;
-        }
+        let rank = self.ranks();
         let active = self.fixed.iter().map(|e| (e, 1.0)).chain(self.robust.iter().zip(w.iter().copied()).filter(|(_, wk)| *wk > 0.0));
-        let mut first: Vec<usize> = (0..n).collect();
-        for (e, _) in active.clone() {
-            let (a, b) = (rank[e.i], rank[e.j]);
-            let (hi, lo) = if a >= b { (a, b) } else { (b, a) };
-            first[hi] = first[hi].min(lo);
-        }
+        let first = self.envelope_first(&rank, active.clone().map(|(e, _)| e));
         let mut h = Envelope::zeros(first);
         let mut g = vec![0.0; n];
         for (e, weight) in active {

@@ -29,7 +29,7 @@ pub mod relation_graph;
 pub mod relations;
 pub mod simple;
 
-use crate::dataset::echoes::Echoes;
+use crate::dataset::echoes::{ECHO_RESOLUTION_M, Echoes};
 use crate::dataset::survey::Survey;
 use crate::pose_graph::gnc::GncSettings;
 use crate::pose_graph::{Edge, PoseGraph, Prior};
@@ -190,6 +190,11 @@ impl Input {
             if !(v.is_finite() && v > 0.0) {
                 return bad(format!("{name} must be a positive number, got {v}"));
             }
+        }
+        if self.sigma_z_m < ECHO_RESOLUTION_M {
+            // Echoes closer than the resolution are merged; a finer σz would also make every
+            // correlation grid finer than any detector resolves.
+            return bad(format!("sigma_z_m must be at least the echo resolution, {ECHO_RESOLUTION_M} m, got {}", self.sigma_z_m));
         }
         if !(self.sigma_u_m.is_finite() && self.sigma_u_m >= 0.0) {
             return bad(format!("sigma_u_m must be a number ≥ 0, got {}", self.sigma_u_m));
@@ -358,6 +363,13 @@ pub enum Warning {
         /// How many poses.
         poses: usize,
     },
+    /// So many reflectors were confirmed within range of one another (clutter, or a robot
+    /// standing still) that the joint solve would cost more than its bound: the `tracks` with
+    /// fewest echoes were left out of the map and their echoes unexplained.
+    MapThinned {
+        /// How many tracks.
+        tracks: usize,
+    },
     /// Poses whose echoes the model explains poorly: strong echoes left unexplained, or
     /// residuals far beyond their σ.
     Unexplained {
@@ -372,6 +384,10 @@ impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Warning::SinglePose => write!(f, "a single pose: its position is the known start"),
+            Warning::MapThinned { tracks } => write!(
+                f,
+                "{tracks} reflectors with the fewest echoes were left out of the joint solve to bound its cost (dense clutter, or a robot standing still)"
+            ),
             Warning::FarEndUnknown => write!(f, "the far end is not known: odometry-ends equals odometry"),
             Warning::SingularPass { pass } => write!(f, "pass {pass}: the pose graph is singular; keeping the previous estimate"),
             Warning::NoEchoConstraint => write!(f, "no echo constraint passed the tests: falling back to odometry with the known ends"),
@@ -601,7 +617,7 @@ mod tests {
     }
 
     fn input(echoes: Vec<Vec<f64>>, u: Vec<f64>, start: f64) -> Input {
-        Input::without_amplitudes(echoes, u, 1e-4, 0.5, start, None, 75.0)
+        Input::without_amplitudes(echoes, u, ECHO_RESOLUTION_M, 0.5, start, None, 75.0)
     }
 
     /// Noise-free measurements give the true trajectory and map, with both echo algorithms.
@@ -650,6 +666,16 @@ mod tests {
         assert!(b.echoes[0].windows(2).all(|w| w[0] < w[1]));
         let e = Localizer::default().localize(&noisy, Algorithm::EchoSlam, None).unwrap();
         assert!(e.warnings.contains(&Warning::EchoesCapped { poses: 1 }), "{:?}", e.warnings);
+        // Every pose beyond the cap, all clutter, σu wider than the range: every algorithm
+        // gives finite positions and σ for every pose (the worst case of the benchmarks).
+        let clutter: Vec<Vec<f64>> =
+            (0..6).map(|t| (0..300).map(|k| ((t * 7919 + k * 104_729) % 75_000) as f64 / 1000.0).collect()).collect();
+        let worst = Input::without_amplitudes(clutter, vec![2.5; 5], 0.1, 50.0, 0.5, None, 75.0);
+        for alg in Algorithm::ALL.into_iter().filter(|a| *a != Algorithm::LoopClosure) {
+            let e = Localizer::default().localize(&worst, alg, None).unwrap();
+            assert_eq!(e.x.len(), 6, "{}", alg.name());
+            assert!(e.x.iter().chain(&e.sigma).all(|v| v.is_finite()), "{}: {:?}", alg.name(), e.x);
+        }
     }
 
     #[test]
@@ -695,6 +721,11 @@ mod tests {
         bad[4] = vec![f64::NAN];
         let e = loc.localize(&input(bad, u.clone(), x[0]), Algorithm::Simple, None).unwrap_err().to_string();
         assert!(e.contains("pose 4") && e.contains("not a number ≥ 0"), "{e}");
+        // A σz finer than the resolution echoes are merged at is refused by name.
+        let mut fine = input(junk.clone(), u.clone(), x[0]);
+        fine.sigma_z_m = 1e-9;
+        let e = loc.localize(&fine, Algorithm::Advanced, None).unwrap_err().to_string();
+        assert!(e.contains("sigma_z_m") && e.contains("echo resolution"), "{e}");
         // A step of 1e20 m is a unit error, refused by name; one of 1e5 m is localized
         // without a map as wide as the step (the map is sparse).
         let mut far = u.clone();

@@ -83,8 +83,9 @@ fn fast_exp(x: f64) -> f64 {
     p * f64::from_bits(((k as i64 + 1023) as u64) << 52)
 }
 
-/// Most grid points of the correlation search.
-const MAX_GRID: usize = 2000;
+/// Most points of a dense correlation grid (64 k: half a megabyte); wider windows are cut to
+/// where the candidates are, and summed sparsely beyond that.
+const MAX_GRID: usize = 1 << 16;
 
 /// Maximises C(δ) over δ ∈ [lo, hi]; `a` and `b` must be sorted by r.
 pub fn best_shift(a: &[Hypothesis], b: &[Hypothesis], sigma_c: f64, lo: f64, hi: f64) -> Option<Match> {
@@ -122,9 +123,19 @@ pub fn best_shift(a: &[Hypothesis], b: &[Hypothesis], sigma_c: f64, lo: f64, hi:
     let grid: Vec<(f64, f64)> = if n_grid <= MAX_GRID {
         kernel_sum_on_grid(&cands, lo, hi, step, n_grid, sigma_c)
     } else {
-        // With a window of more than MAX_GRID steps (a tiny σz, a huge σu) only the grid points
-        // within reach of a candidate are evaluated: the kernel sum is zero elsewhere.
-        sparse_kernel_sum(&cands, lo, hi, step, n_grid, sigma_c)
+        // A wide window (a huge σu, a tiny σz): only its stretch within reach of a candidate
+        // can be non-zero, so the grid is cut to that stretch (its points stay those of the
+        // whole window); if that is still wide, only the points near a candidate are summed.
+        let (dmin, dmax) = cands.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.0), b.max(c.0)));
+        let k0 = ((dmin - reach - lo) / step).floor().max(0.0);
+        let k1 = ((dmax + reach - lo) / step).ceil().min((n_grid - 1) as f64).max(k0);
+        let (lo_cut, hi_cut) = (lo + k0 * step, (lo + k1 * step).min(hi));
+        let n_cut = (k1 - k0) as usize + 1;
+        if n_cut <= MAX_GRID {
+            kernel_sum_on_grid(&cands, lo_cut, hi_cut, step, n_cut, sigma_c)
+        } else {
+            sparse_kernel_sum(&cands, lo_cut, hi_cut, step, n_cut, sigma_c)
+        }
     };
     let &(start, top) = grid.iter().max_by(|x, y| x.1.total_cmp(&y.1))?;
     if top <= 0.0 {

@@ -10,6 +10,10 @@ use serde::Deserialize;
 /// any recorder, and well inside the range of a double.
 pub const MAX_LEVEL_DB: f64 = 300.0;
 
+/// Most hum harmonics: the hum costs one sine per harmonic and sample, and harmonics fall as
+/// 1/k, so beyond a hundred they add nothing audible (the 100th is 40 dB below the first).
+pub const MAX_HUM_HARMONICS: u32 = 100;
+
 /// Largest direct speaker-to-microphone coupling, relative to the free-field unit pulse.
 pub const MAX_DIRECT_COUPLING: f64 = 1000.0;
 
@@ -173,14 +177,17 @@ impl SurveySettings {
         if !(self.sigma_z_m.is_finite() && self.sigma_z_m > 0.0) {
             return Err(e("sigma_z_m", format!("must be a positive number of m, got {}", self.sigma_z_m)));
         }
+        if !(route_length_m.is_finite() && route_length_m > 0.0) {
+            return Err(SimError::Request(format!("the route length must be a positive number of m, got {route_length_m}")));
+        }
         let span = route_length_m - self.start_offset_m - self.end_offset_m;
-        if span <= 0.0 {
+        if !(span > 0.0) {
             return Err(e(
                 "start_offset_m",
                 format!("the offsets ({} m + {} m) leave nothing of the {route_length_m} m route", self.start_offset_m, self.end_offset_m),
             ));
         }
-        if self.step_m > span {
+        if !(self.step_m <= span) {
             return Err(e(
                 "step_m",
                 format!("a step of {} m is longer than the {span:.2} m the robot can drive on this route", self.step_m),
@@ -228,6 +235,9 @@ impl SurveySettings {
         if !(self.hum_db.is_finite() && self.hum_db.abs() <= MAX_LEVEL_DB) {
             return Err(e("hum_db", format!("must be a number of dB in [−{MAX_LEVEL_DB}, {MAX_LEVEL_DB}], got {}", num(self.hum_db))));
         }
+        if self.hum_harmonics > MAX_HUM_HARMONICS {
+            return Err(e("hum_harmonics", format!("{} harmonics asked for; at most {MAX_HUM_HARMONICS}", self.hum_harmonics)));
+        }
         if self.hum_harmonics > 0 && self.hum_hz * self.hum_harmonics as f64 >= nyq {
             return Err(e(
                 "hum_harmonics",
@@ -247,7 +257,7 @@ impl SurveySettings {
             ));
         }
         let samples = self.samples_per_recording();
-        if samples > limits.max_samples_per_recording as f64 {
+        if !(samples <= limits.max_samples_per_recording as f64) {
             return Err(crate::limits::exceeded(
                 file,
                 "survey",
@@ -259,7 +269,7 @@ impl SurveySettings {
             .into());
         }
         let recordings = self.implied_recordings(route_length_m);
-        if recordings > limits.max_recordings as f64 {
+        if !(recordings <= limits.max_recordings as f64) {
             return Err(crate::limits::exceeded(
                 file,
                 "survey",
@@ -270,7 +280,7 @@ impl SurveySettings {
             )
             .into());
         }
-        if recordings * samples > limits.max_survey_samples as f64 {
+        if !(recordings * samples <= limits.max_survey_samples as f64) {
             return Err(crate::limits::exceeded(
                 file,
                 "survey",

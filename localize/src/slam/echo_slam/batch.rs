@@ -67,6 +67,9 @@ pub struct Solved {
     pub used: usize,
     /// Echo factors rejected.
     pub rejected: usize,
+    /// Tracks dropped to keep the solve within its cost bound (0 but on pathological echo
+    /// sets).
+    pub thinned: usize,
 }
 
 /// The smallest and largest scale of σ̂z relative to the nominal σz.
@@ -145,6 +148,52 @@ fn graph(input: &Input, sides: &[Side], x: &[f64], p: &[f64], sigma_z: f64, s: &
         }
     }
     g
+}
+
+/// Most factorisation cost per variable (Σᵢ wᵢ² / n over the envelope's row widths): a mean
+/// row of 512 variables. A survey's rows hold the poses and reflectors within sensing range
+/// of a pose (a few hundred at most, in the shipped layouts and the benchmark far fewer), so
+/// the bound binds only on pathological echo sets: a robot standing still for hundreds of
+/// recordings, or clutter confirmed as hundreds of reflectors that every pose hears. There
+/// the cost would grow with the square of the survey's length.
+const MAX_COST_PER_VARIABLE: u64 = 1 << 18;
+
+/// The joint graph, with the tracks of fewest echoes dropped (a tenth at a time; their echoes
+/// stay unexplained) until its factorisation fits [`MAX_COST_PER_VARIABLE`], so that the solve
+/// stays linear in the survey's length whatever the echoes (`max_cost_per_variable` is
+/// [`MAX_COST_PER_VARIABLE`] but in tests). Counts the dropped tracks.
+#[allow(clippy::too_many_arguments)]
+fn within_budget(
+    input: &Input,
+    sides: &mut Vec<Side>,
+    x: &[f64],
+    p: &mut Vec<f64>,
+    sigma_z: f64,
+    s: &EchoSlamSettings,
+    max_cost_per_variable: u64,
+    thinned: &mut usize,
+) -> PoseGraph {
+    loop {
+        let g = graph(input, sides, x, p, sigma_z, s);
+        if g.factorisation_cost() <= max_cost_per_variable.saturating_mul(g.n as u64) {
+            return g;
+        }
+        let mut echoes: BTreeMap<usize, usize> = BTreeMap::new();
+        for side in sides.iter().filter(|side| !side.known) {
+            *echoes.entry(side.track).or_default() += side.obs.len();
+        }
+        if echoes.is_empty() {
+            return g;
+        }
+        let mut weakest: Vec<(usize, usize)> = echoes.into_iter().map(|(t, n)| (n, t)).collect();
+        weakest.sort_unstable();
+        let drop: std::collections::BTreeSet<usize> = weakest.iter().take(weakest.len().div_ceil(10)).map(|&(_, t)| t).collect();
+        *thinned += drop.len();
+        let keep: Vec<bool> = sides.iter().map(|side| !drop.contains(&side.track)).collect();
+        *p = p.iter().zip(&keep).filter(|(_, k)| **k).map(|(v, _)| *v).collect();
+        let mut k = keep.iter();
+        sides.retain(|_| *k.next().unwrap_or(&true));
+    }
 }
 
 /// Assigns every echo again, one to one per pose, to the side or static whose prediction is
@@ -245,6 +294,7 @@ pub fn solve(input: &Input, h: &Hypothesis, sigma_z: f64, s: &EchoSlamSettings) 
     let mut x = h.x.clone();
     let mut p = positions(&sides, &x, input);
     let mut weights: Vec<f64> = Vec::new();
+    let mut thinned = 0;
     for round in 0..=s.reassociation_rounds {
         if round > 0 {
             (sides, statics) = reassociate(input, &x, &sides, &p, &statics, sigma_z, s.gate_sigmas);
@@ -253,7 +303,7 @@ pub fn solve(input: &Input, h: &Hypothesis, sigma_z: f64, s: &EchoSlamSettings) 
             p = p.iter().zip(&keep).filter(|(_, k)| **k).map(|(v, _)| *v).collect();
             sides.retain(|side| !side.obs.is_empty());
         }
-        let g = graph(input, &sides, &x, &p, sigma_z, s);
+        let g = within_budget(input, &mut sides, &x, &mut p, sigma_z, s, MAX_COST_PER_VARIABLE, &mut thinned);
         let sol = solve_robust(&g, gnc, false)?;
         x = sol.solution.x[..n].to_vec();
         p = sol.solution.x[n..].to_vec();
@@ -300,5 +350,45 @@ pub fn solve(input: &Input, h: &Hypothesis, sigma_z: f64, s: &EchoSlamSettings) 
         sigma_z_m: sigma_z,
         used: weights.len() - rejected,
         rejected,
+        thinned,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A robot standing still for 100 recordings, hearing 30 reflectors, the k-th from the
+    /// first 3(k + 1) poses: every reflector row spans the poses, so the cost grows with the
+    /// square of the survey. Under a bound a quarter of the cost, the weakest tracks go first
+    /// and the graph then fits; without a bound nothing goes.
+    #[test]
+    fn the_weakest_tracks_are_dropped_until_the_solve_fits_its_bound() {
+        let poses = 100;
+        let echoes: Vec<Vec<f64>> = (0..poses).map(|_| (0..30).map(|k| 1.0 + 2.0 * k as f64).collect()).collect();
+        let input = Input::without_amplitudes(echoes, vec![0.0; poses - 1], 0.1, 0.5, 0.5, None, 75.0);
+        let sides: Vec<Side> = (0..30)
+            .map(|k| Side {
+                track: k,
+                side: 1.0,
+                known: false,
+                obs: (0..3 * (k + 1)).map(|t| Observation { pose: t, echo: k, side: 1.0 }).collect(),
+            })
+            .collect();
+        let x = vec![0.5; poses];
+        let s = EchoSlamSettings::default();
+        let (mut kept, mut p) = (sides.clone(), positions(&sides, &x, &input));
+        let full = graph(&input, &kept, &x, &p, 0.1, &s);
+        let bound = full.factorisation_cost() / full.n as u64 / 4;
+        let mut thinned = 0;
+        let g = within_budget(&input, &mut kept, &x, &mut p, 0.1, &s, bound, &mut thinned);
+        assert!(g.factorisation_cost() <= bound * g.n as u64);
+        assert!(thinned > 0 && thinned == 30 - kept.len() && p.len() == kept.len());
+        let weakest_kept = kept.iter().map(|side| side.obs.len()).min().unwrap();
+        assert!(sides.iter().filter(|side| !kept.iter().any(|k| k.track == side.track)).all(|d| d.obs.len() <= weakest_kept));
+        assert!(g.solve(&vec![1.0; g.robust.len()], true).is_some());
+        let (mut all, mut p_all, mut none) = (sides.clone(), positions(&sides, &x, &input), 0);
+        within_budget(&input, &mut all, &x, &mut p_all, 0.1, &s, u64::MAX, &mut none);
+        assert_eq!((all.len(), none), (30, 0));
+    }
 }

@@ -265,6 +265,9 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     if solved.used == 0 {
         est.warnings.push(Warning::NoEchoConstraint);
     }
+    if solved.thinned > 0 {
+        est.warnings.push(Warning::MapThinned { tracks: solved.thinned });
+    }
     est.features = interpret::features(&solved, s.map_min_hits, s.map_tolerance_m);
     est.sigma = var.iter().map(|v| v.sqrt()).collect();
     est.x = solved.x;
