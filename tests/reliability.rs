@@ -133,6 +133,14 @@ fn absurd_settings_are_refused_before_the_work_starts() {
             vec!["hum.toml", "hum_harmonics", "at most 100"],
         ),
         (
+            vec!["simulate".into(), "networks/lab.toml".into(), "--labels".into(), "everything".into()],
+            vec!["--labels", "everything", "compact", "full"],
+        ),
+        (
+            vec!["simulate".into(), "networks/lab.toml".into(), "--max-label-bytes".into(), "1000".into()],
+            vec!["max_label_bytes = 1000", "truth.json"],
+        ),
+        (
             vec![
                 "simulate".into(),
                 "networks/lab.toml".into(),

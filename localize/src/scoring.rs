@@ -2,13 +2,19 @@
 //!
 //! Arrivals closer together than `merge_m` (default 0.25 m: the 400–1200 Hz band resolves
 //! c/2B = 0.21 m, and the 50-sample envelope widens each echo further) cannot be told apart,
-//! so they are merged into one expected echo whose amplitude is their signed sum and whose
-//! kind is that of its strongest member. Expected echoes are those whose |amplitude| is at
+//! so they are merged into one expected echo whose amplitude is the magnitude of their sum as
+//! phasors at `reference_hz` (default 800 Hz, the band's centre): what the band-limited
+//! detector sees. A blockage's or joint's two faces, a few centimetres apart, partly cancel
+//! (a joint's faces leave about half its near-face echo at 800 Hz) rather than vanish, as a
+//! signed sum would make them. Its kind is that of its strongest member. Expected echoes are those whose |amplitude| is at
 //! least `floor` (default 0.1, −20 dB) of the strongest.
 //! Detections are matched one to one to expected echoes, nearest first, within `tolerance_m`
 //! (default 0.25 m). A detection that matches no expected echo is a false positive, unless it
 //! lies within tolerance of a real but weaker echo (above `floor`/5): that one is neither
-//! counted for nor against. Recall is over the first- and second-order expected echoes.
+//! counted for nor against. Arrivals (but first-order ones) weaker than the truth's
+//! `label_floor`, which truth.json does not list, are scored only as its faint echoes (see
+//! [`faint_echoes`]), so that a score is the same from a compact truth as from every arrival. Recall is over the first- and second-order expected echoes (second-order lateral detours
+//! included).
 
 use crate::dataset::truth::{Arrival, ArrivalKind};
 
@@ -21,11 +27,13 @@ pub struct ScoreSettings {
     pub floor: f64,
     /// Merge distance in m (default 0.25).
     pub merge_m: f64,
+    /// Frequency at which merged arrivals are summed as phasors, Hz (default 800).
+    pub reference_hz: f64,
 }
 
 impl Default for ScoreSettings {
     fn default() -> Self {
-        Self { tolerance_m: 0.25, floor: 0.1, merge_m: 0.25 }
+        Self { tolerance_m: 0.25, floor: 0.1, merge_m: 0.25, reference_hz: 800.0 }
     }
 }
 
@@ -65,35 +73,69 @@ struct Cluster {
     distance_m: f64,
     amplitude: f64,
     kind: ArrivalKind,
+    order: u32,
 }
 
-fn clusters(arrivals: &[Arrival], merge_m: f64, min_distance_m: f64) -> Vec<Cluster> {
+/// The arrivals merged within `merge_m` (a chain: each within `merge_m` of the cluster's
+/// strongest so far), with the magnitude of their phasor sum at `reference_hz`.
+fn clusters(arrivals: &[Arrival], s: ScoreSettings, min_distance_m: f64) -> Vec<Cluster> {
     let mut a: Vec<&Arrival> = arrivals.iter().filter(|a| a.distance_m >= min_distance_m).collect();
     a.sort_by(|x, y| x.distance_m.total_cmp(&y.distance_m));
-    let mut out: Vec<(Cluster, f64)> = Vec::new();
+    let omega = 2.0 * std::f64::consts::PI * s.reference_hz;
+    let phasor = |x: &Arrival| rustfft::num_complex::Complex64::from_polar(x.amplitude, -omega * x.delay_s);
+    let mut out: Vec<(Cluster, f64, rustfft::num_complex::Complex64)> = Vec::new();
     for x in a {
         match out.last_mut() {
-            Some((c, strongest)) if x.distance_m - c.distance_m < merge_m => {
-                c.amplitude += x.amplitude;
+            Some((c, strongest, sum)) if x.distance_m - c.distance_m < s.merge_m => {
+                *sum += phasor(x);
                 if x.amplitude.abs() > *strongest {
                     *strongest = x.amplitude.abs();
                     c.kind = x.kind;
+                    c.order = x.order;
                     c.distance_m = x.distance_m;
                 }
             }
-            _ => out.push((Cluster { distance_m: x.distance_m, amplitude: x.amplitude, kind: x.kind }, x.amplitude.abs())),
+            _ => {
+                out.push((Cluster { distance_m: x.distance_m, amplitude: 0.0, kind: x.kind, order: x.order }, x.amplitude.abs(), phasor(x)))
+            }
         }
     }
-    out.into_iter().map(|(c, _)| c).collect()
+    out.into_iter().map(|(c, _, sum)| Cluster { amplitude: sum.norm(), ..c }).collect()
 }
 
+/// Faint echoes: arrivals (but first-order ones) weaker than `label_floor`, which a compact
+/// truth does not list, merged as scoring merges arrivals; the distances of those whose merged
+/// amplitude is at least [`FAINT_FLOOR`]. Together they can be loud enough to detect (many
+/// weak higher orders arriving within a few centimetres), so a detection near one is real:
+/// scoring neither counts it for nor against.
+pub fn faint_echoes(arrivals: &[Arrival], label_floor: f64, s: ScoreSettings) -> Vec<f64> {
+    let faint: Vec<Arrival> = arrivals.iter().filter(|a| a.order != 1 && a.amplitude.abs() < label_floor).cloned().collect();
+    clusters(&faint, s, 0.0).into_iter().filter(|c| c.amplitude >= FAINT_FLOOR).map(|c| c.distance_m).collect()
+}
+
+/// Weakest merged amplitude of a faint echo, relative to the direct sound (0.005, −46 dB: a
+/// quarter of the weakest echo that excuses a detection near a manhole-dominated pose).
+pub const FAINT_FLOOR: f64 = 0.005;
+
 /// Scores one recording's detections against its arrivals, ignoring echoes closer than
-/// `min_distance_m` (the front-end's blanking of the direct sound) and beyond `max_distance_m`.
-pub fn score(detections: &[f64], arrivals: &[Arrival], s: ScoreSettings, min_distance_m: f64, max_distance_m: f64) -> Score {
-    let cl: Vec<Cluster> = clusters(arrivals, s.merge_m, min_distance_m).into_iter().filter(|c| c.distance_m <= max_distance_m).collect();
+/// `min_distance_m` (the front-end's blanking of the direct sound) and beyond `max_distance_m`;
+/// `label_floor` is the truth's (no weaker arrival excuses a detection).
+pub fn score(
+    detections: &[f64],
+    arrivals: &[Arrival],
+    faint_m: &[f64],
+    s: ScoreSettings,
+    min_distance_m: f64,
+    max_distance_m: f64,
+    label_floor: f64,
+) -> Score {
+    // Exactly what a compact truth lists, so that the score is the same from every arrival.
+    let listed: Vec<Arrival> = arrivals.iter().filter(|a| a.order == 1 || a.amplitude.abs() >= label_floor).cloned().collect();
+    let cl: Vec<Cluster> = clusters(&listed, s, min_distance_m).into_iter().filter(|c| c.distance_m <= max_distance_m).collect();
     let strongest = cl.iter().fold(0.0_f64, |m, c| m.max(c.amplitude.abs()));
     let expected: Vec<&Cluster> = cl.iter().filter(|c| c.amplitude.abs() >= s.floor * strongest).collect();
-    let weak: Vec<&Cluster> = cl.iter().filter(|c| c.amplitude.abs() >= 0.2 * s.floor * strongest).collect();
+    let weak_floor = (0.2 * s.floor * strongest).max(label_floor);
+    let weak: Vec<&Cluster> = cl.iter().filter(|c| c.amplitude.abs() >= weak_floor).collect();
     let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
     for (i, &d) in detections.iter().enumerate() {
         for (j, e) in expected.iter().enumerate() {
@@ -115,12 +157,13 @@ pub fn score(detections: &[f64], arrivals: &[Arrival], s: ScoreSettings, min_dis
     for (i, &d) in detections.iter().enumerate() {
         if det_used[i] {
             out.true_positives += 1;
-        } else if !weak.iter().any(|c| (d - c.distance_m).abs() <= s.tolerance_m) {
+        } else if !weak.iter().any(|c| (d - c.distance_m).abs() <= s.tolerance_m) && !faint_m.iter().any(|f| (d - f).abs() <= s.tolerance_m)
+        {
             out.false_positives += 1;
         }
     }
     for (j, e) in expected.iter().enumerate() {
-        if matches!(e.kind, ArrivalKind::FirstOrder | ArrivalKind::LateralEnd | ArrivalKind::SecondOrder) {
+        if matches!(e.kind, ArrivalKind::FirstOrder | ArrivalKind::LateralEnd | ArrivalKind::SecondOrder) || e.order == 2 {
             out.expected += 1;
             out.recalled += exp_used[j] as usize;
         }
@@ -146,7 +189,7 @@ pub fn score_dataset(
     let max = fe.max_range_m.unwrap_or(truth.route_length_m + crate::sensing::RANGE_MARGIN_M);
     let mut total = Score::default();
     for (p, r) in truth.poses.iter().zip(&echoes.recordings) {
-        total.add(score(&r.distances_m, &p.arrivals, s, fe.blank_m + 0.1, max));
+        total.add(score(&r.distances_m, &p.arrivals, &p.faint_m, s, fe.blank_m + 0.1, max, truth.label_floor));
     }
     Ok(total)
 }

@@ -116,7 +116,9 @@ fn equal_area_tee_echoes_minus_one_third_and_four_ninths() {
     assert!((find(15.0) - 4.0 / 9.0).abs() < 1e-12);
     assert!((find(20.0) + 4.0 / 27.0).abs() < 1e-12);
     let kinds: Vec<_> = ir.arrivals.iter().take(3).map(|a| a.kind).collect();
-    assert_eq!(kinds, [ArrivalKind::FirstOrder, ArrivalKind::LateralEnd, ArrivalKind::HigherOrder]);
+    // The third goes round the lateral twice (end, junction, end): it moves with the robot
+    // at a fixed offset, a lateral detour.
+    assert_eq!(kinds, [ArrivalKind::FirstOrder, ArrivalKind::LateralEnd, ArrivalKind::LateralDetour]);
     // Rendered: on-grid delays give the amplitude at the sample (the kernel drops the
     // Nyquist bin, an error of 1/kernel_len).
     for (samples, amp) in [(1000, -1.0 / 3.0), (1500, 4.0 / 9.0), (2000, -4.0 / 27.0)] {

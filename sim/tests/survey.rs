@@ -211,3 +211,83 @@ fn bad_survey_settings_name_the_field() {
     assert_eq!(std::fs::read(&f).unwrap(), b"x", "nothing already written is lost");
     std::fs::remove_file(f).unwrap();
 }
+
+/// The size of every file of `dir` whose name satisfies `pick`.
+fn bytes(dir: &Path, pick: impl Fn(&str) -> bool) -> u64 {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_str().is_some_and(&pick))
+        .map(|e| e.metadata().unwrap().len())
+        .sum()
+}
+
+/// At the default settings the labels of every shipped layout take at most a quarter of its
+/// WAV bytes, and keep every first-order arrival and every arrival above the floor; with
+/// `labels = "full"`, arrivals.csv holds every arrival (more rows than truth.json lists).
+#[test]
+fn labels_are_compact_and_complete_for_what_is_scored() {
+    let shipped = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks")).unwrap();
+    let mut layouts: Vec<PathBuf> = shipped.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "toml")).collect();
+    layouts.sort();
+    assert!(layouts.len() >= 4);
+    for path in layouts {
+        let net = Network::from_file(&path).unwrap();
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        let dir = tmp(&format!("labels-{name}"));
+        let s = SurveySettings::from_table(net.survey.as_ref(), &net.source).unwrap();
+        let full = SurveySettings { labels: sim::robot::settings::Labels::Full, ..s.clone() };
+        write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &full, &dir, WriteOptions::default(), &|_| {}).unwrap();
+        let wav = bytes(&dir, |n| n.ends_with(".wav"));
+        let truth_bytes = bytes(&dir, |n| n == "truth.json");
+        assert!(truth_bytes * 4 <= wav, "{name}: truth.json {truth_bytes} bytes, WAVs {wav}");
+        let truth: Truth = serde_json::from_slice(&std::fs::read(dir.join("truth.json")).unwrap()).unwrap();
+        let csv = std::fs::read_to_string(dir.join("arrivals.csv")).unwrap();
+        let rows: Vec<&str> = csv.lines().skip(1).collect();
+        let listed: usize = truth.poses.iter().map(|p| p.arrivals.len()).sum();
+        assert!(rows.len() > listed, "{name}: {} rows, {listed} listed", rows.len());
+        // Every row of order 1, or at least the floor strong, is listed in truth.json.
+        let columns: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let col = |n: &str| columns.iter().position(|c| *c == n).unwrap();
+        let (pose, order, amp) = (col("pose"), col("order"), col("amplitude"));
+        let mut kept = 0;
+        for r in &rows {
+            let f: Vec<&str> = r.split(',').collect();
+            if f[order] == "1" || f[amp].parse::<f64>().unwrap().abs() >= s.label_floor {
+                kept += 1;
+            }
+            assert!(f[pose].parse::<usize>().unwrap() < truth.poses.len());
+        }
+        assert_eq!(kept, listed, "{name}");
+        // Without `full`, no arrivals.csv: a compact rerun removes the old one.
+        write_dataset(
+            &net,
+            net.default_route().unwrap(),
+            net.synthesis.clone(),
+            &s,
+            &dir,
+            WriteOptions { force: true, write_ir: false },
+            &|_| {},
+        )
+        .unwrap();
+        assert!(!dir.join("arrivals.csv").exists(), "{name}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+/// Labels larger than `max_label_bytes` are refused before anything is written.
+#[test]
+fn labels_beyond_the_limit_are_refused_before_writing() {
+    let net = lab();
+    let dir = tmp("label-limit");
+    let s = SurveySettings { max_label_bytes: Some(10_000), ..SurveySettings::default() };
+    let e = write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, &dir, WriteOptions::default(), &|_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("max_label_bytes = 10000") && e.contains("truth.json"), "{e}");
+    let left: Vec<String> = std::fs::read_dir(&dir)
+        .map(|d| d.flatten().map(|e| e.file_name().to_string_lossy().to_string()).filter(|n| !n.starts_with('.')).collect())
+        .unwrap_or_default();
+    assert!(left.is_empty(), "{left:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

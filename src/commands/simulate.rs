@@ -4,7 +4,7 @@ use crate::progress;
 use localize::measurement_model::PipeMap;
 use sim::robot::dataset::{WriteOptions, write_dataset, write_measurements};
 use sim::robot::measurements::{MeasurementSettings, simulate};
-use sim::robot::settings::SurveySettings;
+use sim::robot::settings::{Labels, SurveySettings};
 use std::path::PathBuf;
 
 /// Arguments of `echopipe simulate`.
@@ -49,11 +49,27 @@ pub struct Args {
     /// else 20000).
     #[arg(long)]
     pub max_recordings: Option<u64>,
+    /// How much labelling to write: `compact` (truth.json with the arrivals that matter) or
+    /// `full` (also arrivals.csv with every arrival). Overrides the survey's `labels`.
+    #[arg(long, value_enum)]
+    pub labels: Option<LabelsArg>,
+    /// Refuse before writing anything if the label files would exceed this many bytes.
+    #[arg(long)]
+    pub max_label_bytes: Option<u64>,
     /// Measurement level: drop static (second-order) echoes.
     #[arg(long)]
     pub no_static: bool,
     #[command(flatten)]
     pub acoustics: super::AcousticsArgs,
+}
+
+/// The choices of `--labels`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LabelsArg {
+    /// truth.json with the arrivals that matter.
+    Compact,
+    /// Also arrivals.csv with every arrival.
+    Full,
 }
 
 /// Runs the command.
@@ -77,6 +93,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     if let Some(v) = a.sigma_u {
         s.sigma_u_m = v;
+    }
+    if let Some(l) = a.labels {
+        s.labels = match l {
+            LabelsArg::Compact => Labels::Compact,
+            LabelsArg::Full => Labels::Full,
+        };
+    }
+    if let Some(v) = a.max_label_bytes {
+        s.max_label_bytes = Some(v);
     }
     s.check(route.length_m, &source, &net.limits)?;
     if a.measurements_only {

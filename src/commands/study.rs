@@ -105,7 +105,7 @@ fn score_setting(
         Trace { envelope: Vec::new(), metres_per_sample: net.speed_of_sound_mps / (2.0 * s.sample_rate_hz as f64), detections: Vec::new() };
     for r in per_pose {
         let (det, arr, env) = r?;
-        total.add(score(&det, &arr, ScoreSettings::default(), fe_settings.blank_m + 0.1, route.length_m + 5.0));
+        total.add(score(&det, &arr, &[], ScoreSettings::default(), fe_settings.blank_m + 0.1, route.length_m + 5.0, 0.0));
         if let Some(e) = env {
             trace.envelope = e;
             trace.detections = det;

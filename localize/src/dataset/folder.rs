@@ -123,6 +123,8 @@ pub struct DatasetWriter {
     replaced: BTreeSet<String>,
     /// Files of the new dataset.
     files: BTreeSet<String>,
+    /// Whether the claim created the folder (removed again if the writer leaves it empty).
+    created: bool,
 }
 
 impl DatasetWriter {
@@ -138,9 +140,10 @@ impl DatasetWriter {
         if dir.is_dir() {
             refuse_unless_empty(dir, force)?;
         }
+        let created = !dir.exists();
         std::fs::create_dir_all(dir).map_err(|e| LocalizeError::io(dir, e))?;
         let lock = take_lock(dir)?;
-        let mut w = DatasetWriter { dir: dir.to_path_buf(), lock, replaced: BTreeSet::new(), files: BTreeSet::new() };
+        let mut w = DatasetWriter { dir: dir.to_path_buf(), lock, replaced: BTreeSet::new(), files: BTreeSet::new(), created };
         remove_stale_temporaries(dir)?;
         refuse_unless_empty(dir, force)?;
         let replacing = is_dataset(dir);
@@ -198,8 +201,14 @@ impl DatasetWriter {
 }
 
 impl Drop for DatasetWriter {
+    /// Releases the lock; a folder the claim created and nothing was written into (a run
+    /// refused after the claim, e.g. labels over `max_label_bytes`) is removed again.
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.lock);
+        if self.created {
+            // Fails, harmlessly, unless the folder is empty.
+            let _ = std::fs::remove_dir(&self.dir);
+        }
     }
 }
 
@@ -336,7 +345,11 @@ mod tests {
         assert!(e.contains(&format!("process {}", std::process::id())) && e.contains(LOCK_FILE), "{e}");
         drop(w);
         assert!(!d.join(LOCK_FILE).exists());
-        DatasetWriter::claim(&d, false).unwrap();
+        // The folder the first claim created, left empty, went with its lock.
+        assert!(!d.exists());
+        std::fs::create_dir_all(&d).unwrap();
+        drop(DatasetWriter::claim(&d, false).unwrap());
+        assert!(d.is_dir(), "a folder the writer did not create is kept");
         std::fs::remove_dir_all(&d).unwrap();
     }
 

@@ -18,18 +18,30 @@ pub enum ArrivalKind {
     LateralEnd,
     /// Two reflections (paper: static echo when they lie on either side of the robot).
     SecondOrder,
+    /// Two or more reflections, one of them in a pipe off the route, all on one side of the
+    /// robot (robot → junction → lateral end → junction → a feature → robot): it moves with
+    /// the robot at a fixed offset, unlike a static echo.
+    LateralDetour,
     /// Three or more reflections.
     HigherOrder,
 }
 
-/// One arrival of the impulse response.
+/// One physical arrival of the impulse response. A reflection at a blockage or a joint (a short
+/// narrow segment) arrives from each of its two faces: one arrival per face, the near face
+/// first. Paths of the same delay through the same reflectors (a static echo goes round both
+/// ways) are one arrival: `multiplicity` counts them and `amplitude` is their sum, as in the
+/// samples.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Arrival {
-    /// Delay after emission in s.
+    /// Delay after emission in s (written to the nanosecond, a 60th of a sample at 16 kHz).
+    #[serde(serialize_with = "nanoseconds")]
     pub delay_s: f64,
-    /// Echo distance ξ = c·delay/2 in m.
+    /// Echo distance ξ = c·delay/2 in m (written to the micrometre).
+    #[serde(serialize_with = "micrometres")]
     pub distance_m: f64,
-    /// Signed amplitude relative to the direct sound, at the reference frequency.
+    /// Signed amplitude relative to the direct sound, at the reference frequency (written to
+    /// six significant digits).
+    #[serde(serialize_with = "six_digits")]
     pub amplitude: f64,
     /// Number of reflections.
     pub order: u32,
@@ -40,8 +52,48 @@ pub struct Arrival {
     pub path: Vec<std::sync::Arc<str>>,
     /// True for a second-order echo whose two reflections lie on opposite sides of the robot:
     /// the paper's static echo, whose distance does not change while the robot moves.
-    #[serde(rename = "static", default)]
+    #[serde(rename = "static", default, skip_serializing_if = "is_false")]
     pub is_static: bool,
+    /// How many paths arrive together here (2 for a static echo; `amplitude` is their sum).
+    /// Omitted when 1.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub multiplicity: u32,
+}
+
+fn one() -> u32 {
+    1
+}
+
+fn is_one(v: &u32) -> bool {
+    *v == 1
+}
+
+fn is_false(v: &bool) -> bool {
+    !*v
+}
+
+/// `v` to `decimals` decimal places: the double nearest that decimal, whose shortest
+/// round-trip form is the decimal itself (the labels carry no more precision than the
+/// simulation has).
+fn rounded<S: serde::Serializer>(v: f64, decimals: usize, s: S) -> std::result::Result<S::Ok, S::Error> {
+    let r: f64 = format!("{v:.decimals$}").parse().unwrap_or(v);
+    s.serialize_f64(r)
+}
+
+fn nanoseconds<S: serde::Serializer>(v: &f64, s: S) -> std::result::Result<S::Ok, S::Error> {
+    rounded(*v, 9, s)
+}
+
+fn micrometres<S: serde::Serializer>(v: &f64, s: S) -> std::result::Result<S::Ok, S::Error> {
+    rounded(*v, 6, s)
+}
+
+fn six_digits<S: serde::Serializer>(v: &f64, s: S) -> std::result::Result<S::Ok, S::Error> {
+    if *v == 0.0 || !v.is_finite() {
+        return s.serialize_f64(*v);
+    }
+    let decimals = (5 - v.abs().log10().floor() as i32).clamp(0, 300) as usize;
+    rounded(*v, decimals, s)
 }
 
 /// The map of the route (paper eq. 3).
@@ -60,8 +112,105 @@ pub struct TruthPose {
     pub recording: String,
     /// True position along the route in m.
     pub x_m: f64,
-    /// Expected arrivals at that position.
+    /// Expected arrivals at that position, written as columns (`{"delay_s": [...],
+    /// "amplitude": [...], ...}`, one entry per arrival in each): a pose lists hundreds, and
+    /// the names of the fields would otherwise take a third of the file.
+    #[serde(with = "columns")]
     pub arrivals: Vec<Arrival>,
+    /// Distances of the faint echoes, m: the unlisted arrivals merged as scoring merges them
+    /// (see `crate::scoring::faint_echoes`); a detection near one is real.
+    #[serde(default)]
+    pub faint_m: Vec<f64>,
+}
+
+/// Arrivals as columns of equal length.
+mod columns {
+    use super::{Arrival, ArrivalKind};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    use std::sync::Arc;
+
+    /// A value written to a number of decimals (see `super::rounded`).
+    struct Fixed(f64, usize);
+
+    impl Serialize for Fixed {
+        fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            super::rounded(self.0, self.1, s)
+        }
+    }
+
+    /// A value written to six significant digits.
+    struct Six(f64);
+
+    impl Serialize for Six {
+        fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            super::six_digits(&self.0, s)
+        }
+    }
+
+    #[derive(Serialize)]
+    struct Out {
+        delay_s: Vec<Fixed>,
+        distance_m: Vec<Fixed>,
+        amplitude: Vec<Six>,
+        order: Vec<u32>,
+        kind: Vec<ArrivalKind>,
+        #[serde(rename = "static")]
+        is_static: Vec<bool>,
+        multiplicity: Vec<u32>,
+        path: Vec<Vec<Arc<str>>>,
+    }
+
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct In {
+        delay_s: Vec<f64>,
+        distance_m: Vec<f64>,
+        amplitude: Vec<f64>,
+        order: Vec<u32>,
+        kind: Vec<ArrivalKind>,
+        #[serde(rename = "static")]
+        is_static: Vec<bool>,
+        multiplicity: Vec<u32>,
+        path: Vec<Vec<Arc<str>>>,
+    }
+
+    pub fn serialize<S: Serializer>(a: &[Arrival], s: S) -> Result<S::Ok, S::Error> {
+        Out {
+            delay_s: a.iter().map(|x| Fixed(x.delay_s, 9)).collect(),
+            distance_m: a.iter().map(|x| Fixed(x.distance_m, 6)).collect(),
+            amplitude: a.iter().map(|x| Six(x.amplitude)).collect(),
+            order: a.iter().map(|x| x.order).collect(),
+            kind: a.iter().map(|x| x.kind).collect(),
+            is_static: a.iter().map(|x| x.is_static).collect(),
+            multiplicity: a.iter().map(|x| x.multiplicity).collect(),
+            path: a.iter().map(|x| x.path.clone()).collect(),
+        }
+        .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Arrival>, D::Error> {
+        let c = In::deserialize(d)?;
+        let n = c.delay_s.len();
+        let lengths =
+            [c.distance_m.len(), c.amplitude.len(), c.order.len(), c.kind.len(), c.is_static.len(), c.multiplicity.len(), c.path.len()];
+        if lengths.iter().any(|&l| l != n) {
+            return Err(serde::de::Error::custom(format!(
+                "the arrival columns differ in length: delay_s has {n}, distance_m, amplitude, order, kind, static, multiplicity and path have {lengths:?}"
+            )));
+        }
+        Ok((0..n)
+            .map(|i| Arrival {
+                delay_s: c.delay_s[i],
+                distance_m: c.distance_m[i],
+                amplitude: c.amplitude[i],
+                order: c.order[i],
+                kind: c.kind[i],
+                path: c.path[i].clone(),
+                is_static: c.is_static[i],
+                multiplicity: c.multiplicity[i],
+            })
+            .collect())
+    }
 }
 
 /// The whole `truth.json`.
@@ -76,6 +225,10 @@ pub struct Truth {
     /// Seed of the run that made the dataset.
     #[serde(default)]
     pub seed: u64,
+    /// Arrivals other than first-order ones weaker than this (relative to the direct sound)
+    /// are not listed (the survey's `label_floor`; 0 when every arrival is).
+    #[serde(default)]
+    pub label_floor: f64,
 }
 
 impl Truth {

@@ -14,6 +14,13 @@
 //! longer than `kernel_len` samples (a blockage's internal ringing, the slow tail of the
 //! √f wall loss, which lies mostly below the 400 Hz band edge), and the window smooths A_p
 //! over about four grid bins. The exact frequency-domain solver is the reference.
+//!
+//! The largest of these errors: a segment (a blockage) is referenced at its centre, so its
+//! faces' echoes sit l/c off the kernel's centre (14 samples for 0.3 m at 16 kHz), where the
+//! window and the coarse interpolation weaken them: a 0.3 m blockage's faces render 12–20 %
+//! weak in band (the exact solver: within 3 %), and a path reflecting at it twice, whose echo
+//! sits two faces off, under half. Rendering each face's echo as its own centred kernel is
+//! the fix (not yet made).
 
 use super::attenuation::loss_per_unit_length;
 use super::graph::AcousticGraph;

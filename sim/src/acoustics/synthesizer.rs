@@ -7,6 +7,7 @@ use super::exact_solver::ExactSolver;
 use super::graph::{AcousticGraph, RobotSite};
 use super::impulse_response::{DEFAULT_KERNEL_LEN, Renderer};
 use super::paths::{Path, SearchLimits, enumerate};
+use super::scattering::Scatter;
 use crate::error::Result;
 use crate::network::{Network, Route, SynthesisMethod, SynthesisSettings};
 use localize::dataset::truth::{Arrival, ArrivalKind};
@@ -106,31 +107,38 @@ impl<'a> Synthesizer<'a> {
         })
     }
 
-    /// Labels paths as arrivals.
+    /// Labels paths as arrivals: one per face of every blockage or joint the path reflects at
+    /// (see [`face_echoes`]), and paths that arrive together through the same reflectors
+    /// folded into one (see [`fold`]).
     pub fn arrivals(&self, paths: &[Path]) -> Vec<Arrival> {
         let c = self.net.speed_of_sound_mps;
         let k = super::attenuation::loss_per_unit_length(self.settings.reference_frequency_hz, c);
-        paths
-            .iter()
-            .map(|p| {
-                let delay_s = self.renderer.delay_s(p);
-                let kind = match p.order {
-                    1 if p.off_route => ArrivalKind::LateralEnd,
-                    1 => ArrivalKind::FirstOrder,
-                    2 => ArrivalKind::SecondOrder,
-                    _ => ArrivalKind::HigherOrder,
-                };
-                Arrival {
+        let mut out = Vec::with_capacity(paths.len());
+        for p in paths {
+            let kind = match p.order {
+                1 if p.off_route => ArrivalKind::LateralEnd,
+                1 => ArrivalKind::FirstOrder,
+                _ if p.off_route && p.passes == 0 => ArrivalKind::LateralDetour,
+                2 => ArrivalKind::SecondOrder,
+                _ => ArrivalKind::HigherOrder,
+            };
+            let path: Vec<std::sync::Arc<str>> = p.visited.iter().map(|&v| self.graph.vertices[v as usize].label.clone()).collect();
+            let amplitude = p.nominal_gain * (-p.loss_length * k).exp();
+            for (shift_s, factor) in face_echoes(&self.graph, p, c) {
+                let delay_s = self.renderer.delay_s(p) + shift_s;
+                out.push(Arrival {
                     delay_s,
                     distance_m: c * delay_s / 2.0,
-                    amplitude: p.nominal_gain * (-p.loss_length * k).exp(),
+                    amplitude: amplitude * factor,
                     order: p.order,
                     kind,
-                    path: p.visited.iter().map(|&v| self.graph.vertices[v as usize].label.clone()).collect(),
+                    path: path.clone(),
                     is_static: p.order == 2 && p.passes == 1,
-                }
-            })
-            .collect()
+                    multiplicity: 1,
+                });
+            }
+        }
+        fold(out)
     }
 
     /// The impulse response at route position `x_m`.
@@ -151,4 +159,68 @@ impl<'a> Synthesizer<'a> {
         };
         Ok(ImpulseResponse { position_m: x_m, samples, arrivals: self.arrivals(&paths) })
     }
+}
+
+/// Most segment reflections of one path whose two faces are labelled apart (2⁴ arrivals); the
+/// faces of any further ones are labelled at the near face only.
+const MAX_FACE_SPLITS: usize = 4;
+
+/// The arrivals a path's reflections at short narrow segments (blockages, joints' lips) make,
+/// as (delay shift from the path's centre-referenced delay, amplitude factor). A segment of
+/// length l and area ratio m = S/S_b reflects r = (m − 1)/(m + 1) from its near face, l/c
+/// before its centre's delay, and −r(1 − r²) from its far face, l/c after (transmission into
+/// the segment, reflection at the step back up, transmission out); the further internal
+/// reflections (r² weaker each) are not labelled. A path with no such reflection gives (0, 1).
+fn face_echoes(graph: &AcousticGraph, p: &Path, c: f64) -> Vec<(f64, f64)> {
+    let faces: Vec<(f64, f64)> = p
+        .factors
+        .iter()
+        .filter(|&&(_, i, j)| i == j)
+        .filter_map(|&(v, _, _)| match graph.vertices[v as usize].scatter {
+            Scatter::Segment { area_ratio: m, length_m } => {
+                let r = (m - 1.0) / (m + 1.0);
+                Some((length_m / c, -(1.0 - r * r)))
+            }
+            _ => None,
+        })
+        .collect();
+    let split = faces.len().min(MAX_FACE_SPLITS);
+    let near: f64 = faces.iter().map(|f| -f.0).sum();
+    (0..1usize << split)
+        .map(|mask| {
+            (0..split).filter(|b| mask >> b & 1 == 1).fold((near, 1.0), |(shift, gain), b| (shift + 2.0 * faces[b].0, gain * faces[b].1))
+        })
+        .collect()
+}
+
+/// Folds arrivals of the same delay (within 1 ns), order and reflectors into one, their
+/// amplitudes summed: the two directions round a static echo, and the mirror images of any
+/// path, reach the microphone together and add in the samples. Sorted by delay.
+fn fold(mut a: Vec<Arrival>) -> Vec<Arrival> {
+    let key = |x: &Arrival| {
+        let mut ids: Vec<std::sync::Arc<str>> = x.path.clone();
+        ids.sort();
+        ids
+    };
+    a.sort_by(|x, y| x.delay_s.total_cmp(&y.delay_s));
+    let mut out: Vec<Arrival> = Vec::with_capacity(a.len());
+    let mut keys: Vec<Vec<std::sync::Arc<str>>> = Vec::with_capacity(a.len());
+    for x in a {
+        let kx = key(&x);
+        // Candidates of equal delay sit at the end of `out` (sorted), a few at most.
+        let same =
+            out.iter().zip(&keys).rev().take_while(|(o, _)| x.delay_s - o.delay_s < 1e-9).position(|(o, k)| o.order == x.order && *k == kx);
+        match same {
+            Some(back) => {
+                let i = out.len() - 1 - back;
+                out[i].amplitude += x.amplitude;
+                out[i].multiplicity += 1;
+            }
+            None => {
+                out.push(x);
+                keys.push(kx);
+            }
+        }
+    }
+    out
 }

@@ -1,5 +1,8 @@
 //! Writing a simulated survey: survey.toml (what the robot knows), chirp.wav, rec_NNNN.wav,
-//! truth.json (ground truth), and optionally the clean impulse responses ir_NNNN.wav.
+//! truth.json (ground truth: poses, the route map and the arrivals that matter), optionally
+//! arrivals.csv (every arrival, with `labels = "full"`) and the clean impulse responses
+//! ir_NNNN.wav. truth.json is written without indentation: it is read by programs, and a
+//! survey of thousands of poses would otherwise spend most of its bytes on spaces.
 //!
 //! Recordings are synthesized in parallel; each depends only on (seed, index), so the bytes
 //! are the same whatever the thread count. All recordings share one recorder gain, chosen so
@@ -13,7 +16,7 @@
 use super::chirp::chirp;
 use super::measurements::{MeasurementRun, MeasurementSettings};
 use super::recording::{Convolver, record};
-use super::settings::SurveySettings;
+use super::settings::{Labels, SurveySettings};
 use super::trajectory::{Trajectory, drive};
 use crate::acoustics::synthesizer::Synthesizer;
 use crate::error::{Result, SimError};
@@ -21,7 +24,7 @@ use crate::network::{Network, Route, SynthesisSettings};
 use localize::dataset::echoes::{Echoes, RecordingEchoes};
 use localize::dataset::folder::DatasetWriter;
 use localize::dataset::survey::{ChirpInfo, RecordingEntry, Survey};
-use localize::dataset::truth::{Truth, TruthMap, TruthPose};
+use localize::dataset::truth::{Arrival, Truth, TruthMap, TruthPose};
 use localize::files::{write_bytes_atomic, write_json_atomic, write_wav_f32};
 use rayon::prelude::*;
 use std::path::Path;
@@ -100,6 +103,10 @@ pub struct SimulatedSurvey {
     pub impulse_responses: Vec<Vec<f32>>,
     /// Ground truth (truth.json).
     pub truth: Truth,
+    /// Every arrival of every pose (arrivals.csv), with `labels = "full"`.
+    pub arrivals_full: Option<Vec<Vec<Arrival>>>,
+    /// The survey's `max_label_bytes`.
+    pub max_label_bytes: Option<u64>,
     /// Realised SNR and recorder gain.
     pub summary: DatasetSummary,
 }
@@ -124,9 +131,13 @@ impl SimulatedSurvey {
     /// survey.toml last, which marks a complete dataset.
     pub fn write_claimed(&self, mut writer: DatasetWriter, opts: WriteOptions) -> Result<()> {
         self.check_finite()?;
+        let (truth, arrivals) = self.label_files()?;
         let dir = writer.dir().to_path_buf();
         let n = self.recordings.len();
         let mut files = vec![self.manifest.chirp_file.clone(), "truth.json".to_string(), "survey.toml".to_string()];
+        if arrivals.is_some() {
+            files.push(ARRIVALS_FILE.to_string());
+        }
         files.extend((0..n).map(rec_name));
         if opts.write_ir {
             files.extend((0..n).map(ir_name));
@@ -146,9 +157,30 @@ impl SimulatedSurvey {
             })
             .collect::<Result<Vec<()>>>()?;
         writer.remove_replaced()?;
-        write_json_atomic(&dir.join("truth.json"), &self.truth)?;
+        if let Some(csv) = &arrivals {
+            write_bytes_atomic(&dir.join(ARRIVALS_FILE), csv)?;
+        }
+        write_bytes_atomic(&dir.join("truth.json"), &truth)?;
         write_bytes_atomic(&dir.join("survey.toml"), self.manifest.to_toml().as_bytes())?;
         Ok(())
+    }
+
+    /// The bytes of truth.json and arrivals.csv, refused when together they exceed
+    /// `max_label_bytes` (before anything is written).
+    fn label_files(&self) -> Result<(Vec<u8>, Option<Vec<u8>>)> {
+        let truth = serde_json::to_vec(&self.truth).map_err(|e| SimError::Request(format!("truth.json: {e}")))?;
+        let arrivals = self.arrivals_full.as_ref().map(|all| arrivals_csv(&self.truth, all)).transpose()?;
+        let total = truth.len() + arrivals.as_ref().map_or(0, Vec::len);
+        if let Some(max) = self.max_label_bytes
+            && total as u64 > max
+        {
+            return Err(SimError::Request(format!(
+                "the labels would take {total} bytes (truth.json {}{}), more than max_label_bytes = {max}; raise it, raise label_floor, or record fewer poses",
+                truth.len(),
+                arrivals.as_ref().map(|a| format!(", {ARRIVALS_FILE} {}", a.len())).unwrap_or_default()
+            )));
+        }
+        Ok((truth, arrivals))
     }
 
     /// Refuses recordings, impulse responses or labels that are not finite numbers (settings
@@ -220,15 +252,29 @@ pub fn simulate_survey(
         results.iter().map(|(_, r)| 10.0 * (r.signal_power / r.noise_power.max(1e-300)).log10()).sum::<f64>() / results.len() as f64;
     let recordings = results.iter().map(|(_, r)| r.samples.iter().map(|&v| (v * gain) as f32).collect()).collect();
     let impulse_responses = results.iter().map(|(ir, _)| ir.samples.iter().map(|&v| v as f32).collect()).collect();
+    let arrivals_full = (s.labels == Labels::Full).then(|| results.iter().map(|(ir, _)| ir.arrivals.clone()).collect());
+    let matters = |a: &Arrival| a.order == 1 || a.amplitude.abs() >= s.label_floor;
     let truth = Truth {
         route_length_m: map.route_length_m,
         map: TruthMap { positions_m: map.positions_m(), lateral_lengths_m: map.lateral_lengths_m() },
         poses: results
             .into_iter()
             .enumerate()
-            .map(|(i, (ir, _))| TruthPose { recording: rec_name(i), x_m: ir.position_m, arrivals: ir.arrivals })
+            .map(|(i, (ir, _))| {
+                let faint_m = localize::scoring::faint_echoes(&ir.arrivals, s.label_floor, localize::scoring::ScoreSettings::default())
+                    .into_iter()
+                    .map(|d| (d * 1000.0).round() / 1000.0)
+                    .collect();
+                TruthPose {
+                    recording: rec_name(i),
+                    x_m: ir.position_m,
+                    arrivals: ir.arrivals.into_iter().filter(matters).collect(),
+                    faint_m,
+                }
+            })
             .collect(),
         seed: s.seed,
+        label_floor: s.label_floor,
     };
     Ok(SimulatedSurvey {
         manifest,
@@ -236,6 +282,8 @@ pub fn simulate_survey(
         recordings,
         impulse_responses,
         truth,
+        arrivals_full,
+        max_label_bytes: s.max_label_bytes,
         summary: DatasetSummary { recordings: traj.positions_m.len(), mean_snr_db, recorder_gain: gain },
     })
 }
@@ -294,9 +342,10 @@ pub fn write_measurements(
             .positions_m
             .iter()
             .enumerate()
-            .map(|(i, &x)| TruthPose { recording: rec_name(i), x_m: x, arrivals: Vec::new() })
+            .map(|(i, &x)| TruthPose { recording: rec_name(i), x_m: x, arrivals: Vec::new(), faint_m: Vec::new() })
             .collect(),
         seed,
+        label_floor: 0.0,
     };
     writer.announce(["echoes.json", "truth.json", "survey.toml"].map(String::from))?;
     writer.remove_replaced()?;
@@ -304,4 +353,50 @@ pub fn write_measurements(
     write_json_atomic(&dir.join("truth.json"), &truth)?;
     write_bytes_atomic(&dir.join("survey.toml"), manifest.to_toml().as_bytes())?;
     Ok(())
+}
+
+/// The optional table of every arrival.
+pub const ARRIVALS_FILE: &str = "arrivals.csv";
+
+/// One row of arrivals.csv.
+#[derive(serde::Serialize)]
+struct ArrivalRow<'a> {
+    pose: usize,
+    recording: &'a str,
+    x_m: f64,
+    delay_s: f64,
+    distance_m: f64,
+    amplitude: f64,
+    order: u32,
+    kind: localize::dataset::truth::ArrivalKind,
+    #[serde(rename = "static")]
+    is_static: bool,
+    multiplicity: u32,
+    /// The reflectors' ids, separated by spaces.
+    path: String,
+}
+
+/// arrivals.csv: one row per arrival of every pose (pandas: `pd.read_csv("arrivals.csv")`).
+fn arrivals_csv(truth: &Truth, all: &[Vec<Arrival>]) -> Result<Vec<u8>> {
+    let bad = |e: csv::Error| SimError::Request(format!("{ARRIVALS_FILE}: {e}"));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for (t, (pose, arrivals)) in truth.poses.iter().zip(all).enumerate() {
+        for a in arrivals {
+            w.serialize(ArrivalRow {
+                pose: t,
+                recording: &pose.recording,
+                x_m: pose.x_m,
+                delay_s: a.delay_s,
+                distance_m: a.distance_m,
+                amplitude: a.amplitude,
+                order: a.order,
+                kind: a.kind,
+                is_static: a.is_static,
+                multiplicity: a.multiplicity,
+                path: a.path.iter().map(|p| p.as_ref()).collect::<Vec<&str>>().join(" "),
+            })
+            .map_err(bad)?;
+        }
+    }
+    w.into_inner().map_err(|e| SimError::Request(format!("{ARRIVALS_FILE}: {e}")))
 }

@@ -63,6 +63,17 @@ impl Default for ChirpSettings {
     }
 }
 
+/// How much of the impulse responses' labelling a dataset keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Labels {
+    /// `truth.json` with the arrivals that matter (see [`SurveySettings::label_floor`]).
+    #[default]
+    Compact,
+    /// Also `arrivals.csv`: every arrival of every pose, one row each.
+    Full,
+}
+
 /// All survey settings.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -97,6 +108,17 @@ pub struct SurveySettings {
     pub direct_coupling: f64,
     /// Seed of every random draw (default 1).
     pub seed: u64,
+    /// `truth.json` lists every first-order arrival (the features and lateral ends heard) and
+    /// every other arrival at least this strong, relative to the direct sound (default 0.015,
+    /// −36 dB: below what scoring looks at, which counts echoes down to a tenth of the
+    /// strongest, about 0.1, and excuses detections near echoes down to a fiftieth, about
+    /// 0.019; it keeps the label files of every shipped layout under a quarter of its WAV
+    /// bytes).
+    pub label_floor: f64,
+    /// `compact` (default) or `full` (also `arrivals.csv` with every arrival).
+    pub labels: Labels,
+    /// Refuse a survey whose label files would exceed this many bytes (default: no limit).
+    pub max_label_bytes: Option<u64>,
     /// The chirp.
     pub chirp: ChirpSettings,
 }
@@ -119,6 +141,9 @@ impl Default for SurveySettings {
             hum_db: -30.0,
             direct_coupling: 1.0,
             seed: 1,
+            label_floor: 0.015,
+            labels: Labels::Compact,
+            max_label_bytes: None,
             chirp: ChirpSettings::default(),
         }
     }
@@ -171,6 +196,7 @@ impl SurveySettings {
             return Err(e("step_m", format!("must be a positive number of m, got {}", self.step_m)));
         }
         finite_nonneg(self.step_jitter_m, "step_jitter_m")?;
+        finite_nonneg(self.label_floor, "label_floor")?;
         finite_nonneg(self.start_offset_m, "start_offset_m")?;
         finite_nonneg(self.end_offset_m, "end_offset_m")?;
         finite_nonneg(self.sigma_u_m, "sigma_u_m")?;
