@@ -87,6 +87,22 @@ fn localize_command_writes_result_json_and_pictures() {
     for f in ["trajectory.svg", "map.svg", "map.png"] {
         assert!(out.join("localize_echo-slam").join(f).exists(), "{f} missing");
     }
+    assert_eq!(r["priors"], "start");
+    assert!(r["tool"].as_str().is_some_and(|t| t.starts_with("echopipe ")));
+    for p in r["poses"].as_array().unwrap() {
+        let (x, t, e) = (p["x_m"].as_f64().unwrap(), p["true_x_m"].as_f64().unwrap(), p["error_m"].as_f64().unwrap());
+        assert!((e - (x - t).abs()).abs() < 1e-12, "{p:?}");
+    }
+    // Without --echoes, DIR/echoes.json is used (this dataset has no recordings to detect in),
+    // and --end-known writes beside the x₀-only result instead of over it.
+    let ends = echopipe(&["localize", "--end-known"], &out, "2");
+    assert!(ends.status.success(), "{}", String::from_utf8_lossy(&ends.stderr));
+    assert!(String::from_utf8_lossy(&ends.stderr).contains("echoes from"), "{}", String::from_utf8_lossy(&ends.stderr));
+    let r2: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("localize_echo-slam_ends/result.json")).unwrap()).unwrap();
+    assert_eq!(r2["priors"], "start_and_end");
+    assert!(r2["echoes"].as_str().is_some_and(|e| e.ends_with("echoes.json")), "{}", r2["echoes"]);
+    let again: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("localize_echo-slam/result.json")).unwrap()).unwrap();
+    assert_eq!(again["priors"], "start", "the x₀-only result was overwritten");
     let bad = echopipe(&["localize", &out.display().to_string(), "--algorithm", "magic", "--echoes"], &echoes, "2");
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("echo-slam, advanced, simple"));
     std::fs::remove_dir_all(out).unwrap();

@@ -132,6 +132,7 @@ fn absurd_settings_are_refused_before_the_work_starts() {
             vec!["simulate".into(), "networks/lab.toml".into(), "--survey".into(), survey("hum.toml", "hum_harmonics = 4000000000")],
             vec!["hum.toml", "hum_harmonics", "at most 100"],
         ),
+        (vec!["ir".into(), "networks/lab.toml".into(), "--at".into(), "-1".into()], vec!["position -1 m", "off the route", "27.6"]),
         (
             vec!["simulate".into(), "networks/lab.toml".into(), "--labels".into(), "everything".into()],
             vec!["--labels", "everything", "compact", "full"],
@@ -432,4 +433,15 @@ fn concurrent_and_killed_runs_leave_no_mixed_dataset() {
         ok(&run(&["detect", &s(&data), "--score", "--out", &s(&d.join("e.json"))]));
     }
     std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A missing file is named once with its cause once (not `path: cause: cause`).
+#[test]
+fn an_os_error_is_reported_once_with_its_path() {
+    let d = tmp("oserror");
+    let missing = d.join("nowhere");
+    let e = err(&run(&["detect", &s(&missing)]));
+    assert!(e.contains("nowhere/survey.toml"), "{e}");
+    assert_eq!(e.matches("No such file or directory").count(), 1, "{e}");
+    let _ = std::fs::remove_dir_all(&d);
 }

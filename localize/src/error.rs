@@ -7,12 +7,14 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum LocalizeError {
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        // Not `source`: the message already carries it, and a source would print it twice
+        // in an error chain (`path: message: message`).
+        error: std::io::Error,
     },
     /// A file's content is not what was expected.
     #[error("{path}: {message}")]
@@ -30,7 +32,7 @@ pub enum LocalizeError {
 impl LocalizeError {
     /// An I/O error on `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Self::Io { path: path.into(), source }
+        Self::Io { path: path.into(), error: source }
     }
     /// Invalid content in `path`.
     pub fn invalid(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
@@ -40,3 +42,18 @@ impl LocalizeError {
 
 /// Result alias.
 pub type Result<T> = std::result::Result<T, LocalizeError>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error;
+
+    /// An I/O error names its file and says its cause once, even in a printed error chain.
+    #[test]
+    fn an_io_error_says_its_cause_once() {
+        let e = LocalizeError::io("/no/such/chirp.wav", std::io::Error::from(std::io::ErrorKind::NotFound));
+        let text = e.to_string();
+        assert!(text.starts_with("/no/such/chirp.wav: "), "{text}");
+        assert!(e.source().is_none());
+    }
+}

@@ -42,12 +42,14 @@ pub enum SimError {
         message: String,
     },
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file or folder.
         path: PathBuf,
         /// The underlying error.
-        source: std::io::Error,
+        // Not `source`: the message already carries it, and a source would print it twice
+        // in an error chain (`path: message: message`).
+        error: std::io::Error,
     },
     /// A WAV file could not be written.
     #[error("{path}: {message}")]
@@ -71,7 +73,7 @@ pub enum SimError {
 impl SimError {
     /// Wraps an I/O error with the path it concerns.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Self::Io { path: path.into(), source }
+        Self::Io { path: path.into(), error: source }
     }
 }
 

@@ -51,7 +51,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let mut table = Vec::new();
     for alg in Algorithm::ALL {
         let run = run_on(&data, &echoes, alg, true)?;
-        write_run(&run, &a.out.join(format!("localize_{}", alg.name())))?;
+        write_run(&run, &a.out.join(format!("localize_{}", alg.name())), "detected")?;
         table.push((alg, run.metrics.ok_or_else(|| anyhow::anyhow!("{}: the demo survey has no truth.json", data.display()))?));
     }
     let detected: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();

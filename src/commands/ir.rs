@@ -11,8 +11,9 @@ use std::path::PathBuf;
 pub struct Args {
     /// Layout file (TOML).
     pub network: PathBuf,
-    /// Robot position along the route, in m from its start.
-    #[arg(long)]
+    /// Robot position along the route, in m from its start (a negative value is read as a
+    /// number, and refused as off the route).
+    #[arg(long, allow_hyphen_values = true)]
     pub at: f64,
     /// Route as FROM..TO node ids (default: the layout's route, else its longest manhole-to-manhole route).
     #[arg(long)]

@@ -21,14 +21,19 @@ pub struct Args {
     /// loop-closure (needs truth.json).
     #[arg(long, default_value = "echo-slam")]
     pub algorithm: String,
-    /// Echoes to use instead of running detection on the recordings.
-    #[arg(long)]
+    /// Echoes to use (default: DIR/echoes.json when it exists, from `echopipe detect` or the
+    /// measurement model; otherwise detection runs on the recordings).
+    #[arg(long, conflicts_with = "detect")]
     pub echoes: Option<PathBuf>,
+    /// Run detection on the recordings even when DIR/echoes.json exists.
+    #[arg(long)]
+    pub detect: bool,
     /// Also use the known far end (survey.toml's end_position_m) as a prior, as the preprint
     /// does; by default only the start is known, as in the journal version.
     #[arg(long)]
     pub end_known: bool,
-    /// Output folder (default DIR/localize_ALGORITHM).
+    /// Output folder (default DIR/localize_ALGORITHM, or DIR/localize_ALGORITHM_ends with
+    /// --end-known).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Write into --out even when it holds a dataset.
@@ -41,6 +46,12 @@ struct PoseOut<'a> {
     recording: &'a str,
     x_m: f64,
     sigma_m: f64,
+    /// The true position, when truth.json is there.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    true_x_m: Option<f64>,
+    /// |x_m − true_x_m|.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    error_m: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -51,7 +62,13 @@ struct MapOut<'a> {
 /// The `result.json` document.
 #[derive(Serialize)]
 struct ResultFile<'a> {
+    /// The program and its version.
+    tool: String,
     algorithm: &'a str,
+    /// `start` (x₀ only) or `start_and_end`.
+    priors: &'static str,
+    /// Where the echoes came from: a file, or `detected` from the recordings.
+    echoes: &'a str,
     poses: Vec<PoseOut<'a>>,
     sections: Vec<Vec<usize>>,
     map: MapOut<'a>,
@@ -74,6 +91,8 @@ pub struct Run {
     pub truth: Option<Truth>,
     /// Metrics against the truth.
     pub metrics: Option<Metrics>,
+    /// Whether the far end was a prior.
+    pub end_known: bool,
 }
 
 /// Runs `algorithm` on a folder with the given echoes.
@@ -90,11 +109,12 @@ pub fn run_on(dir: &Path, echoes: &Echoes, algorithm: Algorithm, end_known: bool
     });
     let estimate = Localizer::default().localize(&input, algorithm, lc.as_ref())?;
     let metrics = truth.as_ref().map(|t| metrics(&estimate.x, &t.poses.iter().map(|p| p.x_m).collect::<Vec<_>>()));
-    Ok(Run { dead_reckoning: input.dead_reckoning(), survey, estimate, truth, metrics })
+    Ok(Run { dead_reckoning: input.dead_reckoning(), survey, estimate, truth, metrics, end_known })
 }
 
-/// Writes result.json and the pictures of a run into `out`.
-pub fn write_run(run: &Run, out: &Path) -> anyhow::Result<()> {
+/// Writes result.json and the pictures of a run into `out`; `echo_source` says where its
+/// echoes came from.
+pub fn write_run(run: &Run, out: &Path, echo_source: &str) -> anyhow::Result<()> {
     super::ensure_dir(out)?;
     let mut features = run.estimate.features.clone();
     if let Some(t) = &run.truth {
@@ -104,14 +124,25 @@ pub fn write_run(run: &Run, out: &Path) -> anyhow::Result<()> {
             );
         }
     }
+    let truth_at = |t: usize| run.truth.as_ref().and_then(|tr| tr.poses.get(t)).map(|p| p.x_m);
     let doc = ResultFile {
+        tool: format!("echopipe {}", env!("CARGO_PKG_VERSION")),
         algorithm: run.estimate.algorithm.name(),
+        priors: if run.end_known { "start_and_end" } else { "start" },
+        echoes: echo_source,
         poses: run
             .survey
             .recordings
             .iter()
             .zip(run.estimate.x.iter().zip(&run.estimate.sigma))
-            .map(|(r, (&x, &s))| PoseOut { recording: &r.file, x_m: x, sigma_m: s })
+            .enumerate()
+            .map(|(t, (r, (&x, &s)))| PoseOut {
+                recording: &r.file,
+                x_m: x,
+                sigma_m: s,
+                true_x_m: truth_at(t),
+                error_m: truth_at(t).map(|tx| (x - tx).abs()),
+            })
             .collect(),
         sections: run.estimate.sections.iter().map(|r| r.clone().collect()).collect(),
         map: MapOut { features: &features },
@@ -139,17 +170,23 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let algorithm = Algorithm::from_name(&a.algorithm).ok_or_else(|| {
         anyhow::anyhow!("unknown algorithm `{}`; the algorithms are: {}", a.algorithm, Algorithm::ALL.map(|x| x.name()).join(", "))
     })?;
-    let out = a.out.clone().unwrap_or_else(|| a.dir.join(format!("localize_{}", algorithm.name())));
+    let suffix = if a.end_known { "_ends" } else { "" };
+    let out = a.out.clone().unwrap_or_else(|| a.dir.join(format!("localize_{}{suffix}", algorithm.name())));
     check_output_folder(&out, a.force)?;
-    let echoes: Echoes = match &a.echoes {
-        Some(p) => Echoes::from_file(p)?,
-        None => super::detect::run_front_end(&a.dir, localize::sensing::FrontEndSettings::default().threshold)?.0,
+    let in_dir = a.dir.join("echoes.json");
+    let (echoes, source): (Echoes, String) = match &a.echoes {
+        Some(p) => (Echoes::from_file(p)?, p.display().to_string()),
+        None if in_dir.is_file() && !a.detect => {
+            eprintln!("echoes from {} (--detect runs detection on the recordings instead)", in_dir.display());
+            (Echoes::from_file(&in_dir)?, in_dir.display().to_string())
+        }
+        None => (super::detect::run_front_end(&a.dir, localize::sensing::FrontEndSettings::default().threshold)?.0, "detected".to_string()),
     };
     let run = run_on(&a.dir, &echoes, algorithm, a.end_known)?;
     for w in &run.estimate.warnings {
         eprintln!("warning: {w}");
     }
-    write_run(&run, &out)?;
+    write_run(&run, &out, &source)?;
     crate::say!(
         "{}: {} poses, {} sections, {} mapped features",
         algorithm.name(),
