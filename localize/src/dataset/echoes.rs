@@ -2,7 +2,7 @@
 //!
 //! ```json
 //! {"speed_of_sound_mps": 343.0,
-//!  "recordings": [{"file": "rec_0000.wav", "distances_m": [3.1, 7.9], "amplitudes": [0.4, 0.1]}]}
+//!  "recordings": [{"recording": "rec_0000.wav", "distances_m": [3.1, 7.9], "amplitudes": [0.4, 0.1]}]}
 //! ```
 
 use crate::error::{LocalizeError, Result};
@@ -42,7 +42,9 @@ pub fn merge_close_echoes(distances_m: &[f64], amplitudes: &[f64]) -> (Vec<f64>,
 /// Echoes of one recording.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RecordingEchoes {
-    /// The recording's file name.
+    /// The recording's file name, written as `recording` (as in truth.json and result.json;
+    /// `file`, the older key, is read too).
+    #[serde(rename = "recording", alias = "file")]
     pub file: String,
     /// Echo distances ξ in m, increasing.
     pub distances_m: Vec<f64>,
@@ -149,5 +151,16 @@ mod tests {
         };
         assert_eq!(e.distance_sets_above(0.25), vec![vec![1.0, 3.0], vec![5.0]]);
         assert_eq!(e.distance_sets_above(0.0), e.distance_sets());
+    }
+
+    /// A recording is named `recording`, as in truth.json and result.json; the older `file`
+    /// is still read.
+    #[test]
+    fn a_recording_is_named_recording_and_the_old_key_is_read() {
+        let r = RecordingEchoes { file: "rec_0003.wav".into(), distances_m: vec![1.5], amplitudes: vec![1.0] };
+        let text = serde_json::to_string(&r).unwrap();
+        assert!(text.contains(r#""recording":"rec_0003.wav""#) && !text.contains(r#""file""#), "{text}");
+        let old: RecordingEchoes = serde_json::from_str(r#"{"file": "rec_0003.wav", "distances_m": [1.5], "amplitudes": [1.0]}"#).unwrap();
+        assert_eq!(old, r);
     }
 }
