@@ -69,6 +69,15 @@ fn localize_command_writes_result_json_and_pictures() {
     let sim = echopipe(&["simulate", "networks/long_pipe.toml", "--measurements-only", "--sigma-u", "1.0", "--out"], &out, "2");
     assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
     let echoes = out.join("echoes.json");
+    // Its manifest names poses, not files that do not exist; detection says why it cannot run.
+    let manifest = std::fs::read_to_string(out.join("survey.toml")).unwrap();
+    assert!(manifest.contains("measurement_level = true") && !manifest.contains(".wav"), "{manifest}");
+    let det = echopipe(&["detect", "--out", &out.join("x.json").display().to_string()], &out, "2");
+    assert!(
+        !det.status.success() && String::from_utf8_lossy(&det.stderr).contains("measurement_level"),
+        "{}",
+        String::from_utf8_lossy(&det.stderr)
+    );
     let run = echopipe(&["localize", &out.display().to_string(), "--echoes"], &echoes, "2");
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let r: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("localize_echo-slam/result.json")).unwrap()).unwrap();

@@ -187,7 +187,14 @@ pub struct LoadedSurvey {
 
 /// Reads survey.toml, the chirp and every recording, checking sample rates.
 pub fn load_survey(dir: &Path) -> Result<LoadedSurvey> {
-    let survey = Survey::from_file(&dir.join("survey.toml"))?;
+    let manifest = dir.join("survey.toml");
+    let survey = Survey::from_file(&manifest)?;
+    if survey.measurement_level {
+        return Err(LocalizeError::invalid(
+            &manifest,
+            "measurement_level = true: this dataset was simulated without acoustics and has no recordings to detect echoes in; its echoes are in echoes.json (`echopipe localize` uses them)",
+        ));
+    }
     let read = |name: &str| -> Result<Vec<f64>> {
         let path = dir.join(name);
         let w = read_wav(&path)?;

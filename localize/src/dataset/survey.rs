@@ -11,6 +11,7 @@
 //! route_length_m = 27.6    # distance between the pipe's ends (manholes), m
 //! sensing_range_m = 80.0   # farthest echo the sensing reports (optional; else from the echoes)
 //! seed = 7                 # simulated datasets only
+//! measurement_level = true # only when simulated without acoustics: echoes.json, no WAVs
 //!
 //! [chirp]                  # how the chirp was made (informative)
 //! kind = "linear"
@@ -82,7 +83,11 @@ pub struct Survey {
     pub seed: Option<u64>,
     /// How the chirp was made.
     pub chirp: Option<ChirpInfo>,
-    /// The recordings in order.
+    /// True for a dataset simulated at the measurement level (`simulate --measurements-only`):
+    /// its entries are poses whose echoes are in echoes.json, with no chirp and no WAV files.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub measurement_level: bool,
+    /// The recordings in order (the poses, for a measurement-level dataset).
     pub recordings: Vec<RecordingEntry>,
 }
 
@@ -178,6 +183,7 @@ mod tests {
             sensing_range_m: None,
             seed: Some(3),
             chirp: Some(ChirpInfo { kind: "linear".into(), start_hz: 100.0, end_hz: 2000.0, duration_s: 1.0 }),
+            measurement_level: false,
             recordings: vec![
                 RecordingEntry { file: "rec_0000.wav".into(), odometry_m: 0.0 },
                 RecordingEntry { file: "rec_0001.wav".into(), odometry_m: 2.03 },

@@ -53,6 +53,11 @@ fn rec_name(i: usize) -> String {
     format!("rec_{i:04}.wav")
 }
 
+/// The name of pose `i` of a measurement-level dataset (no recording file).
+fn pose_name(i: usize) -> String {
+    format!("pose_{i:04}")
+}
+
 fn ir_name(i: usize) -> String {
     format!("ir_{i:04}.wav")
 }
@@ -83,6 +88,7 @@ fn survey_manifest(s: &SurveySettings, c: f64, route: &Route, traj: &Trajectory)
             end_hz: s.chirp.end_hz,
             duration_s: s.chirp.duration_s,
         }),
+        measurement_level: false,
         recordings,
     }
 }
@@ -323,7 +329,13 @@ pub fn write_measurements(
     let s = SurveySettings { sigma_u_m: ms.sigma_u_m, sigma_z_m: ms.sigma_z_m, seed, ..SurveySettings::default() };
     let route_stub = Route { legs: Vec::new(), nodes: Vec::new(), length_m: route_length_m };
     let mut manifest = survey_manifest(&s, c, &route_stub, &run.trajectory);
+    // Poses, not files: nothing in the manifest names a file that does not exist.
     manifest.chirp = None;
+    manifest.chirp_file = String::new();
+    manifest.measurement_level = true;
+    for (i, r) in manifest.recordings.iter_mut().enumerate() {
+        r.file = pose_name(i);
+    }
     manifest.sensing_range_m = Some(ms.max_range_m.unwrap_or(route_length_m));
     let echoes = Echoes {
         speed_of_sound_mps: c,
@@ -331,7 +343,7 @@ pub fn write_measurements(
             .echoes
             .iter()
             .enumerate()
-            .map(|(i, z)| RecordingEchoes { file: rec_name(i), distances_m: z.clone(), amplitudes: vec![1.0; z.len()] })
+            .map(|(i, z)| RecordingEchoes { file: pose_name(i), distances_m: z.clone(), amplitudes: vec![1.0; z.len()] })
             .collect(),
     };
     let truth = Truth {
@@ -342,7 +354,7 @@ pub fn write_measurements(
             .positions_m
             .iter()
             .enumerate()
-            .map(|(i, &x)| TruthPose { recording: rec_name(i), x_m: x, arrivals: Vec::new(), faint_m: Vec::new() })
+            .map(|(i, &x)| TruthPose { recording: pose_name(i), x_m: x, arrivals: Vec::new(), faint_m: Vec::new() })
             .collect(),
         seed,
         label_floor: 0.0,
