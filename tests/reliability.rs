@@ -445,3 +445,25 @@ fn an_os_error_is_reported_once_with_its_path() {
     assert_eq!(e.matches("No such file or directory").count(), 1, "{e}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// The shipped layouts are built in: the demo and a sweep run from an empty folder, and a
+/// layout is addressed by name (`network --list` names them; an unknown name lists them).
+#[test]
+fn the_shipped_layouts_work_from_any_directory() {
+    let d = tmp("anywhere");
+    std::fs::create_dir_all(&d).unwrap();
+    let here = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_echopipe")).current_dir(&d).args(args).output().unwrap();
+    ok(&here(&["demo"]));
+    assert!(d.join("out/demo/survey/survey.toml").is_file());
+    ok(&here(&["sweep", "--figure", "7a", "--trials", "2", "--out", "sw"]));
+    let list = here(&["network", "--list"]);
+    ok(&list);
+    let text = String::from_utf8_lossy(&list.stdout);
+    for name in ["lab", "long_pipe", "paper_example", "street"] {
+        assert!(text.lines().any(|l| l.starts_with(name)), "{text}");
+    }
+    ok(&here(&["network", "street"]));
+    let e = err(&here(&["network", "nosuch"]));
+    assert!(e.contains("nosuch") && e.contains("lab, long_pipe, paper_example, street"), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -18,8 +18,8 @@ pub struct Args {
     /// Output folder (replaced if it holds an earlier demo).
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
-    /// Layout to run on.
-    #[arg(long, default_value = "networks/lab.toml")]
+    /// Layout to run on: a file, or a shipped layout by name (see `echopipe network --list`).
+    #[arg(long, default_value = "lab")]
     pub network: PathBuf,
     /// Seed of the survey.
     #[arg(long, default_value_t = 1)]
@@ -55,7 +55,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         table.push((alg, run.metrics.ok_or_else(|| anyhow::anyhow!("{}: the demo survey has no truth.json", data.display()))?));
     }
     let detected: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();
-    crate::say!("EchoPipe demo on {} ({}), route {} of {:.1} m", net.name, a.network.display(), route.label(&net), route.length_m);
+    crate::say!("EchoPipe demo on {} ({}), route {} of {:.1} m", net.name, net.source, route.label(&net), route.length_m);
     crate::say!();
     crate::say!("| stage | result |");
     crate::say!("|---|---|");

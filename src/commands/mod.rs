@@ -55,8 +55,22 @@ impl AcousticsArgs {
     }
 }
 
-/// Reads a layout, with the file named in any error.
+/// Reads a layout: a file, or a shipped layout by name (`lab`, `street`, …; see
+/// `echopipe network --list`), built in so that it works from any directory. A path that
+/// exists is always the file.
 pub fn load_network(path: &Path) -> anyhow::Result<Network> {
+    let name = path.to_str().unwrap_or_default();
+    if !path.exists()
+        && let Some(text) = sim::network::shipped::text(name)
+    {
+        return Network::from_toml(text, &format!("networks/{name}.toml, built in"), Path::new(".")).map_err(anyhow::Error::from);
+    }
+    if !path.exists() && !name.contains('/') && !name.ends_with(".toml") {
+        anyhow::bail!(
+            "{name}: no such layout file, and no shipped layout of that name (they are: {})",
+            sim::network::shipped::names().join(", ")
+        );
+    }
     Network::from_file(path).map_err(anyhow::Error::from)
 }
 

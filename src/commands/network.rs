@@ -6,8 +6,12 @@ use std::path::PathBuf;
 /// Arguments of `echopipe network`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Layout file (TOML), e.g. networks/street.toml.
-    pub network: PathBuf,
+    /// Layout file (TOML), e.g. networks/street.toml, or a shipped layout by name (`street`).
+    #[arg(required_unless_present = "list")]
+    pub network: Option<PathBuf>,
+    /// List the shipped layouts (usable by name wherever a layout is asked for).
+    #[arg(long)]
+    pub list: bool,
     /// Also draw the layout (plan coordinates) as an SVG file.
     #[arg(long)]
     pub svg: Option<PathBuf>,
@@ -21,7 +25,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(svg) = &a.svg {
         localize::dataset::folder::check_output_file(svg, a.force)?;
     }
-    let net = super::load_network(&a.network)?;
+    let Some(path) = &a.network else {
+        for (name, text) in sim::network::shipped::SHIPPED {
+            let description =
+                sim::network::Network::from_toml(text, name, std::path::Path::new(".")).map(|n| n.description).unwrap_or_default();
+            crate::say!("{name:14} {description}");
+        }
+        return Ok(());
+    };
+    let net = super::load_network(path)?;
     let g = &net.graph;
     crate::say!("{} — {}", net.name, net.description);
     crate::say!("speed of sound {:.1} m/s; {} nodes, {} pipes", net.speed_of_sound_mps, g.node_count(), g.edge_count());

@@ -20,8 +20,8 @@ pub struct Args {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Layout whose default route and map are simulated.
-    #[arg(long, default_value = "networks/long_pipe.toml")]
+    /// Layout whose default route and map are simulated: a file, or a shipped layout by name.
+    #[arg(long, default_value = "long_pipe")]
     pub network: PathBuf,
     /// Output folder.
     #[arg(long, default_value = "out/sweep")]

@@ -8,6 +8,7 @@
 pub mod generate;
 pub mod layout;
 pub mod route;
+pub mod shipped;
 
 use crate::acoustics::medium::{DEFAULT_SPEED_OF_SOUND_MPS, speed_of_sound_from_temperature};
 use crate::acoustics::reflection_table::ReflectionTable;
