@@ -463,6 +463,9 @@ fn the_shipped_layouts_work_from_any_directory() {
         assert!(text.lines().any(|l| l.starts_with(name)), "{text}");
     }
     ok(&here(&["network", "street"]));
+    // An output's missing folders are created.
+    ok(&here(&["network", "street", "--svg", "deep/er/plan.svg"]));
+    assert!(d.join("deep/er/plan.svg").is_file());
     let e = err(&here(&["network", "nosuch"]));
     assert!(e.contains("nosuch") && e.contains("lab, long_pipe, paper_example, street"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();

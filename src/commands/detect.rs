@@ -65,6 +65,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let out = a.out.clone().unwrap_or_else(|| a.dir.join("echoes.json"));
     check_output_file(&out, a.force)?;
     let (echoes, _) = run_front_end(&a.dir, a.threshold)?;
+    super::ensure_parent(&out)?;
     write_json_atomic(&out, &echoes)?;
     let n: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();
     crate::say!("{} echoes in {} recordings → {}", n, echoes.recordings.len(), out.display());
@@ -120,6 +121,7 @@ pub fn run_plot(a: PlotArgs) -> anyhow::Result<()> {
         check_output_file(&stem.with_extension(ext), a.force)?;
     }
     let (_, processed) = run_front_end(&a.dir, FrontEndSettings::default().threshold)?;
+    super::ensure_parent(&stem)?;
     draw_survey_stack(&a.dir, &processed, &stem)?;
     crate::say!("drew {}.svg and .png", stem.display());
     Ok(())

@@ -86,7 +86,15 @@ pub fn pick_route(net: &Network, spec: Option<&str>) -> anyhow::Result<Route> {
     }
 }
 
-/// Creates an output folder, refusing a path that is a file.
+/// Creates the folder an output file goes into, if missing.
+pub fn ensure_parent(file: &Path) -> anyhow::Result<()> {
+    match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => ensure_dir(p),
+        _ => Ok(()),
+    }
+}
+
+/// Creates an output folder, if missing (a file in its place is an error).
 pub fn ensure_dir(dir: &Path) -> anyhow::Result<()> {
     if dir.exists() && !dir.is_dir() {
         anyhow::bail!("{}: the output folder is a file; give a folder", dir.display());

@@ -60,6 +60,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         crate::say!("  x = {:>7.2} m  l = {:>5.2} m  {}", f.position_m, f.lateral_length_m, f.id);
     }
     if let Some(svg) = a.svg {
+        super::ensure_parent(&svg)?;
         plot::layout::draw(&net, &route, &svg)?;
         crate::say!("drew {}", svg.display());
     }
