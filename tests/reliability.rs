@@ -58,6 +58,13 @@ fn every_subcommand_survives_a_closed_stdout() {
     ok(&run(&["detect", &s(&data)]));
     let generated = d.join("gen.toml");
     let bench = d.join("bench");
+    let shard = |k: &str| -> Vec<String> {
+        ["bench", "networks/lab.toml", "--seeds", "2", "--priors", "x0", "--shard", &format!("{k}/2"), "--out"]
+            .iter()
+            .map(|x| x.to_string())
+            .chain([s(&bench.join(k))])
+            .collect()
+    };
     let cases: Vec<Vec<String>> = vec![
         vec!["--help".into()],
         vec!["--version".into()],
@@ -69,30 +76,8 @@ fn every_subcommand_survives_a_closed_stdout() {
         vec!["localize".into(), s(&data), "--echoes".into(), s(&data.join("echoes.json")), "--out".into(), s(&d.join("loc"))],
         vec!["generate".into(), "--family".into(), "main".into(), "--out".into(), s(&generated)],
         vec!["sweep".into(), "--figure".into(), "7a".into(), "--trials".into(), "1".into(), "--out".into(), s(&d.join("sweep"))],
-        vec![
-            "bench".into(),
-            "networks/lab.toml".into(),
-            "--seeds".into(),
-            "2".into(),
-            "--priors".into(),
-            "x0".into(),
-            "--shard".into(),
-            "1/2".into(),
-            "--out".into(),
-            s(&bench.join("1")),
-        ],
-        vec![
-            "bench".into(),
-            "networks/lab.toml".into(),
-            "--seeds".into(),
-            "2".into(),
-            "--priors".into(),
-            "x0".into(),
-            "--shard".into(),
-            "2/2".into(),
-            "--out".into(),
-            s(&bench.join("2")),
-        ],
+        shard("1"),
+        shard("2"),
         vec!["merge".into(), s(&bench.join("1")), s(&bench.join("2")), "--out".into(), s(&d.join("merged"))],
         vec!["study".into(), "sensor-position".into(), "--out".into(), s(&d.join("study"))],
         vec!["demo".into(), "--out".into(), s(&d.join("demo"))],

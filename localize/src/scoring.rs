@@ -78,8 +78,8 @@ struct Cluster {
 
 /// The arrivals merged within `merge_m` (a chain: each within `merge_m` of the cluster's
 /// strongest so far), with the magnitude of their phasor sum at `reference_hz`.
-fn clusters(arrivals: &[Arrival], s: ScoreSettings, min_distance_m: f64) -> Vec<Cluster> {
-    let mut a: Vec<&Arrival> = arrivals.iter().filter(|a| a.distance_m >= min_distance_m).collect();
+fn clusters<'a>(arrivals: impl Iterator<Item = &'a Arrival>, s: ScoreSettings, min_distance_m: f64) -> Vec<Cluster> {
+    let mut a: Vec<&Arrival> = arrivals.filter(|a| a.distance_m >= min_distance_m).collect();
     a.sort_by(|x, y| x.distance_m.total_cmp(&y.distance_m));
     let omega = 2.0 * std::f64::consts::PI * s.reference_hz;
     let phasor = |x: &Arrival| rustfft::num_complex::Complex64::from_polar(x.amplitude, -omega * x.delay_s);
@@ -109,8 +109,8 @@ fn clusters(arrivals: &[Arrival], s: ScoreSettings, min_distance_m: f64) -> Vec<
 /// weak higher orders arriving within a few centimetres), so a detection near one is real:
 /// scoring neither counts it for nor against.
 pub fn faint_echoes(arrivals: &[Arrival], label_floor: f64, s: ScoreSettings) -> Vec<f64> {
-    let faint: Vec<Arrival> = arrivals.iter().filter(|a| a.order != 1 && a.amplitude.abs() < label_floor).cloned().collect();
-    clusters(&faint, s, 0.0).into_iter().filter(|c| c.amplitude >= FAINT_FLOOR).map(|c| c.distance_m).collect()
+    let faint = arrivals.iter().filter(|a| !a.is_listed(label_floor));
+    clusters(faint, s, 0.0).into_iter().filter(|c| c.amplitude >= FAINT_FLOOR).map(|c| c.distance_m).collect()
 }
 
 /// Weakest merged amplitude of a faint echo, relative to the direct sound (0.005, −46 dB: a
@@ -130,8 +130,8 @@ pub fn score(
     label_floor: f64,
 ) -> Score {
     // Exactly what a compact truth lists, so that the score is the same from every arrival.
-    let listed: Vec<Arrival> = arrivals.iter().filter(|a| a.order == 1 || a.amplitude.abs() >= label_floor).cloned().collect();
-    let cl: Vec<Cluster> = clusters(&listed, s, min_distance_m).into_iter().filter(|c| c.distance_m <= max_distance_m).collect();
+    let listed = arrivals.iter().filter(|a| a.is_listed(label_floor));
+    let cl: Vec<Cluster> = clusters(listed, s, min_distance_m).into_iter().filter(|c| c.distance_m <= max_distance_m).collect();
     let strongest = cl.iter().fold(0.0_f64, |m, c| m.max(c.amplitude.abs()));
     let expected: Vec<&Cluster> = cl.iter().filter(|c| c.amplitude.abs() >= s.floor * strongest).collect();
     let weak_floor = (0.2 * s.floor * strongest).max(label_floor);

@@ -60,6 +60,14 @@ pub struct Arrival {
     pub multiplicity: u32,
 }
 
+impl Arrival {
+    /// Whether a truth with label floor `floor` lists this arrival: every first-order one,
+    /// and every other at least `floor` strong (relative to the direct sound).
+    pub fn is_listed(&self, floor: f64) -> bool {
+        self.order == 1 || self.amplitude.abs() >= floor
+    }
+}
+
 fn one() -> u32 {
     1
 }
@@ -147,25 +155,14 @@ mod columns {
         }
     }
 
-    #[derive(Serialize)]
-    struct Out {
-        delay_s: Vec<Fixed>,
-        distance_m: Vec<Fixed>,
-        amplitude: Vec<Six>,
-        order: Vec<u32>,
-        kind: Vec<ArrivalKind>,
-        #[serde(rename = "static")]
-        is_static: Vec<bool>,
-        multiplicity: Vec<u32>,
-        path: Vec<Vec<Arc<str>>>,
-    }
-
-    #[derive(Deserialize)]
+    /// The columns; `T` is the type of delays and distances, `A` of amplitudes (rounding
+    /// wrappers when written, plain numbers when read).
+    #[derive(Serialize, Deserialize)]
     #[serde(deny_unknown_fields)]
-    struct In {
-        delay_s: Vec<f64>,
-        distance_m: Vec<f64>,
-        amplitude: Vec<f64>,
+    struct Columns<T, A> {
+        delay_s: Vec<T>,
+        distance_m: Vec<T>,
+        amplitude: Vec<A>,
         order: Vec<u32>,
         kind: Vec<ArrivalKind>,
         #[serde(rename = "static")]
@@ -175,7 +172,7 @@ mod columns {
     }
 
     pub fn serialize<S: Serializer>(a: &[Arrival], s: S) -> Result<S::Ok, S::Error> {
-        Out {
+        Columns {
             delay_s: a.iter().map(|x| Fixed(x.delay_s, 9)).collect(),
             distance_m: a.iter().map(|x| Fixed(x.distance_m, 6)).collect(),
             amplitude: a.iter().map(|x| Six(x.amplitude)).collect(),
@@ -189,7 +186,7 @@ mod columns {
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Arrival>, D::Error> {
-        let c = In::deserialize(d)?;
+        let c = Columns::<f64, f64>::deserialize(d)?;
         let n = c.delay_s.len();
         let lengths =
             [c.distance_m.len(), c.amplitude.len(), c.order.len(), c.kind.len(), c.is_static.len(), c.multiplicity.len(), c.path.len()];

@@ -259,7 +259,6 @@ pub fn simulate_survey(
     let recordings = results.iter().map(|(_, r)| r.samples.iter().map(|&v| (v * gain) as f32).collect()).collect();
     let impulse_responses = results.iter().map(|(ir, _)| ir.samples.iter().map(|&v| v as f32).collect()).collect();
     let arrivals_full = (s.labels == Labels::Full).then(|| results.iter().map(|(ir, _)| ir.arrivals.clone()).collect());
-    let matters = |a: &Arrival| a.order == 1 || a.amplitude.abs() >= s.label_floor;
     let truth = Truth {
         route_length_m: map.route_length_m,
         map: TruthMap { positions_m: map.positions_m(), lateral_lengths_m: map.lateral_lengths_m() },
@@ -274,7 +273,7 @@ pub fn simulate_survey(
                 TruthPose {
                     recording: rec_name(i),
                     x_m: ir.position_m,
-                    arrivals: ir.arrivals.into_iter().filter(matters).collect(),
+                    arrivals: ir.arrivals.into_iter().filter(|a| a.is_listed(s.label_floor)).collect(),
                     faint_m,
                 }
             })
