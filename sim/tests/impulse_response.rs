@@ -1,4 +1,5 @@
-//! Closed-form echoes against the path synthesizer and its renderer (physics brief §6).
+//! Closed-form echoes against the path synthesizer and its renderer, and against the exact
+//! solver (docs/physics.md).
 
 use localize::dataset::truth::ArrivalKind;
 use localize::measurement_model::PipeMap;
@@ -6,7 +7,7 @@ use realfft::RealFftPlanner;
 use rustfft::num_complex::Complex64;
 use sim::acoustics::attenuation::attenuation_np_per_m;
 use sim::acoustics::synthesizer::Synthesizer;
-use sim::network::Network;
+use sim::network::{Network, SynthesisMethod};
 use std::path::Path;
 
 fn net(text: &str) -> Network {
@@ -181,5 +182,57 @@ fn first_and_second_order_arrivals_agree_with_the_measurement_model() {
         assert!(same(&lateral, &sorted(model.lateral_far_ends(x))), "x={x}: {lateral:?}");
         let stat = got(&|a| a.is_static);
         assert!(same(&stat, &sorted(model.static_echoes(x))), "x={x}: {stat:?} vs {:?}", model.static_echoes(x));
+    }
+}
+
+/// An isolated echo carries its closed-form amplitude in band, within 1 %, in both synthesis
+/// methods: a closed end (R = 1) behind wall loss e^{−2α(f)l}, and a 0.3 m blockage of a fifth
+/// the open area between anechoic ends, R = r(1 − e^{−2jkl})/(1 − r²e^{−2jkl}) with r = 2/3,
+/// whose two faces' echoes lie 28 samples apart. The methods' peaks differ by a few per cent
+/// (the exact solver tapers the spectrum above 80 % of Nyquist, the renderer's window rolls off
+/// near Nyquist), which is out of band: the sensing band is 400–3000 Hz.
+#[test]
+fn isolated_echoes_match_their_closed_forms_in_band_in_both_methods() {
+    let blockage = r#"
+        [medium]
+        speed_of_sound_mps = 343.0
+        [synthesis]
+        duration_s = 0.25
+        [[nodes]]
+        id = "A"
+        kind = "open_end"
+        reflection = 0.0
+        [[nodes]]
+        id = "B"
+        kind = "open_end"
+        reflection = 0.0
+        [[pipes]]
+        id = "p"
+        from = "A"
+        to = "B"
+        length_m = 20.0
+        loss_multiplier = 0.0
+        features = [{ kind = "blockage", at_m = 12.0, open_area_ratio = 0.2, length_m = 0.3 }]
+    "#;
+    let (c, x, l_face) = (343.0, 4.0, 0.3);
+    let r = (5.0 - 1.0) / (5.0 + 1.0);
+    let blockage_closed_form = |f: f64| {
+        let e = Complex64::from_polar(1.0, -4.0 * std::f64::consts::PI * f * l_face / c);
+        (r * (1.0 - e) / (1.0 - r * r * e)).norm()
+    };
+    let wall = |f: f64| (-2.0 * attenuation_np_per_m(f, 0.15, c) * 10.0).exp();
+    let cases: [(String, f64, &dyn Fn(f64) -> f64); 2] =
+        [(closed_end_pipe(1.0, "duration_s = 0.25"), 10.0, &wall), (blockage.to_string(), x, &blockage_closed_form)];
+    for (text, at, closed_form) in cases {
+        for method in [SynthesisMethod::Paths, SynthesisMethod::Exact] {
+            let n = net(&text);
+            let mut settings = n.synthesis.clone();
+            settings.method = method;
+            let ir = Synthesizer::new(&n, n.default_route().unwrap(), settings).impulse_response(at).unwrap();
+            for f in [400.0, 800.0, 1500.0, 2200.0, 3000.0] {
+                let (got, want) = (dft_at(&ir.samples, f, 16000.0).norm(), closed_form(f));
+                assert!((got - want).abs() < 0.01 * want, "{method:?} at {at} m, {f} Hz: |H| = {got}, closed form {want}");
+            }
+        }
     }
 }

@@ -93,15 +93,8 @@ fn every_strong_label_has_its_peak_within_a_sample_and_every_strong_peak_is_labe
             let lone = isolated(&ir.arrivals, fs, 0.05);
             assert!(lone.len() >= 4, "{method:?} x = {x}: {} lone labels", lone.len());
             for a in &lone {
-                // The path renderer's kernel is centred on a path's centre-referenced delay; a
-                // path reflecting at the blockage twice has echoes two faces (28 samples) off
-                // that centre, which it renders too weak to find (a documented approximation
-                // of `Renderer`; the exact response has them).
-                if method == SynthesisMethod::Paths && a.path.iter().filter(|p| p.contains("blockage")).count() >= 2 {
-                    continue;
-                }
                 // A band-limited pulse between samples peaks lower than its amplitude (0.64 of
-                // it half-way), and the path renderer weakens echoes off its kernel's centre.
+                // it half-way).
                 let at = a.delay_s * fs;
                 let near = p.iter().find(|&&i| (i as f64 - at).abs() <= 1.0 && h[i].abs() >= 0.25 * a.amplitude.abs());
                 assert!(near.is_some(), "{method:?} x = {x}: no peak within a sample of {a:?}");
@@ -129,16 +122,22 @@ fn a_blockage_echoes_from_both_faces_and_a_static_echo_is_one_arrival_of_two_pat
     assert_eq!((near.len(), far.len()), (1, 1), "{:?}", ir.arrivals.iter().filter(|a| a.order == 1).collect::<Vec<_>>());
     assert!((near[0].amplitude - 1.0 / 3.0).abs() < 1e-9 && (far[0].amplitude + 8.0 / 27.0).abs() < 1e-9);
     assert!(((far[0].delay_s - near[0].delay_s) - 2.0 * 0.3 / c).abs() < 1e-12);
+    // The sound that bounces once more inside the blockage leaves it one round trip later,
+    // r² weaker.
+    let again = at(9.45);
+    assert!(again.len() == 1 && (again[0].amplitude + 8.0 / 243.0).abs() < 1e-9, "{again:?}");
     // Between the manhole (3 m behind, plus its end correction) and the blockage (ahead): a
-    // static echo from each face, each arriving both ways round, folded into one.
+    // static echo from each face (and from each bounce inside, r² weaker each), each arriving
+    // both ways round, folded into one.
     let statics: Vec<&Arrival> =
         ir.arrivals.iter().filter(|a| a.is_static && a.order == 2 && a.path.iter().any(|p| &**p == "a.blockage1")).collect();
-    assert_eq!(statics.len(), 2, "{statics:?}");
+    assert!(statics.len() >= 3, "{statics:?}");
+    assert!(statics[1..].windows(2).all(|w| (w[1].amplitude / w[0].amplitude - 1.0 / 9.0).abs() < 1e-9), "{statics:?}");
     for s in &statics {
         assert_eq!((s.multiplicity, s.kind), (2, ArrivalKind::SecondOrder), "{s:?}");
         assert!(s.path.iter().any(|p| &**p == "MH") && s.path.iter().any(|p| &**p == "a.blockage1"));
     }
-    assert!(((statics[1].distance_m - statics[0].distance_m) - 0.3).abs() < 1e-9);
+    assert!(statics.windows(2).all(|w| ((w[1].distance_m - w[0].distance_m) - 0.3).abs() < 1e-9), "{statics:?}");
     // Folded amplitude: twice −0.969·(1/3) for the near face.
     let mh = ir.arrivals.iter().find(|a| a.order == 1 && a.path[0].as_ref() == "MH").map(|a| a.amplitude).unwrap_or(0.0);
     assert!((statics[0].amplitude - 2.0 * mh / 3.0).abs() < 1e-9, "{} vs {}", statics[0].amplitude, 2.0 * mh / 3.0);

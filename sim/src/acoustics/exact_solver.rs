@@ -26,11 +26,13 @@
 //! FFT grid of length N ≥ the impulse response, then h(t) = e^{σt}·irfft. With
 //! σ = ln(1/ε)/T_fft, ε = [`ALIAS_EPSILON`], anything that would wrap around from beyond T_fft
 //! comes back attenuated by ε. The damping is exact for every propagation delay (pipes and end
-//! corrections) and for the wall loss, whose β√s form is analytic (`attenuation`);
-//! frequency-dependent scattering entries (open ends, blockages, bends, tables) are evaluated
-//! at the real frequency. That is an approximation: the
-//! response of such an element, of duration τ_e, is weighted by e^{±στ_e} ≈ 1 ± στ_e, below
-//! 1 % for the millisecond responses of pipe features at σ ≈ 9 s⁻¹.
+//! corrections), for the wall loss, whose β√s form is analytic (`attenuation`), and for the
+//! blockages' and bends' responses, analytic in the wavenumber (`Scatter::responses`). Open
+//! ends and reflection tables, given by magnitude, are evaluated at the real frequency. That is
+//! an approximation: the response of such an element, of duration τ_e, is weighted by
+//! e^{±στ_e} ≈ 1 ± στ_e, below 1 % for the sub-millisecond responses of open ends at
+//! σ ≈ 30 s⁻¹. (Blockages at the real frequency made their faces' echoes, ±l/c from the
+//! centre, 3 % weak and strong for 0.3 m.)
 //!
 //! **Band.** The spectrum is tapered by a raised cosine from 80 % of Nyquist to Nyquist,
 //! which keeps the result free of Gibbs ringing; below that it is the full plane-wave
@@ -306,6 +308,7 @@ impl ExactSolver {
         let c = self.graph.speed_of_sound_mps;
         let bins = self.fft_len / 2 + 1;
         let mut out = vec![Complex64::new(0.0, 0.0); bins];
+        let mut entries = Vec::new();
         for (k, h) in out.iter_mut().enumerate().take(bins - 1) {
             let f = self.frequency_hz(k);
             let s = self.laplace(k);
@@ -314,7 +317,11 @@ impl ExactSolver {
                 let tau = p.length_m / c + p.bulk_delay_s;
                 let mut v = (-s * tau - loss_exponent(p.loss_length, root_s, c)).exp() * p.constant_gain;
                 for &(vx, i, j) in &p.factors {
-                    v *= self.graph.vertices[vx as usize].scatter.response(i as usize, j as usize, f, c);
+                    let scatter = &self.graph.vertices[vx as usize].scatter;
+                    let n = scatter.ports();
+                    entries.resize(n * n, Complex64::new(0.0, 0.0));
+                    scatter.responses(f, self.damping_per_s, c, &mut entries);
+                    v *= entries[i as usize * n + j as usize];
                 }
                 *h += v;
             }
@@ -342,7 +349,7 @@ impl ExactSolver {
             let out = &mut work.entries[v];
             match &self.fixed_entries[v] {
                 Some(fixed) => out[..n * n].copy_from_slice(fixed),
-                None => vertex.scatter.responses(f, c, out),
+                None => vertex.scatter.responses(f, self.damping_per_s, c, out),
             }
             for (x, &delay) in out.iter_mut().zip(&self.bulk_delays_s[v]) {
                 if delay != 0.0 {

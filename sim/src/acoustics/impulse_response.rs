@@ -15,16 +15,17 @@
 //! √f wall loss, which lies mostly below the 400 Hz band edge), and the window smooths A_p
 //! over about four grid bins. The exact frequency-domain solver is the reference.
 //!
-//! The largest of these errors: a segment (a blockage) is referenced at its centre, so its
-//! faces' echoes sit l/c off the kernel's centre (14 samples for 0.3 m at 16 kHz), where the
-//! window and the coarse interpolation weaken them: a 0.3 m blockage's faces render 12–20 %
-//! weak in band (the exact solver: within 3 %), and a path reflecting at it twice, whose echo
-//! sits two faces off, under half. Rendering each face's echo as its own centred kernel is
-//! the fix (not yet made).
+//! A path that reflects at a segment (a blockage, a joint's lip) is rendered as one
+//! frequency-flat kernel per echo of the segment's faces ([`face_terms`]): the near face's r,
+//! l/c early, and the far face's −(1 − r²)·r^{2n+1}, (2n + 1)·l/c late, down to the path
+//! search's amplitude floor. Each kernel is centred on its own echo, so neither the window nor
+//! the coarse interpolation weakens it (one kernel at the segment's centre rendered a 0.3 m
+//! blockage's faces 12–20 % weak in band). The labels are the same terms.
 
 use super::attenuation::loss_per_unit_length;
 use super::graph::AcousticGraph;
 use super::paths::Path;
+use super::scattering::{Scatter, segment_face_series};
 use realfft::{ComplexToReal, RealFftPlanner};
 use rustfft::num_complex::Complex64;
 use std::f64::consts::PI;
@@ -32,6 +33,43 @@ use std::sync::Arc;
 
 /// Default kernel length in samples.
 pub const DEFAULT_KERNEL_LEN: usize = 256;
+
+/// Most segment reflections of one path rendered (and labelled) face by face; any further
+/// ones are rendered whole, at the segment's centre.
+pub const MAX_FACE_SPLITS: usize = 4;
+
+/// Most face-by-face kernels of one path (its strongest terms are kept).
+pub const MAX_FACE_TERMS: usize = 64;
+
+/// The face-by-face echoes of path `p` (see the module doc): the indices into `p.factors` of
+/// its first [`MAX_FACE_SPLITS`] segment reflections, and (delay shift in s from the path's
+/// centre-referenced delay, amplitude factor replacing those reflections) for every
+/// combination of their faces' echoes whose amplitude with the path's constant gain is at least
+/// `floor`, the strongest [`MAX_FACE_TERMS`]. A path with no segment reflection: no index and
+/// the one term (0, 1).
+pub fn face_terms(graph: &AcousticGraph, p: &Path, floor: f64) -> (Vec<usize>, Vec<(f64, f64)>) {
+    let c = graph.speed_of_sound_mps;
+    let gain = p.constant_gain.abs().max(f64::MIN_POSITIVE);
+    let mut split = Vec::new();
+    let mut terms = vec![(0.0, 1.0)];
+    for (k, &(v, i, j)) in p.factors.iter().enumerate() {
+        let Scatter::Segment { area_ratio, length_m } = graph.vertices[v as usize].scatter else { continue };
+        if i != j || split.len() == MAX_FACE_SPLITS {
+            continue;
+        }
+        split.push(k);
+        let series = segment_face_series(area_ratio, length_m, c, floor / gain, MAX_FACE_TERMS);
+        let mut next: Vec<(f64, f64)> = terms
+            .iter()
+            .flat_map(|&(t0, a0)| series.iter().map(move |&(t, a)| (t0 + t, a0 * a)))
+            .filter(|&(_, a)| (a * gain).abs() >= floor)
+            .collect();
+        next.sort_by(|x, y| y.1.abs().total_cmp(&x.1.abs()).then(x.0.total_cmp(&y.0)));
+        next.truncate(MAX_FACE_TERMS);
+        terms = next;
+    }
+    (split, terms)
+}
 
 /// The smooth part of a path's response (losses and element responses) is evaluated on every
 /// `COARSE`-th bin of the kernel grid and interpolated linearly between: it varies little
@@ -50,6 +88,10 @@ pub struct Renderer {
     window_cos: Vec<(f64, f64)>,
     /// `responses[v][i * ports + j][bin]` for vertices with frequency-dependent entries.
     responses: Vec<Option<(usize, Vec<Vec<Complex64>>)>>,
+    /// The graph's segments' areas and lengths, for [`face_terms`].
+    graph: AcousticGraph,
+    /// Face echoes weaker than this are not rendered (the path search's floor).
+    amplitude_floor: f64,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -60,8 +102,8 @@ impl std::fmt::Debug for Renderer {
 
 impl Renderer {
     /// Prepares rendering of `graph` at `sample_rate_hz` with `kernel_len`-tap kernels
-    /// (a power of two ≥ 32).
-    pub fn new(graph: &AcousticGraph, sample_rate_hz: f64, kernel_len: usize) -> Self {
+    /// (a power of two ≥ 32); segments' face echoes weaker than `amplitude_floor` are dropped.
+    pub fn new(graph: &AcousticGraph, sample_rate_hz: f64, kernel_len: usize, amplitude_floor: f64) -> Self {
         let c = graph.speed_of_sound_mps;
         let bins = kernel_len / 2 + 1;
         let freq = |m: usize| m as f64 * sample_rate_hz / kernel_len as f64;
@@ -88,6 +130,8 @@ impl Renderer {
             loss_k: (0..bins).map(|m| loss_per_unit_length(freq(m), c)).collect(),
             window_cos: window_cos.collect(),
             responses,
+            graph: graph.clone(),
+            amplitude_floor,
         }
     }
 
@@ -99,68 +143,88 @@ impl Renderer {
     /// Renders `paths` into an impulse response of `n_samples` samples.
     pub fn render(&self, paths: &[Path], n_samples: usize) -> Vec<f64> {
         let mut out = vec![0.0; n_samples];
-        let m_len = self.kernel_len;
-        let half = m_len / 2;
-        let bins = m_len / 2 + 1;
-        let mut spectrum = vec![Complex64::new(0.0, 0.0); bins];
-        let mut kernel = vec![0.0; m_len];
-        let mut scratch = self.plan.make_scratch_vec();
+        let mut buffers = Buffers {
+            spectrum: vec![Complex64::new(0.0, 0.0); self.kernel_len / 2 + 1],
+            kernel: vec![0.0; self.kernel_len],
+            scratch: self.plan.make_scratch_vec(),
+        };
         for p in paths {
+            let (split, terms) = face_terms(&self.graph, p, self.amplitude_floor);
             let tau = self.delay_s(p) * self.sample_rate_hz;
-            let n0 = tau.floor();
-            let frac = tau - n0;
-            let start = n0 as i64 - half as i64;
-            if start >= n_samples as i64 || start + (m_len as i64) <= 0 {
-                continue;
-            }
-            // e^{−j2π f_m (frac + half)/fs} by recurrence.
-            let step = Complex64::from_polar(1.0, -2.0 * PI * (frac + half as f64) / m_len as f64);
-            let mut phase = Complex64::new(1.0, 0.0);
-            // The smooth part A_p(f) on every COARSE-th bin, linearly interpolated between.
-            let smooth = |m: usize| {
-                let a = p.loss_length * self.loss_k[m];
-                let mut v = Complex64::from_polar(p.constant_gain * (-a).exp(), -a);
-                for &(vx, i, j) in &p.factors {
-                    if let Some((n, r)) = &self.responses[vx as usize] {
-                        v *= r[i as usize * n + j as usize][m];
-                    }
-                }
-                v
-            };
-            let mut lo = smooth(0);
-            for m0 in (0..bins - 1).step_by(COARSE) {
-                let m1 = (m0 + COARSE).min(bins - 1);
-                let hi = smooth(m1);
-                for m in m0..m1 {
-                    let t = (m - m0) as f64 / (m1 - m0) as f64;
-                    spectrum[m] = (lo + (hi - lo) * t) * phase;
-                    phase *= step;
-                }
-                lo = hi;
-            }
-            spectrum[0].im = 0.0;
-            spectrum[bins - 1] = Complex64::new(0.0, 0.0);
-            if self.plan.process_with_scratch(&mut spectrum, &mut kernel, &mut scratch).is_err() {
-                continue;
-            }
-            // Blackman window centred on the true delay: w(t), t = n − frac ∈ [0, M].
-            let (cf, sf) = ((2.0 * PI * frac / m_len as f64).cos(), (2.0 * PI * frac / m_len as f64).sin());
-            for (n, k) in kernel.iter().enumerate() {
-                let idx = start + n as i64;
-                if idx < 0 || idx >= n_samples as i64 {
-                    continue;
-                }
-                let t = n as f64 - frac;
-                if t <= 0.0 {
-                    continue;
-                }
-                let (c1, s1) = self.window_cos[n];
-                let cos1 = c1 * cf + s1 * sf; // cos(2π(n − frac)/M)
-                let cos2 = 2.0 * cos1 * cos1 - 1.0;
-                let w = 0.42 - 0.5 * cos1 + 0.08 * cos2;
-                out[idx as usize] += k / m_len as f64 * w;
+            for (shift, factor) in terms {
+                self.add_kernel(p, tau + shift * self.sample_rate_hz, factor, &split, &mut buffers, &mut out);
             }
         }
         out
     }
+
+    /// Adds one kernel of path `p` at delay `tau` samples, with its factors at `split` (segment
+    /// reflections rendered face by face) replaced by the frequency-flat `factor`.
+    fn add_kernel(&self, p: &Path, tau: f64, factor: f64, split: &[usize], buf: &mut Buffers, out: &mut [f64]) {
+        let n_samples = out.len();
+        let m_len = self.kernel_len;
+        let half = m_len / 2;
+        let bins = m_len / 2 + 1;
+        let n0 = tau.floor();
+        let frac = tau - n0;
+        let start = n0 as i64 - half as i64;
+        if start >= n_samples as i64 || start + (m_len as i64) <= 0 {
+            return;
+        }
+        // e^{−j2π f_m (frac + half)/fs} by recurrence.
+        let step = Complex64::from_polar(1.0, -2.0 * PI * (frac + half as f64) / m_len as f64);
+        let mut phase = Complex64::new(1.0, 0.0);
+        // The smooth part A_p(f) on every COARSE-th bin, linearly interpolated between.
+        let smooth = |m: usize| {
+            let a = p.loss_length * self.loss_k[m];
+            let mut v = Complex64::from_polar(factor * p.constant_gain * (-a).exp(), -a);
+            for (k, &(vx, i, j)) in p.factors.iter().enumerate() {
+                if let (false, Some((n, r))) = (split.contains(&k), &self.responses[vx as usize]) {
+                    v *= r[i as usize * n + j as usize][m];
+                }
+            }
+            v
+        };
+        let spectrum = &mut buf.spectrum;
+        let mut lo = smooth(0);
+        for m0 in (0..bins - 1).step_by(COARSE) {
+            let m1 = (m0 + COARSE).min(bins - 1);
+            let hi = smooth(m1);
+            for m in m0..m1 {
+                let t = (m - m0) as f64 / (m1 - m0) as f64;
+                spectrum[m] = (lo + (hi - lo) * t) * phase;
+                phase *= step;
+            }
+            lo = hi;
+        }
+        spectrum[0].im = 0.0;
+        spectrum[bins - 1] = Complex64::new(0.0, 0.0);
+        if self.plan.process_with_scratch(spectrum, &mut buf.kernel, &mut buf.scratch).is_err() {
+            return;
+        }
+        // Blackman window centred on the true delay: w(t), t = n − frac ∈ [0, M].
+        let (cf, sf) = ((2.0 * PI * frac / m_len as f64).cos(), (2.0 * PI * frac / m_len as f64).sin());
+        for (n, k) in buf.kernel.iter().enumerate() {
+            let idx = start + n as i64;
+            if idx < 0 || idx >= n_samples as i64 {
+                continue;
+            }
+            let t = n as f64 - frac;
+            if t <= 0.0 {
+                continue;
+            }
+            let (c1, s1) = self.window_cos[n];
+            let cos1 = c1 * cf + s1 * sf; // cos(2π(n − frac)/M)
+            let cos2 = 2.0 * cos1 * cos1 - 1.0;
+            let w = 0.42 - 0.5 * cos1 + 0.08 * cos2;
+            out[idx as usize] += k / m_len as f64 * w;
+        }
+    }
+}
+
+/// The per-kernel work buffers of one `render` call.
+struct Buffers {
+    spectrum: Vec<Complex64>,
+    kernel: Vec<f64>,
+    scratch: Vec<Complex64>,
 }

@@ -51,12 +51,32 @@ pub fn flanged_open_end_magnitude(ka: f64) -> f64 {
     (-(ka * ka)).exp()
 }
 
-/// Reflection and transmission (R, T) of a reduced-area segment with m = S/S_b at kl, referenced
-/// at its centre (see [`Scatter::Segment`]).
-fn segment_two_port(m: f64, kl: f64) -> (Complex64, Complex64) {
-    let (sin, cos) = kl.sin_cos();
-    let centre = Complex64::new(cos, sin) / Complex64::new(2.0 * cos, (m + 1.0 / m) * sin);
-    (Complex64::new(0.0, (m - 1.0 / m) * sin) * centre, 2.0 * centre)
+/// Reflection and transmission (R, T) of a reduced-area segment with m = S/S_b at kl (complex
+/// for a damped frequency), referenced at its centre (see [`Scatter::Segment`]).
+fn segment_two_port(m: f64, kl: Complex64) -> (Complex64, Complex64) {
+    let j = Complex64::new(0.0, 1.0);
+    let (sin, cos) = (kl.sin(), kl.cos());
+    let centre = (cos + j * sin) / (2.0 * cos + j * (m + 1.0 / m) * sin);
+    (j * (m - 1.0 / m) * sin * centre, 2.0 * centre)
+}
+
+/// A segment's reflection as its faces' echoes, centre-referenced (the series behind the
+/// path renderer's face-by-face kernels): the near face's r = (m − 1)/(m + 1), l/c early, then
+/// the far face's −(1 − r²)·r^{2n+1}, (2n + 1)·l/c late, n = 0, 1, … (each further term one
+/// more round trip inside the segment). Returns (delay shift in s, amplitude) of the near face
+/// and of the far-face terms while they stay at least `floor` strong, at most `max_terms` in all.
+pub fn segment_face_series(m: f64, length_m: f64, c: f64, floor: f64, max_terms: usize) -> Vec<(f64, f64)> {
+    let r = (m - 1.0) / (m + 1.0);
+    let tau = length_m / c;
+    let mut out = vec![(-tau, r)];
+    let mut a = -(1.0 - r * r) * r;
+    let mut n = 0;
+    while a.abs() >= floor && out.len() < max_terms {
+        out.push(((2 * n + 1) as f64 * tau, a));
+        a *= r * r;
+        n += 1;
+    }
+    out
 }
 
 /// The physical model of one scatterer.
@@ -152,7 +172,7 @@ impl Scatter {
                 Complex64::new(-mag, 0.0)
             }
             Scatter::Segment { area_ratio, length_m } => {
-                let (r, t) = segment_two_port(*area_ratio, k * length_m);
+                let (r, t) = segment_two_port(*area_ratio, Complex64::new(k * length_m, 0.0));
                 if i == j { r } else { t }
             }
             Scatter::Inertance { effective_length_m } => {
@@ -172,14 +192,24 @@ impl Scatter {
         }
     }
 
-    /// The whole matrix at `frequency_hz` (bulk delays excluded), row-major: `out[i·n + j]` =
-    /// S_ij. Same values as [`Scatter::response`], computed once per element (the exact
-    /// solver's per-bin hot path).
-    pub fn responses(&self, frequency_hz: f64, c: f64, out: &mut [Complex64]) {
+    /// The whole matrix at the complex frequency ω − jσ (ω = 2π·`frequency_hz`, σ =
+    /// `damping_per_s`; bulk delays excluded), row-major: `out[i·n + j]` = S_ij, computed once
+    /// per element (the exact solver's per-bin hot path). Segments and inertances, whose
+    /// responses are analytic in the wavenumber, are evaluated at k̃ = (ω − jσ)/c, so that their
+    /// internal delays are damped like the pipes' (the solver's time-aliasing guard); open ends
+    /// and tables, given by magnitude, at the real frequency. At σ = 0 the values of
+    /// [`Scatter::response`].
+    pub fn responses(&self, frequency_hz: f64, damping_per_s: f64, c: f64, out: &mut [Complex64]) {
         let n = self.ports();
+        let k = Complex64::new(2.0 * std::f64::consts::PI * frequency_hz, -damping_per_s) / c;
         match self {
             Scatter::Segment { area_ratio, length_m } => {
-                let (r, t) = segment_two_port(*area_ratio, 2.0 * std::f64::consts::PI * frequency_hz / c * length_m);
+                let (r, t) = segment_two_port(*area_ratio, k * length_m);
+                out[..4].copy_from_slice(&[r, t, t, r]);
+            }
+            Scatter::Inertance { effective_length_m } => {
+                let z = Complex64::new(0.0, 1.0) * k * effective_length_m;
+                let (r, t) = (z / (z + 2.0), 2.0 / (z + 2.0));
                 out[..4].copy_from_slice(&[r, t, t, r]);
             }
             _ => {
@@ -308,10 +338,27 @@ mod tests {
         for s in &elements {
             let n = s.ports();
             let mut out = vec![Complex64::new(0.0, 0.0); n * n];
-            s.responses(1234.0, 343.0, &mut out);
+            s.responses(1234.0, 0.0, 343.0, &mut out);
             for e in 0..n * n {
                 assert!((out[e] - s.response(e / n, e % n, 1234.0, 343.0)).norm() < 1e-14, "{s:?} entry {e}");
             }
+        }
+    }
+
+    /// The face series sums to the segment's reflection, at real and at damped frequencies
+    /// (where the solver evaluates it), so the renderer's face-by-face kernels and the exact
+    /// solver's segment are one model.
+    #[test]
+    fn a_segments_face_echoes_sum_to_its_reflection() {
+        let (m, l, c) = (5.0, 0.3, 343.0);
+        let s = Scatter::Segment { area_ratio: m, length_m: l };
+        let terms = segment_face_series(m, l, c, 1e-15, 1000);
+        assert_eq!(terms[0], (-l / c, 2.0 / 3.0));
+        let mut out = vec![Complex64::new(0.0, 0.0); 4];
+        for (f, sigma) in [(400.0, 0.0), (1234.0, 0.0), (2900.0, 30.0), (700.0, 90.0)] {
+            s.responses(f, sigma, c, &mut out);
+            let sum: Complex64 = terms.iter().map(|&(t, a)| a * (-Complex64::new(sigma, 2.0 * std::f64::consts::PI * f) * t).exp()).sum();
+            assert!((sum - out[0]).norm() < 1e-12, "{f} Hz, σ = {sigma}: series {sum}, segment {}", out[0]);
         }
     }
 

@@ -5,9 +5,8 @@
 
 use super::exact_solver::ExactSolver;
 use super::graph::{AcousticGraph, RobotSite};
-use super::impulse_response::{DEFAULT_KERNEL_LEN, Renderer};
+use super::impulse_response::{DEFAULT_KERNEL_LEN, Renderer, face_terms};
 use super::paths::{Path, SearchLimits, enumerate};
-use super::scattering::Scatter;
 use crate::error::Result;
 use crate::network::{Network, Route, SynthesisMethod, SynthesisSettings};
 use localize::dataset::truth::{Arrival, ArrivalKind};
@@ -46,7 +45,7 @@ impl<'a> Synthesizer<'a> {
     /// Prepares synthesis along `route` with `settings`.
     pub fn new(net: &'a Network, route: Route, settings: SynthesisSettings) -> Self {
         let graph = AcousticGraph::new(net);
-        let renderer = Renderer::new(&graph, settings.sample_rate_hz as f64, DEFAULT_KERNEL_LEN);
+        let renderer = Renderer::new(&graph, settings.sample_rate_hz as f64, DEFAULT_KERNEL_LEN, settings.amplitude_floor);
         let on_route = graph.segments.iter().map(|s| route.contains(s.pipe)).collect();
         let limits = SearchLimits {
             max_order: settings.max_order,
@@ -107,9 +106,9 @@ impl<'a> Synthesizer<'a> {
         })
     }
 
-    /// Labels paths as arrivals: one per face of every blockage or joint the path reflects at
-    /// (see [`face_echoes`]), and paths that arrive together through the same reflectors
-    /// folded into one (see [`fold`]).
+    /// Labels paths as arrivals: one per echo of the faces of every blockage or joint the path
+    /// reflects at, as rendered (see [`face_terms`]), and paths that arrive together through
+    /// the same reflectors folded into one (see [`fold`]).
     pub fn arrivals(&self, paths: &[Path]) -> Vec<Arrival> {
         let c = self.net.speed_of_sound_mps;
         let k = super::attenuation::loss_per_unit_length(self.settings.reference_frequency_hz, c);
@@ -123,8 +122,17 @@ impl<'a> Synthesizer<'a> {
                 _ => ArrivalKind::HigherOrder,
             };
             let path: Vec<std::sync::Arc<str>> = p.visited.iter().map(|&v| self.graph.vertices[v as usize].label.clone()).collect();
-            let amplitude = p.nominal_gain * (-p.loss_length * k).exp();
-            for (shift_s, factor) in face_echoes(&self.graph, p, c) {
+            let (split, terms) = face_terms(&self.graph, p, self.limits.amplitude_floor);
+            // The path's gain without its split reflections, whose faces' terms replace them.
+            let unsplit: f64 = p
+                .factors
+                .iter()
+                .enumerate()
+                .filter(|(n, _)| !split.contains(n))
+                .map(|(_, &(v, i, j))| self.graph.vertices[v as usize].scatter.nominal(i as usize, j as usize, self.limits.reference_hz, c))
+                .product();
+            let amplitude = p.constant_gain * unsplit * (-p.loss_length * k).exp();
+            for (shift_s, factor) in terms {
                 let delay_s = self.renderer.delay_s(p) + shift_s;
                 out.push(Arrival {
                     delay_s,
@@ -159,38 +167,6 @@ impl<'a> Synthesizer<'a> {
         };
         Ok(ImpulseResponse { position_m: x_m, samples, arrivals: self.arrivals(&paths) })
     }
-}
-
-/// Most segment reflections of one path whose two faces are labelled apart (2⁴ arrivals); the
-/// faces of any further ones are labelled at the near face only.
-const MAX_FACE_SPLITS: usize = 4;
-
-/// The arrivals a path's reflections at short narrow segments (blockages, joints' lips) make,
-/// as (delay shift from the path's centre-referenced delay, amplitude factor). A segment of
-/// length l and area ratio m = S/S_b reflects r = (m − 1)/(m + 1) from its near face, l/c
-/// before its centre's delay, and −r(1 − r²) from its far face, l/c after (transmission into
-/// the segment, reflection at the step back up, transmission out); the further internal
-/// reflections (r² weaker each) are not labelled. A path with no such reflection gives (0, 1).
-fn face_echoes(graph: &AcousticGraph, p: &Path, c: f64) -> Vec<(f64, f64)> {
-    let faces: Vec<(f64, f64)> = p
-        .factors
-        .iter()
-        .filter(|&&(_, i, j)| i == j)
-        .filter_map(|&(v, _, _)| match graph.vertices[v as usize].scatter {
-            Scatter::Segment { area_ratio: m, length_m } => {
-                let r = (m - 1.0) / (m + 1.0);
-                Some((length_m / c, -(1.0 - r * r)))
-            }
-            _ => None,
-        })
-        .collect();
-    let split = faces.len().min(MAX_FACE_SPLITS);
-    let near: f64 = faces.iter().map(|f| -f.0).sum();
-    (0..1usize << split)
-        .map(|mask| {
-            (0..split).filter(|b| mask >> b & 1 == 1).fold((near, 1.0), |(shift, gain), b| (shift + 2.0 * faces[b].0, gain * faces[b].1))
-        })
-        .collect()
 }
 
 /// Folds arrivals of the same delay (within 1 ns), order and reflectors into one, their
