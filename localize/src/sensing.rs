@@ -155,9 +155,13 @@ impl FrontEnd {
             return Processed { echoes, envelope: env, warnings };
         }
         let sep = 2.0 * self.settings.min_separation_m / self.c * self.sample_rate_hz;
-        let mut sorted: Vec<f64> = env[start.min(env.len())..].to_vec();
-        sorted.sort_by(f64::total_cmp);
-        let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+        let mut rest: Vec<f64> = env[start.min(env.len())..].to_vec();
+        let median = if rest.is_empty() {
+            0.0
+        } else {
+            let mid = rest.len() / 2;
+            *rest.select_nth_unstable_by(mid, f64::total_cmp).1
+        };
         let threshold = (self.settings.threshold * strongest).max(self.settings.noise_factor * median);
         for p in find_peaks(&env, start, env.len(), threshold, sep, self.settings.prominence, env_len) {
             let xi = self.c * p.position / self.sample_rate_hz / 2.0;

@@ -1,10 +1,12 @@
 //! Benches of the simulator's hot paths: impulse-response synthesis (paths against order, and
-//! the exact solver) and recording synthesis.
+//! the exact solver), recording synthesis, and whole surveys (recordings per second on all
+//! cores, labels included, writing excluded) on the shipped lab and long_pipe layouts.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use sim::acoustics::synthesizer::Synthesizer;
 use sim::network::{Network, SynthesisMethod};
 use sim::robot::chirp::chirp;
+use sim::robot::dataset::simulate_survey;
 use sim::robot::recording::{Convolver, record};
 use sim::robot::settings::SurveySettings;
 use std::hint::black_box;
@@ -77,5 +79,23 @@ fn recordings(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, impulse_responses, methods, recordings);
+/// Whole surveys at the layouts' defaults (default order, 1.5 s recordings) with 0.1 m steps.
+fn surveys(c: &mut Criterion) {
+    let mut g = c.benchmark_group("survey_all_cores");
+    g.sample_size(10);
+    for name in ["lab", "long_pipe"] {
+        let net = network(name);
+        let route = net.default_route().expect("route");
+        let mut s = SurveySettings::from_table(net.survey.as_ref(), name).expect("survey");
+        s.step_m = 0.1;
+        let n = simulate_survey(&net, route.clone(), net.synthesis.clone(), &s, &|_| {}).expect("survey").summary.recordings;
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(simulate_survey(&net, route.clone(), net.synthesis.clone(), &s, &|_| {}).expect("survey")))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, impulse_responses, methods, recordings, surveys);
 criterion_main!(benches);

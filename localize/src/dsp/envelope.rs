@@ -15,19 +15,31 @@ pub fn rms_envelope(h: &[f64], length: usize) -> Vec<f64> {
     let norm: f64 = w.iter().sum();
     let half = len / 2;
     let sq: Vec<f64> = h.iter().map(|v| v * v).collect();
-    (0..h.len())
+    let n = h.len();
+    (0..n)
         .map(|i| {
-            let mut acc = 0.0;
-            for (k, wk) in w.iter().enumerate() {
-                if let Some(j) = (i + k).checked_sub(half)
-                    && let Some(v) = sq.get(j)
-                {
-                    acc += wk * v;
-                }
-            }
-            (acc / norm).sqrt()
+            // Weights k with 0 ≤ i + k − half < n, summed in order of k.
+            let k0 = half.saturating_sub(i);
+            let k1 = len.min(n + half - i);
+            let first = i + k0 - half;
+            (dot(&w[k0..k1], &sq[first..first + k1 - k0]) / norm).sqrt()
         })
         .collect()
+}
+
+/// Σ aᵢbᵢ of two equal-length slices, in four interleaved partial sums (which the compiler
+/// turns into SIMD lanes; a single running sum cannot be reordered and runs at one
+/// multiply-add per cycle).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    let mut acc = [0.0; 4];
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// Hilbert envelope |h + jℋ{h}| via the analytic signal.

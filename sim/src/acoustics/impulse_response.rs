@@ -42,19 +42,20 @@ pub const MAX_FACE_SPLITS: usize = 4;
 pub const MAX_FACE_TERMS: usize = 64;
 
 /// The face-by-face echoes of path `p` (see the module doc): the indices into `p.factors` of
-/// its first [`MAX_FACE_SPLITS`] segment reflections, and (delay shift in s from the path's
+/// its first [`MAX_FACE_SPLITS`] reflections at segments whose faces lie at least
+/// `min_offset_s` from their centre, and (delay shift in s from the path's
 /// centre-referenced delay, amplitude factor replacing those reflections) for every
 /// combination of their faces' echoes whose amplitude with the path's constant gain is at least
 /// `floor`, the strongest [`MAX_FACE_TERMS`]. A path with no segment reflection: no index and
 /// the one term (0, 1).
-pub fn face_terms(graph: &AcousticGraph, p: &Path, floor: f64) -> (Vec<usize>, Vec<(f64, f64)>) {
+pub fn face_terms(graph: &AcousticGraph, p: &Path, floor: f64, min_offset_s: f64) -> (Vec<usize>, Vec<(f64, f64)>) {
     let c = graph.speed_of_sound_mps;
     let gain = p.constant_gain.abs().max(f64::MIN_POSITIVE);
     let mut split = Vec::new();
     let mut terms = vec![(0.0, 1.0)];
     for (k, &(v, i, j)) in p.factors.iter().enumerate() {
         let Scatter::Segment { area_ratio, length_m } = graph.vertices[v as usize].scatter else { continue };
-        if i != j || split.len() == MAX_FACE_SPLITS {
+        if i != j || split.len() == MAX_FACE_SPLITS || length_m / c < min_offset_s {
             continue;
         }
         split.push(k);
@@ -149,7 +150,9 @@ impl Renderer {
             scratch: self.plan.make_scratch_vec(),
         };
         for p in paths {
-            let (split, terms) = face_terms(&self.graph, p, self.amplitude_floor);
+            // Faces within a sample of the centre (a joint's 2 cm lip) render as one kernel:
+            // the coarse interpolation of their phase slope then errs by under 0.2 %.
+            let (split, terms) = face_terms(&self.graph, p, self.amplitude_floor, 1.0 / self.sample_rate_hz);
             let tau = self.delay_s(p) * self.sample_rate_hz;
             for (shift, factor) in terms {
                 self.add_kernel(p, tau + shift * self.sample_rate_hz, factor, &split, &mut buffers, &mut out);
@@ -204,20 +207,16 @@ impl Renderer {
         }
         // Blackman window centred on the true delay: w(t), t = n − frac ∈ [0, M].
         let (cf, sf) = ((2.0 * PI * frac / m_len as f64).cos(), (2.0 * PI * frac / m_len as f64).sin());
-        for (n, k) in buf.kernel.iter().enumerate() {
-            let idx = start + n as i64;
-            if idx < 0 || idx >= n_samples as i64 {
-                continue;
-            }
-            let t = n as f64 - frac;
-            if t <= 0.0 {
-                continue;
-            }
-            let (c1, s1) = self.window_cos[n];
+        // Taps inside the output; tap 0 sits at t = −frac ≤ 0, outside the window.
+        let lo = (-start).max(1) as usize;
+        let hi = (n_samples as i64 - start).min(m_len as i64) as usize;
+        let scale = m_len as f64;
+        let first = (start + lo as i64) as usize;
+        for ((k, &(c1, s1)), o) in buf.kernel[lo..hi].iter().zip(&self.window_cos[lo..hi]).zip(&mut out[first..]) {
             let cos1 = c1 * cf + s1 * sf; // cos(2π(n − frac)/M)
             let cos2 = 2.0 * cos1 * cos1 - 1.0;
             let w = 0.42 - 0.5 * cos1 + 0.08 * cos2;
-            out[idx as usize] += k / m_len as f64 * w;
+            *o += k / scale * w;
         }
     }
 }

@@ -69,7 +69,7 @@ struct Walk<'a> {
     site: RobotSite,
     on_route: &'a [bool],
     limits: SearchLimits,
-    nominal: Vec<Vec<f64>>,
+    nominal: &'a [Vec<f64>],
     loss_k: f64,
     out: Vec<Path>,
     factors: Vec<(u32, u8, u8)>,
@@ -92,21 +92,52 @@ struct State {
 /// All paths from the robot at `site` back to it, within `limits`, sorted by delay.
 /// `on_route[s]` says whether segment `s` belongs to the route (to tell laterals apart).
 pub fn enumerate(graph: &AcousticGraph, site: RobotSite, on_route: &[bool], limits: SearchLimits) -> Result<Vec<Path>, TooManyPaths> {
+    enumerate_with(graph, &NominalGains::new(graph, limits.reference_hz), site, on_route, limits)
+}
+
+/// Every vertex's nominal gains ([`Scatter::nominal`](super::scattering::Scatter::nominal)) at
+/// one reference frequency, computed once for all the robot positions of a survey.
+#[derive(Debug, Clone)]
+pub struct NominalGains(Vec<Vec<f64>>, Vec<usize>);
+
+impl NominalGains {
+    /// The gains of `graph`'s vertices at `reference_hz`.
+    pub fn new(graph: &AcousticGraph, reference_hz: f64) -> Self {
+        let c = graph.speed_of_sound_mps;
+        Self(
+            graph
+                .vertices
+                .iter()
+                .map(|v| {
+                    let n = v.scatter.ports();
+                    (0..n * n).map(|k| v.scatter.nominal(k / n, k % n, reference_hz, c)).collect()
+                })
+                .collect(),
+            graph.vertices.iter().map(|v| v.scatter.ports()).collect(),
+        )
+    }
+
+    /// The gain of vertex `v` from port `i` to port `j`.
+    pub fn gain(&self, v: usize, i: usize, j: usize) -> f64 {
+        self.0[v][i * self.1[v] + j]
+    }
+}
+
+/// [`enumerate`] with the nominal gains at `limits.reference_hz` given.
+pub fn enumerate_with(
+    graph: &AcousticGraph,
+    nominal: &NominalGains,
+    site: RobotSite,
+    on_route: &[bool],
+    limits: SearchLimits,
+) -> Result<Vec<Path>, TooManyPaths> {
     let c = graph.speed_of_sound_mps;
-    let nominal = graph
-        .vertices
-        .iter()
-        .map(|v| {
-            let n = v.scatter.ports();
-            (0..n * n).map(|k| v.scatter.nominal(k / n, k % n, limits.reference_hz, c)).collect()
-        })
-        .collect();
     let mut walk = Walk {
         graph,
         site,
         on_route,
         limits,
-        nominal,
+        nominal: &nominal.0,
         loss_k: loss_per_unit_length(limits.reference_hz, c),
         out: Vec::new(),
         factors: Vec::new(),

@@ -6,7 +6,7 @@
 use super::exact_solver::ExactSolver;
 use super::graph::{AcousticGraph, RobotSite};
 use super::impulse_response::{DEFAULT_KERNEL_LEN, Renderer, face_terms};
-use super::paths::{Path, SearchLimits, enumerate};
+use super::paths::{NominalGains, Path, SearchLimits, enumerate_with};
 use crate::error::Result;
 use crate::network::{Network, Route, SynthesisMethod, SynthesisSettings};
 use localize::dataset::truth::{Arrival, ArrivalKind};
@@ -37,6 +37,7 @@ pub struct Synthesizer<'a> {
     renderer: Renderer,
     exact: Option<ExactSolver>,
     on_route: Vec<bool>,
+    nominal: NominalGains,
     limits: SearchLimits,
     settings: SynthesisSettings,
 }
@@ -56,7 +57,8 @@ impl<'a> Synthesizer<'a> {
         };
         let exact = (settings.method == SynthesisMethod::Exact || settings.sensor_radius_ratio > 0.0)
             .then(|| ExactSolver::new(&graph, settings.sample_rate_hz as f64, samples_of(&settings)));
-        Self { net, route, graph, renderer, exact, on_route, limits, settings }
+        let nominal = NominalGains::new(&graph, limits.reference_hz);
+        Self { net, route, graph, renderer, exact, on_route, nominal, limits, settings }
     }
 
     /// The acoustic graph.
@@ -90,7 +92,7 @@ impl<'a> Synthesizer<'a> {
     }
 
     fn enumerate(&self, site: RobotSite, x_m: f64) -> Result<Vec<Path>> {
-        enumerate(&self.graph, site, &self.on_route, self.limits).map_err(|_| {
+        enumerate_with(&self.graph, &self.nominal, site, &self.on_route, self.limits).map_err(|_| {
             crate::limits::exceeded(
                 &self.net.source,
                 "synthesis",
@@ -107,46 +109,61 @@ impl<'a> Synthesizer<'a> {
     }
 
     /// Labels paths as arrivals: one per echo of the faces of every blockage or joint the path
-    /// reflects at, as rendered (see [`face_terms`]), and paths that arrive together through
+    /// reflects at (see [`face_terms`]; the renderer draws faces within a sample of each other
+    /// as one kernel), and paths that arrive together through
     /// the same reflectors folded into one (see [`fold`]).
     pub fn arrivals(&self, paths: &[Path]) -> Vec<Arrival> {
         let c = self.net.speed_of_sound_mps;
         let k = super::attenuation::loss_per_unit_length(self.settings.reference_frequency_hz, c);
-        let mut out = Vec::with_capacity(paths.len());
-        for p in paths {
-            let kind = match p.order {
-                1 if p.off_route => ArrivalKind::LateralEnd,
-                1 => ArrivalKind::FirstOrder,
-                _ if p.off_route && p.passes == 0 => ArrivalKind::LateralDetour,
-                2 => ArrivalKind::SecondOrder,
-                _ => ArrivalKind::HigherOrder,
-            };
-            let path: Vec<std::sync::Arc<str>> = p.visited.iter().map(|&v| self.graph.vertices[v as usize].label.clone()).collect();
-            let (split, terms) = face_terms(&self.graph, p, self.limits.amplitude_floor);
+        let mut echoes = Vec::with_capacity(paths.len());
+        for (n, p) in paths.iter().enumerate() {
+            let (split, terms) = face_terms(&self.graph, p, self.limits.amplitude_floor, 0.0);
             // The path's gain without its split reflections, whose faces' terms replace them.
             let unsplit: f64 = p
                 .factors
                 .iter()
                 .enumerate()
                 .filter(|(n, _)| !split.contains(n))
-                .map(|(_, &(v, i, j))| self.graph.vertices[v as usize].scatter.nominal(i as usize, j as usize, self.limits.reference_hz, c))
+                .map(|(_, &(v, i, j))| self.nominal.gain(v as usize, i as usize, j as usize))
                 .product();
             let amplitude = p.constant_gain * unsplit * (-p.loss_length * k).exp();
-            for (shift_s, factor) in terms {
-                let delay_s = self.renderer.delay_s(p) + shift_s;
-                out.push(Arrival {
-                    delay_s,
-                    distance_m: c * delay_s / 2.0,
-                    amplitude: amplitude * factor,
-                    order: p.order,
-                    kind,
-                    path: path.clone(),
-                    is_static: p.order == 2 && p.passes == 1,
-                    multiplicity: 1,
-                });
-            }
+            let delay_s = self.renderer.delay_s(p);
+            echoes.extend(terms.into_iter().map(|(shift_s, factor)| Echo {
+                delay_s: delay_s + shift_s,
+                amplitude: amplitude * factor,
+                path: n,
+            }));
         }
-        fold(out)
+        let reflectors: Vec<Vec<u32>> = paths
+            .iter()
+            .map(|p| {
+                let mut ids = p.visited.clone();
+                ids.sort_unstable();
+                ids
+            })
+            .collect();
+        fold(echoes, paths, &reflectors)
+            .into_iter()
+            .map(|(e, multiplicity)| {
+                let p = &paths[e.path];
+                Arrival {
+                    delay_s: e.delay_s,
+                    distance_m: c * e.delay_s / 2.0,
+                    amplitude: e.amplitude,
+                    order: p.order,
+                    kind: match p.order {
+                        1 if p.off_route => ArrivalKind::LateralEnd,
+                        1 => ArrivalKind::FirstOrder,
+                        _ if p.off_route && p.passes == 0 => ArrivalKind::LateralDetour,
+                        2 => ArrivalKind::SecondOrder,
+                        _ => ArrivalKind::HigherOrder,
+                    },
+                    path: p.visited.iter().map(|&v| self.graph.vertices[v as usize].label.clone()).collect(),
+                    is_static: p.order == 2 && p.passes == 1,
+                    multiplicity,
+                }
+            })
+            .collect()
     }
 
     /// The impulse response at route position `x_m`.
@@ -169,33 +186,38 @@ impl<'a> Synthesizer<'a> {
     }
 }
 
-/// Folds arrivals of the same delay (within 1 ns), order and reflectors into one, their
-/// amplitudes summed: the two directions round a static echo, and the mirror images of any
-/// path, reach the microphone together and add in the samples. Sorted by delay.
-fn fold(mut a: Vec<Arrival>) -> Vec<Arrival> {
-    let key = |x: &Arrival| {
-        let mut ids: Vec<std::sync::Arc<str>> = x.path.clone();
-        ids.sort();
-        ids
-    };
-    a.sort_by(|x, y| x.delay_s.total_cmp(&y.delay_s));
-    let mut out: Vec<Arrival> = Vec::with_capacity(a.len());
-    let mut keys: Vec<Vec<std::sync::Arc<str>>> = Vec::with_capacity(a.len());
-    for x in a {
-        let kx = key(&x);
+/// One echo of one path, before folding.
+#[derive(Debug, Clone, Copy)]
+struct Echo {
+    delay_s: f64,
+    amplitude: f64,
+    /// Index of its path.
+    path: usize,
+}
+
+/// Folds echoes of the same delay (within 1 ns), order and reflectors (`reflectors[path]`:
+/// the sorted vertex ids of `paths[path].visited`) into one, their amplitudes summed, with how many were folded: the two
+/// directions round a static echo, and the mirror images of any path, reach the microphone
+/// together and add in the samples. Sorted by delay; of echoes folded together, the first
+/// path's is kept.
+fn fold(mut echoes: Vec<Echo>, paths: &[Path], reflectors: &[Vec<u32>]) -> Vec<(Echo, u32)> {
+    echoes.sort_by(|x, y| x.delay_s.total_cmp(&y.delay_s));
+    let mut out: Vec<(Echo, u32)> = Vec::with_capacity(echoes.len());
+    let order = |e: &Echo| paths[e.path].order;
+    for x in echoes {
         // Candidates of equal delay sit at the end of `out` (sorted), a few at most.
-        let same =
-            out.iter().zip(&keys).rev().take_while(|(o, _)| x.delay_s - o.delay_s < 1e-9).position(|(o, k)| o.order == x.order && *k == kx);
+        let same = out
+            .iter()
+            .rev()
+            .take_while(|(o, _)| x.delay_s - o.delay_s < 1e-9)
+            .position(|(o, _)| order(o) == order(&x) && reflectors[o.path] == reflectors[x.path]);
         match same {
             Some(back) => {
                 let i = out.len() - 1 - back;
-                out[i].amplitude += x.amplitude;
-                out[i].multiplicity += 1;
+                out[i].0.amplitude += x.amplitude;
+                out[i].1 += 1;
             }
-            None => {
-                out.push(x);
-                keys.push(kx);
-            }
+            None => out.push((x, 1)),
         }
     }
     out

@@ -5,6 +5,12 @@ use super::settings::SurveySettings;
 use localize::dsp::spectral_filter::SpectralFilter;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use std::cell::RefCell;
+
+thread_local! {
+    /// One thread's noise buffer, reused from recording to recording (see `SpectralFilter`).
+    static NOISE: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
+}
 
 /// Convolves impulse responses with one fixed signal (the chirp): a spectral filter whose
 /// kernel is the signal, with a power-of-two FFT long enough for linear convolution.
@@ -52,15 +58,21 @@ pub fn record(conv: &Convolver, ir: &[f64], s: &SurveySettings, index: usize) ->
     let signal_power = power(&clean);
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
     rng.set_stream(super::trajectory::RECORDING_STREAM + index as u64);
-    let noise = coloured_noise(n, s.noise, &mut rng);
-    let noise_gain = (signal_power / 10f64.powf(s.snr_db / 10.0) / power(&noise).max(1e-300)).sqrt();
-    let mut samples: Vec<f64> = clean.iter().zip(&noise).map(|(c, w)| c + noise_gain * w).collect();
-    if s.hum_harmonics > 0 {
-        let m = hum(n, s.hum_hz, s.hum_harmonics, s.sample_rate_hz as f64, &mut rng);
-        let g = (signal_power * 10f64.powf(s.hum_db / 10.0) / power(&m).max(1e-300)).sqrt();
-        for (x, v) in samples.iter_mut().zip(&m) {
-            *x += g * v;
+    NOISE.with_borrow_mut(|noise| {
+        coloured_noise(noise, n, s.noise, &mut rng);
+        let noise_power = power(noise);
+        let noise_gain = (signal_power / 10f64.powf(s.snr_db / 10.0) / noise_power.max(1e-300)).sqrt();
+        let mut samples = clean;
+        for (c, w) in samples.iter_mut().zip(noise.iter()) {
+            *c += noise_gain * w;
         }
-    }
-    RawRecording { samples, signal_power, noise_power: noise_gain * noise_gain * power(&noise) }
+        if s.hum_harmonics > 0 {
+            hum(noise, n, s.hum_hz, s.hum_harmonics, s.sample_rate_hz as f64, &mut rng);
+            let g = (signal_power * 10f64.powf(s.hum_db / 10.0) / power(noise).max(1e-300)).sqrt();
+            for (x, v) in samples.iter_mut().zip(noise.iter()) {
+                *x += g * v;
+            }
+        }
+        RawRecording { samples, signal_power, noise_power: noise_gain * noise_gain * noise_power }
+    })
 }
