@@ -10,10 +10,10 @@
 //!
 //! Approximations (documented, and bounded by the tests): A_p is interpolated between every
 //! fourth grid bin (so element responses longer than kernel_len/4 samples alias); the kernel
-//! truncates responses
-//! longer than `kernel_len` samples (a blockage's internal ringing, the slow tail of the
-//! √f wall loss, which lies mostly below the 400 Hz band edge), and the window smooths A_p
-//! over about four grid bins. The exact frequency-domain solver is the reference.
+//! truncates responses longer than `kernel_len` samples (the slow tail of the √f wall loss,
+//! which lies mostly below the 400 Hz band edge), and the window smooths A_p over about four
+//! grid bins. The exact frequency-domain solver is the reference; an isolated echo matches its
+//! closed form within 0.2 % in band (`sim/tests/impulse_response.rs`).
 //!
 //! A path that reflects at a segment (a blockage, a joint's lip) is rendered as one
 //! frequency-flat kernel per echo of the segment's faces ([`face_terms`]): the near face's r,
