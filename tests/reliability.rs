@@ -431,6 +431,11 @@ fn an_os_error_is_reported_once_with_its_path() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// The lab layout's text.
+fn sim_text() -> String {
+    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/networks/lab.toml")).unwrap()
+}
+
 /// The shipped layouts are built in: the demo and a sweep run from an empty folder, and a
 /// layout is addressed by name (`network --list` names them; an unknown name lists them).
 #[test]
@@ -451,6 +456,18 @@ fn the_shipped_layouts_work_from_any_directory() {
     // An output's missing folders are created.
     ok(&here(&["network", "street", "--svg", "deep/er/plan.svg"]));
     assert!(d.join("deep/er/plan.svg").is_file());
+    // A position exactly on a node is refused, naming the node and offering both sides; a
+    // negative one is read as a number and refused as off the route.
+    let e = err(&here(&["ir", "lab", "--at", "21.6", "--out", "ir"]));
+    assert!(e.contains("`J1`") && e.contains("--at 21.599") && e.contains("--at 21.601"), "{e}");
+    let e = err(&here(&["ir", "lab", "--at", "-1", "--out", "ir"]));
+    assert!(e.contains("-1") && !e.contains("unexpected argument"), "{e}");
+    // A value in the wrong unit is warned about, naming the file and the field.
+    std::fs::write(d.join("wide.toml"), sim_text().replacen("diameter_m = 0.15", "diameter_m = 15.0", 1)).unwrap();
+    let o = here(&["network", "wide.toml"]);
+    ok(&o);
+    let warn = String::from_utf8_lossy(&o.stderr);
+    assert!(warn.contains("warning: wide.toml") && warn.contains("diameter_m"), "{warn}");
     let e = err(&here(&["network", "nosuch"]));
     assert!(e.contains("nosuch") && e.contains("lab, long_pipe, paper_example, street"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();

@@ -162,3 +162,19 @@ fn synthesis_method_and_sensor_position_are_checked() {
     let e = error_of(&format!("[synthesis]\nmethod = \"fdtd\"\n{BASE}"));
     assert!(e.starts_with("bad.toml") && e.contains("method") && e.contains("paths") && e.contains("exact"), "{e}");
 }
+
+/// Values that look like the wrong unit load, with a warning that names the file, the table
+/// and the field; plausible values give none.
+#[test]
+fn implausible_units_are_warned_about() {
+    let warnings = |text: &str| Network::from_toml(text, "odd.toml", Path::new(".")).unwrap().warnings;
+    assert!(warnings(BASE).is_empty(), "{:?}", warnings(BASE));
+    let wide = warnings(&BASE.replace("length_m = 10.0", "length_m = 10.0\ndiameter_m = 5.0"));
+    assert!(wide.len() == 1 && wide[0].starts_with("odd.toml") && wide[0].contains("pipes.\"p\"") && wide[0].contains("diameter_m"), "{wide:?}");
+    let short = warnings(&BASE.replace("length_m = 10.0", "length_m = 0.005"));
+    assert!(short.len() == 1 && short[0].contains("length_m") && short[0].contains("0.005"), "{short:?}");
+    let fast = warnings(&format!("[medium]\nspeed_of_sound_mps = 1480.0\n{BASE}"));
+    assert!(fast.len() == 1 && fast[0].contains("[medium] speed_of_sound_mps") && fast[0].contains("1480"), "{fast:?}");
+    let hot = warnings(&format!("[medium]\ntemperature_c = 400.0\n{BASE}"));
+    assert!(hot.len() == 1 && hot[0].contains("temperature_c"), "{hot:?}");
+}

@@ -46,6 +46,21 @@ pub struct ArrivalsFile<'a> {
     pub arrivals: &'a [Arrival],
 }
 
+/// A robot exactly at a node of its route is on no pipe: which side it hears from is a choice
+/// the user makes, not one the program guesses.
+fn refuse_on_a_node(net: &sim::network::Network, route: &sim::network::Route, x_m: f64) -> anyhow::Result<()> {
+    let ends = route.legs.iter().map(|l| l.start_m).chain([route.length_m]);
+    for (node, at) in route.nodes.iter().zip(ends) {
+        if (x_m - at).abs() < 1e-9 {
+            let id = &net.graph[*node].id;
+            let sides: Vec<String> =
+                [at - 0.001, at + 0.001].into_iter().filter(|x| (0.0..=route.length_m).contains(x)).map(|x| format!("--at {x:.3}")).collect();
+            anyhow::bail!("--at {x_m}: exactly at node `{id}`, which has no side; ask for one, e.g. {}", sides.join(" or "));
+        }
+    }
+    Ok(())
+}
+
 /// Runs the command.
 pub fn run(a: Args) -> anyhow::Result<()> {
     let net = super::load_network(&a.network)?;
@@ -58,6 +73,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     a.acoustics.apply(&mut settings)?;
     localize::dataset::folder::check_output_folder(&a.out, a.force)?;
     let route_length_m = route.length_m;
+    refuse_on_a_node(&net, &route, a.at)?;
     let synth = Synthesizer::new(&net, route, settings.clone());
     let ir = synth.impulse_response(a.at)?;
     super::ensure_dir(&a.out)?;

@@ -60,18 +60,22 @@ impl AcousticsArgs {
 /// exists is always the file.
 pub fn load_network(path: &Path) -> anyhow::Result<Network> {
     let name = path.to_str().unwrap_or_default();
-    if !path.exists()
+    let net = if !path.exists()
         && let Some(text) = sim::network::shipped::text(name)
     {
-        return Network::from_toml(text, &format!("networks/{name}.toml, built in"), Path::new(".")).map_err(anyhow::Error::from);
-    }
-    if !path.exists() && !name.contains('/') && !name.ends_with(".toml") {
+        Network::from_toml(text, &format!("networks/{name}.toml, built in"), Path::new("."))?
+    } else if !path.exists() && !name.contains('/') && !name.ends_with(".toml") {
         anyhow::bail!(
             "{name}: no such layout file, and no shipped layout of that name (they are: {})",
             sim::network::shipped::names().join(", ")
         );
+    } else {
+        Network::from_file(path)?
+    };
+    for w in &net.warnings {
+        eprintln!("warning: {w}");
     }
-    Network::from_file(path).map_err(anyhow::Error::from)
+    Ok(net)
 }
 
 /// The route given as `FROM..TO`, or the layout's default.

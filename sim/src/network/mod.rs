@@ -28,6 +28,14 @@ pub const DEFAULT_PIPE_DIAMETER_M: f64 = 0.15;
 /// across. A wider value is a unit error, and would overflow the wall-loss and end-correction
 /// formulas into arrivals without a delay.
 pub const MAX_PIPE_DIAMETER_M: f64 = 20.0;
+/// Plausible ranges: a value outside is accepted (it may be meant) but warned about, as the
+/// likely sign of a wrong unit. Pipes wider than 3 m are tunnels; pipes shorter than 1 cm are
+/// a millimetre value; air in a pipe between −40 °C and 230 °C lies within 250–450 m/s.
+pub const PLAUSIBLE_DIAMETER_M: f64 = 3.0;
+/// See [`PLAUSIBLE_DIAMETER_M`].
+pub const PLAUSIBLE_LENGTH_M: f64 = 0.01;
+/// See [`PLAUSIBLE_DIAMETER_M`].
+pub const PLAUSIBLE_SPEED_OF_SOUND_MPS: (f64, f64) = (250.0, 450.0);
 /// Default manhole shaft diameter in m.
 pub const DEFAULT_MANHOLE_DIAMETER_M: f64 = 1.2;
 /// Default open-area ratio of a joint: a lip that narrows the bore by 5 % of its area.
@@ -177,6 +185,9 @@ pub struct Network {
     pub survey: Option<toml::Table>,
     /// Limits on the work the layout may ask for.
     pub limits: crate::limits::Limits,
+    /// Values accepted but outside their plausible range (a likely unit error), each naming
+    /// the file, the table and the field; the command line prints them.
+    pub warnings: Vec<String>,
     route_spec: Option<layout::RouteSpec>,
     nodes_by_id: HashMap<String, NodeIndex>,
     pipes_by_id: HashMap<String, EdgeIndex>,
@@ -216,6 +227,14 @@ impl Network {
             }
             (None, None) => DEFAULT_SPEED_OF_SOUND_MPS,
         };
+        let mut warnings = Vec::new();
+        let (c_lo, c_hi) = PLAUSIBLE_SPEED_OF_SOUND_MPS;
+        if !(c_lo..=c_hi).contains(&speed) {
+            let field = if layout.medium.speed_of_sound_mps.is_some() { "speed_of_sound_mps" } else { "temperature_c" };
+            warnings.push(format!(
+                "{source}: [medium] {field}: a speed of sound of {speed:.1} m/s is outside {c_lo}–{c_hi} m/s (air in a pipe); is the unit right?"
+            ));
+        }
         let synthesis = check_synthesis(&layout.synthesis, source)?;
         let limits = layout.limits.unwrap_or_default();
         limits.check(source)?;
@@ -291,6 +310,9 @@ impl Network {
                 return Err(err(table, "to", format!("a pipe must join two different nodes, both ends are `{}`", p.from)));
             }
             let length_m = positive(p.length_m, &table, "length_m", source)?;
+            if length_m < PLAUSIBLE_LENGTH_M {
+                warnings.push(format!("{source}: [{table}] length_m: a pipe of {length_m} m is shorter than {PLAUSIBLE_LENGTH_M} m; is the unit metres?"));
+            }
             if length_m > limits.max_pipe_length_m {
                 return Err(crate::limits::exceeded(
                     source,
@@ -310,6 +332,11 @@ impl Network {
                     format!(
                         "{diameter_m:.3e} m is wider than any pipe ({MAX_PIPE_DIAMETER_M} m, the largest tunnels); is the unit metres?"
                     ),
+                ));
+            }
+            if diameter_m > PLAUSIBLE_DIAMETER_M {
+                warnings.push(format!(
+                    "{source}: [{table}] diameter_m: {diameter_m} m is wider than {PLAUSIBLE_DIAMETER_M} m (a tunnel); is the unit metres?"
                 ));
             }
             let loss_multiplier = p.loss_multiplier.unwrap_or(1.0);
@@ -390,6 +417,7 @@ impl Network {
             synthesis,
             survey: layout.survey,
             limits,
+            warnings,
             route_spec: layout.route,
             nodes_by_id,
             pipes_by_id,
