@@ -74,6 +74,32 @@ fn lab_surveys_by_the_exact_solver_detect_like_the_path_synthesizer() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
+/// Recordings stored as 16- and 24-bit PCM give the echoes of the float ones: at the recorder's
+/// 0.9 peak, 16-bit rounding noise sits near −100 dB, far below the survey's 20 dB SNR.
+#[test]
+fn pcm_recordings_detect_like_the_float_ones() {
+    let net = lab();
+    let detected = |format: localize::files::SampleFormat| {
+        let dir = tmp(&format!("{format:?}"));
+        let s = SurveySettings { seed: 3, sample_format: format, ..SurveySettings::from_table(net.survey.as_ref(), "lab.toml").unwrap() };
+        write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, &dir, WriteOptions::default(), &|_| {}).unwrap();
+        let (echoes, _) = detect(&load_survey(&dir).unwrap(), FrontEndSettings::default()).unwrap();
+        std::fs::remove_dir_all(dir).unwrap();
+        echoes.recordings
+    };
+    let float = detected(localize::files::SampleFormat::F32);
+    for format in [localize::files::SampleFormat::Pcm16, localize::files::SampleFormat::Pcm24] {
+        let pcm = detected(format);
+        assert_eq!(pcm.len(), float.len());
+        let (mut same, mut all) = (0, 0);
+        for (a, b) in float.iter().zip(&pcm) {
+            all += a.distances_m.len();
+            same += a.distances_m.iter().filter(|d| b.distances_m.iter().any(|e| (*d - e).abs() < 1e-3)).count();
+        }
+        assert!(same as f64 >= 0.98 * all as f64, "{format:?}: {same} of {all} echoes found again within 1 mm");
+    }
+}
+
 #[test]
 fn bad_recordings_are_named_in_the_error() {
     let dir = tmp("bad");

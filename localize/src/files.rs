@@ -88,15 +88,70 @@ pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     serde_json::from_str(&text).map_err(|e| LocalizeError::invalid(path, e.to_string()))
 }
 
-/// Writes mono 32-bit float samples as a WAV file, atomically.
-pub fn write_wav_f32(path: &Path, samples: &[f32], sample_rate_hz: u32) -> Result<()> {
-    let spec = hound::WavSpec { channels: 1, sample_rate: sample_rate_hz, bits_per_sample: 32, sample_format: hound::SampleFormat::Float };
+/// How a written WAV stores its samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SampleFormat {
+    /// 32-bit IEEE float with the plain float header (format tag 3), exact for the simulator's
+    /// f32 samples (default).
+    #[default]
+    F32,
+    /// 16-bit PCM (format tag 1), what Python's `wave` module and most recorders read; samples
+    /// rounded to 1/32768 of full scale and clipped to [−1, 1 − 2⁻¹⁵] (full scale read back as
+    /// ±1 the way [`read_wav`] and most readers scale, by 2¹⁵).
+    Pcm16,
+    /// 24-bit PCM (WAVE_FORMAT_EXTENSIBLE, which 24-bit PCM requires); rounded to 2⁻²³.
+    Pcm24,
+}
+
+/// Writes mono samples (full scale ±1) as a WAV file in `format`, atomically.
+pub fn write_wav(path: &Path, samples: &[f32], sample_rate_hz: u32, format: SampleFormat) -> Result<()> {
+    let bits = match format {
+        SampleFormat::F32 => return write_wav_f32(path, samples, sample_rate_hz),
+        SampleFormat::Pcm16 => 16,
+        SampleFormat::Pcm24 => 24,
+    };
+    let spec = hound::WavSpec { channels: 1, sample_rate: sample_rate_hz, bits_per_sample: bits, sample_format: hound::SampleFormat::Int };
+    let full = 1i32 << (bits - 1);
     write_atomic(path, |w| {
         let mut wav = hound::WavWriter::new(w, spec).map_err(std::io::Error::other)?;
         for &s in samples {
-            wav.write_sample(s).map_err(std::io::Error::other)?;
+            let v = (f64::from(s) * f64::from(full)).round().clamp(-f64::from(full), f64::from(full - 1));
+            wav.write_sample(v as i32).map_err(std::io::Error::other)?;
         }
         wav.finalize().map_err(std::io::Error::other)
+    })
+}
+
+/// Writes mono 32-bit float samples as a WAV file with the plain IEEE-float header (format tag
+/// 3, a `fact` chunk with the sample count), atomically. Written by hand: hound writes float
+/// only as WAVE_FORMAT_EXTENSIBLE, which many readers refuse.
+pub fn write_wav_f32(path: &Path, samples: &[f32], sample_rate_hz: u32) -> Result<()> {
+    let data_bytes = u32::try_from(samples.len() * 4)
+        .ok()
+        .filter(|b| *b <= u32::MAX - 64)
+        .ok_or_else(|| LocalizeError::invalid(path, format!("{} samples do not fit in a WAV file (4 GB)", samples.len())))?;
+    write_atomic(path, |w| {
+        w.write_all(b"RIFF")?;
+        w.write_all(&(4 + 26 + 12 + 8 + data_bytes).to_le_bytes())?;
+        w.write_all(b"WAVEfmt ")?;
+        w.write_all(&18u32.to_le_bytes())?;
+        w.write_all(&3u16.to_le_bytes())?; // WAVE_FORMAT_IEEE_FLOAT
+        w.write_all(&1u16.to_le_bytes())?; // mono
+        w.write_all(&sample_rate_hz.to_le_bytes())?;
+        w.write_all(&(sample_rate_hz * 4).to_le_bytes())?; // bytes per second
+        w.write_all(&4u16.to_le_bytes())?; // block align
+        w.write_all(&32u16.to_le_bytes())?; // bits per sample
+        w.write_all(&0u16.to_le_bytes())?; // no extension
+        w.write_all(b"fact")?;
+        w.write_all(&4u32.to_le_bytes())?;
+        w.write_all(&(samples.len() as u32).to_le_bytes())?;
+        w.write_all(b"data")?;
+        w.write_all(&data_bytes.to_le_bytes())?;
+        for &s in samples {
+            w.write_all(&s.to_le_bytes())?;
+        }
+        Ok(())
     })
 }
 
@@ -170,6 +225,37 @@ mod tests {
         assert!(e.contains("missing.wav"), "{e}");
         // No temporary files are left behind.
         assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp")));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Each sample format reads back within its quantisation step, with the header its readers
+    /// expect: plain IEEE float (tag 3), plain PCM (tag 1) for 16 bits, extensible for 24.
+    #[test]
+    fn every_sample_format_round_trips_with_its_header() {
+        let dir = std::env::temp_dir().join(format!("echopipe-formats-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let x: Vec<f32> = (0..1000).map(|i| (i as f32 * 0.037).sin() * 0.9).chain([1.5, -2.0]).collect();
+        for (format, tag, step) in [(SampleFormat::F32, 3u16, 0.0), (SampleFormat::Pcm16, 1, 2f64.powi(-15)), (SampleFormat::Pcm24, 0xfffe, 2f64.powi(-23))] {
+            let p = dir.join(format!("{format:?}.wav"));
+            write_wav(&p, &x, 8000, format).unwrap();
+            let bytes = std::fs::read(&p).unwrap();
+            assert_eq!(u16::from_le_bytes([bytes[20], bytes[21]]), tag, "{format:?}");
+            let w = read_wav(&p).unwrap();
+            assert_eq!((w.sample_rate_hz, w.samples.len()), (8000, x.len()));
+            for (a, b) in x.iter().zip(&w.samples) {
+                // PCM clips to full scale; float keeps what it was given.
+                let want = if step > 0.0 { f64::from(*a).clamp(-1.0, 1.0 - step) } else { f64::from(*a) };
+                assert!((want - b).abs() <= 0.5 * step + 1e-12, "{format:?}: {a} read back as {b}");
+            }
+        }
+        // Stereo is refused, naming the file.
+        let p = dir.join("stereo.wav");
+        let spec = hound::WavSpec { channels: 2, sample_rate: 8000, bits_per_sample: 16, sample_format: hound::SampleFormat::Int };
+        let mut w = hound::WavWriter::create(&p, spec).unwrap();
+        (0..20).for_each(|_| w.write_sample(0i16).unwrap());
+        w.finalize().unwrap();
+        let e = read_wav(&p).unwrap_err().to_string();
+        assert!(e.contains("stereo.wav") && e.contains("2 channels"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

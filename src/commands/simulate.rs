@@ -1,6 +1,7 @@
 //! `echopipe simulate`: a virtual robot survey written as a dataset.
 
 use crate::progress;
+use localize::files::SampleFormat;
 use localize::measurement_model::PipeMap;
 use sim::robot::dataset::{WriteOptions, write_dataset, write_measurements};
 use sim::robot::measurements::{MeasurementSettings, simulate};
@@ -56,11 +57,25 @@ pub struct Args {
     /// Refuse before writing anything if the label files would exceed this many bytes.
     #[arg(long)]
     pub max_label_bytes: Option<u64>,
+    /// How recordings and the chirp are stored. Overrides the survey's `sample_format`.
+    #[arg(long, value_enum)]
+    pub sample_format: Option<SampleFormatArg>,
     /// Measurement level: drop static (second-order) echoes.
     #[arg(long)]
     pub no_static: bool,
     #[command(flatten)]
     pub acoustics: super::AcousticsArgs,
+}
+
+/// The choices of `--sample-format`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SampleFormatArg {
+    /// 32-bit IEEE float, plain float header (exact).
+    F32,
+    /// 16-bit PCM, what Python's `wave` module and most recorders read.
+    Pcm16,
+    /// 24-bit PCM.
+    Pcm24,
 }
 
 /// The choices of `--labels`.
@@ -102,6 +117,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     if let Some(v) = a.max_label_bytes {
         s.max_label_bytes = Some(v);
+    }
+    if let Some(f) = a.sample_format {
+        s.sample_format = match f {
+            SampleFormatArg::F32 => SampleFormat::F32,
+            SampleFormatArg::Pcm16 => SampleFormat::Pcm16,
+            SampleFormatArg::Pcm24 => SampleFormat::Pcm24,
+        };
     }
     s.check(route.length_m, &source, &net.limits)?;
     if a.measurements_only {

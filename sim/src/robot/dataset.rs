@@ -25,7 +25,7 @@ use localize::dataset::echoes::{Echoes, RecordingEchoes};
 use localize::dataset::folder::DatasetWriter;
 use localize::dataset::survey::{ChirpInfo, RecordingEntry, Survey};
 use localize::dataset::truth::{Arrival, Truth, TruthMap, TruthPose};
-use localize::files::{write_bytes_atomic, write_json_atomic, write_wav_f32};
+use localize::files::{SampleFormat, write_bytes_atomic, write_json_atomic, write_wav, write_wav_f32};
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -113,6 +113,9 @@ pub struct SimulatedSurvey {
     pub arrivals_full: Option<Vec<Vec<Arrival>>>,
     /// The survey's `max_label_bytes`.
     pub max_label_bytes: Option<u64>,
+    /// How the recordings and the chirp are written (impulse responses are always f32: they
+    /// are labels, not recordings).
+    pub sample_format: SampleFormat,
     /// Realised SNR and recorder gain.
     pub summary: DatasetSummary,
 }
@@ -150,12 +153,12 @@ impl SimulatedSurvey {
         }
         writer.announce(files)?;
         let fs = self.manifest.sample_rate_hz;
-        write_wav_f32(&dir.join(&self.manifest.chirp_file), &self.chirp, fs)?;
+        write_wav(&dir.join(&self.manifest.chirp_file), &self.chirp, fs, self.sample_format)?;
         self.recordings
             .par_iter()
             .enumerate()
             .map(|(i, rec)| {
-                write_wav_f32(&dir.join(rec_name(i)), rec, fs)?;
+                write_wav(&dir.join(rec_name(i)), rec, fs, self.sample_format)?;
                 if opts.write_ir {
                     write_wav_f32(&dir.join(ir_name(i)), &self.impulse_responses[i], fs)?;
                 }
@@ -289,6 +292,7 @@ pub fn simulate_survey(
         truth,
         arrivals_full,
         max_label_bytes: s.max_label_bytes,
+        sample_format: s.sample_format,
         summary: DatasetSummary { recordings: traj.positions_m.len(), mean_snr_db, recorder_gain: gain },
     })
 }

@@ -4,6 +4,7 @@
 
 use crate::error::{ConfigError, Result, SimError};
 use crate::limits::{Limits, num};
+use localize::files::SampleFormat;
 use serde::Deserialize;
 
 /// Largest level in dB a setting may take (`snr_db`, `hum_db`): 10^30 in power, far beyond
@@ -119,6 +120,8 @@ pub struct SurveySettings {
     pub labels: Labels,
     /// Refuse a survey whose label files would exceed this many bytes (default: no limit).
     pub max_label_bytes: Option<u64>,
+    /// How the recordings and the chirp are stored: `f32` (default), `pcm16` or `pcm24`.
+    pub sample_format: SampleFormat,
     /// The chirp.
     pub chirp: ChirpSettings,
 }
@@ -143,6 +146,7 @@ impl Default for SurveySettings {
             seed: 1,
             label_floor: 0.015,
             labels: Labels::Compact,
+            sample_format: SampleFormat::F32,
             max_label_bytes: None,
             chirp: ChirpSettings::default(),
         }
