@@ -37,6 +37,29 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     write_atomic(path, |w| w.write_all(bytes))
 }
 
+/// The bytes of a CSV table: the header row `columns`, then one row per item of `rows` (fields
+/// named by their serde names, which must be `columns` in order; a `None` is an empty field,
+/// which pandas reads as NaN). A table without rows still has its header, so that it loads as
+/// an empty table rather than failing.
+pub fn csv_bytes<T: serde::Serialize>(path: &Path, columns: &[&str], rows: impl IntoIterator<Item = T>) -> Result<Vec<u8>> {
+    let bad = |e: String| LocalizeError::invalid(path, format!("cannot be written as CSV: {e}"));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut any = false;
+    for r in rows {
+        w.serialize(r).map_err(|e| bad(e.to_string()))?;
+        any = true;
+    }
+    if !any {
+        w.write_record(columns).map_err(|e| bad(e.to_string()))?;
+    }
+    let bytes = w.into_inner().map_err(|e| bad(e.to_string()))?;
+    let header = bytes.split(|&b| b == b'\n').next().unwrap_or_default();
+    if header != columns.join(",").as_bytes() {
+        return Err(bad(format!("its rows have the columns `{}`, not `{}`", String::from_utf8_lossy(header), columns.join(","))));
+    }
+    Ok(bytes)
+}
+
 /// Writes a value as pretty JSON, atomically.
 pub fn write_json_atomic<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     let text = serde_json::to_string_pretty(value).map_err(|e| LocalizeError::invalid(path, e.to_string()))?;
@@ -235,7 +258,9 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("echopipe-formats-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let x: Vec<f32> = (0..1000).map(|i| (i as f32 * 0.037).sin() * 0.9).chain([1.5, -2.0]).collect();
-        for (format, tag, step) in [(SampleFormat::F32, 3u16, 0.0), (SampleFormat::Pcm16, 1, 2f64.powi(-15)), (SampleFormat::Pcm24, 0xfffe, 2f64.powi(-23))] {
+        for (format, tag, step) in
+            [(SampleFormat::F32, 3u16, 0.0), (SampleFormat::Pcm16, 1, 2f64.powi(-15)), (SampleFormat::Pcm24, 0xfffe, 2f64.powi(-23))]
+        {
             let p = dir.join(format!("{format:?}.wav"));
             write_wav(&p, &x, 8000, format).unwrap();
             let bytes = std::fs::read(&p).unwrap();

@@ -170,7 +170,10 @@ fn implausible_units_are_warned_about() {
     let warnings = |text: &str| Network::from_toml(text, "odd.toml", Path::new(".")).unwrap().warnings;
     assert!(warnings(BASE).is_empty(), "{:?}", warnings(BASE));
     let wide = warnings(&BASE.replace("length_m = 10.0", "length_m = 10.0\ndiameter_m = 5.0"));
-    assert!(wide.len() == 1 && wide[0].starts_with("odd.toml") && wide[0].contains("pipes.\"p\"") && wide[0].contains("diameter_m"), "{wide:?}");
+    assert!(
+        wide.len() == 1 && wide[0].starts_with("odd.toml") && wide[0].contains("pipes.\"p\"") && wide[0].contains("diameter_m"),
+        "{wide:?}"
+    );
     let short = warnings(&BASE.replace("length_m = 10.0", "length_m = 0.005"));
     assert!(short.len() == 1 && short[0].contains("length_m") && short[0].contains("0.005"), "{short:?}");
     let fast = warnings(&format!("[medium]\nspeed_of_sound_mps = 1480.0\n{BASE}"));

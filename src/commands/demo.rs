@@ -5,7 +5,6 @@
 
 use super::detect::{draw_survey_stack, run_front_end, score_against_truth};
 use super::localize::{run_on, write_run};
-use localize::files::write_json_atomic;
 use localize::slam::Algorithm;
 use sim::acoustics::synthesizer::Synthesizer;
 use sim::robot::dataset::{WriteOptions, write_dataset};
@@ -41,7 +40,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         })?;
     pb.finish_and_clear();
     let (echoes, processed) = run_front_end(&data, 0.02)?;
-    write_json_atomic(&data.join("echoes.json"), &echoes)?;
+    echoes.write(&data.join("echoes.json"))?;
     let score = score_against_truth(&data, &echoes)?;
     crate::plot::layout::draw(&net, &route, &a.out.join("network.svg"))?;
     let mid = route.length_m / 3.0;

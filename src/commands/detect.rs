@@ -5,7 +5,6 @@ use localize::dataset::echoes::Echoes;
 use localize::dataset::folder::check_output_file;
 use localize::dataset::survey::Survey;
 use localize::dataset::truth::Truth;
-use localize::files::write_json_atomic;
 use localize::scoring::{Score, ScoreSettings, score_dataset};
 use localize::sensing::{FrontEndSettings, Processed, detect, load_survey};
 use std::path::{Path, PathBuf};
@@ -64,11 +63,12 @@ pub fn score_against_truth(dir: &Path, echoes: &Echoes) -> anyhow::Result<Score>
 pub fn run(a: Args) -> anyhow::Result<()> {
     let out = a.out.clone().unwrap_or_else(|| a.dir.join("echoes.json"));
     check_output_file(&out, a.force)?;
+    check_output_file(&out.with_extension("csv"), a.force)?;
     let (echoes, _) = run_front_end(&a.dir, a.threshold)?;
     super::ensure_parent(&out)?;
-    write_json_atomic(&out, &echoes)?;
+    echoes.write(&out)?;
     let n: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();
-    crate::say!("{} echoes in {} recordings → {}", n, echoes.recordings.len(), out.display());
+    crate::say!("{} echoes in {} recordings → {} (and .csv)", n, echoes.recordings.len(), out.display());
     if a.score {
         let s = score_against_truth(&a.dir, &echoes)?;
         crate::say!(

@@ -53,8 +53,11 @@ fn refuse_on_a_node(net: &sim::network::Network, route: &sim::network::Route, x_
     for (node, at) in route.nodes.iter().zip(ends) {
         if (x_m - at).abs() < 1e-9 {
             let id = &net.graph[*node].id;
-            let sides: Vec<String> =
-                [at - 0.001, at + 0.001].into_iter().filter(|x| (0.0..=route.length_m).contains(x)).map(|x| format!("--at {x:.3}")).collect();
+            let sides: Vec<String> = [at - 0.001, at + 0.001]
+                .into_iter()
+                .filter(|x| (0.0..=route.length_m).contains(x))
+                .map(|x| format!("--at {x:.3}"))
+                .collect();
             anyhow::bail!("--at {x_m}: exactly at node `{id}`, which has no side; ask for one, e.g. {}", sides.join(" or "));
         }
     }

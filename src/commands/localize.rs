@@ -4,9 +4,9 @@ use localize::dataset::echoes::Echoes;
 use localize::dataset::folder::check_output_folder;
 use localize::dataset::survey::Survey;
 use localize::dataset::truth::Truth;
-use localize::files::write_json_atomic;
+use localize::files::{csv_bytes, write_bytes_atomic, write_json_atomic};
 use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
-use localize::slam::map::MappedFeature;
+use localize::slam::map::{FeatureKind, MappedFeature};
 use localize::slam::metrics::{Metrics, metrics};
 use localize::slam::{Algorithm, Estimate, Input, Localizer, Priors};
 use serde::Serialize;
@@ -57,6 +57,30 @@ struct PoseOut<'a> {
 #[derive(Serialize)]
 struct MapOut<'a> {
     features: &'a [MappedFeature],
+}
+
+/// One row of `poses.csv`: result.json's poses, flat (empty truth fields without truth).
+#[derive(Serialize)]
+struct PoseRow<'a> {
+    pose: usize,
+    recording: &'a str,
+    section: usize,
+    x_m: f64,
+    sigma_m: f64,
+    true_x_m: Option<f64>,
+    error_m: Option<f64>,
+}
+
+/// One row of `features.csv`: result.json's map, flat.
+#[derive(Serialize)]
+struct FeatureRow {
+    kind: FeatureKind,
+    x_m: f64,
+    l_m: f64,
+    sigma_x_m: Option<f64>,
+    sigma_l_m: Option<f64>,
+    probability: f64,
+    matched: Option<bool>,
 }
 
 /// The `result.json` document.
@@ -151,6 +175,33 @@ pub fn write_run(run: &Run, out: &Path, echo_source: &str) -> anyhow::Result<()>
         constraints_rejected: run.estimate.constraints.rejected,
         warnings: run.estimate.warnings.iter().map(|w| w.to_string()).collect(),
     };
+    let section_of = |t: usize| run.estimate.sections.iter().position(|r| r.contains(&t)).unwrap_or(0);
+    let poses = doc.poses.iter().enumerate().map(|(t, p)| PoseRow {
+        pose: t,
+        recording: p.recording,
+        section: section_of(t),
+        x_m: p.x_m,
+        sigma_m: p.sigma_m,
+        true_x_m: p.true_x_m,
+        error_m: p.error_m,
+    });
+    let poses_csv = out.join("poses.csv");
+    write_bytes_atomic(
+        &poses_csv,
+        &csv_bytes(&poses_csv, &["pose", "recording", "section", "x_m", "sigma_m", "true_x_m", "error_m"], poses)?,
+    )?;
+    let rows = features.iter().map(|f| FeatureRow {
+        kind: f.kind,
+        x_m: f.x_m,
+        l_m: f.l_m,
+        sigma_x_m: f.sigma_x_m,
+        sigma_l_m: f.sigma_l_m,
+        probability: f.probability,
+        matched: f.matched,
+    });
+    let features_csv = out.join("features.csv");
+    let columns = ["kind", "x_m", "l_m", "sigma_x_m", "sigma_l_m", "probability", "matched"];
+    write_bytes_atomic(&features_csv, &csv_bytes(&features_csv, &columns, rows)?)?;
     write_json_atomic(&out.join("result.json"), &doc)?;
     let truth_x: Option<Vec<f64>> = run.truth.as_ref().map(|t| t.poses.iter().map(|p| p.x_m).collect());
     for ext in ["svg", "png"] {
@@ -203,6 +254,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             m.max_error_m
         );
     }
-    crate::say!("wrote {}/result.json, trajectory.svg/.png{}", out.display(), if run.estimate.maps() { ", map.svg/.png" } else { "" });
+    crate::say!(
+        "wrote {}/result.json, poses.csv, features.csv, trajectory.svg/.png{}",
+        out.display(),
+        if run.estimate.maps() { ", map.svg/.png" } else { "" }
+    );
     Ok(())
 }

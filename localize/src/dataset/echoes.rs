@@ -1,4 +1,5 @@
-//! `echoes.json`: the sensing front-end's output, and the measurement simulator's.
+//! `echoes.json`: the sensing front-end's output, and the measurement simulator's, with
+//! `echoes.csv` beside it (one row per echo, see docs/formats.md).
 //!
 //! ```json
 //! {"speed_of_sound_mps": 343.0,
@@ -61,7 +62,38 @@ pub struct Echoes {
     pub recordings: Vec<RecordingEchoes>,
 }
 
+/// The columns of `echoes.csv`.
+pub const ECHOES_CSV_COLUMNS: [&str; 5] = ["pose", "recording", "echo", "distance_m", "amplitude"];
+
+/// One row of `echoes.csv`.
+#[derive(Serialize)]
+struct EchoRow<'a> {
+    pose: usize,
+    recording: &'a str,
+    echo: usize,
+    distance_m: f64,
+    amplitude: f64,
+}
+
 impl Echoes {
+    /// Writes the echoes to `json_path` and, as a table, to the `.csv` beside it (atomically
+    /// each; the CSV first, so a complete JSON always has its table).
+    pub fn write(&self, json_path: &Path) -> Result<()> {
+        let csv_path = json_path.with_extension("csv");
+        let rows = self.recordings.iter().enumerate().flat_map(|(pose, r)| {
+            r.distances_m.iter().zip(&r.amplitudes).enumerate().map(move |(echo, (&distance_m, &amplitude))| EchoRow {
+                pose,
+                recording: &r.file,
+                echo,
+                distance_m,
+                amplitude,
+            })
+        });
+        let bytes = crate::files::csv_bytes(&csv_path, &ECHOES_CSV_COLUMNS, rows)?;
+        crate::files::write_bytes_atomic(&csv_path, &bytes)?;
+        crate::files::write_json_atomic(json_path, self)
+    }
+
     /// Reads `echoes.json` (bounded as [`crate::files::read_text`]), checks every distance
     /// and amplitude, and sorts and merges each recording's echoes
     /// ([`merge_close_echoes`]), so that the order or repetition of echoes in the file never

@@ -12,7 +12,7 @@
 //!    stale temporaries is refused unless `force`, whether it holds a dataset or someone
 //!    else's files.
 //! 4. **A replaced dataset never looks complete.** With `force`, the old `survey.toml`,
-//!    `truth.json` and `echoes.json` are removed before any recording is replaced; the new
+//!    `truth.json` and `echoes.json` (and `echoes.csv`) are removed before any recording is replaced; the new
 //!    `survey.toml` is written last. A run killed part-way leaves a folder without a manifest,
 //!    which no command reads as a dataset.
 //! 5. **Nothing is deleted that is not a dataset's.** The files a writer may delete are those
@@ -40,8 +40,9 @@ use std::path::{Path, PathBuf};
 pub const LOCK_FILE: &str = ".echopipe.lock";
 /// The record of the files a writer wrote (or was about to write) into a folder.
 pub const MARKER_FILE: &str = ".echopipe-dataset.json";
-/// The files that make a folder look like a complete dataset: removed first when replaced.
-pub const MANIFEST_FILES: [&str; 3] = ["survey.toml", "truth.json", "echoes.json"];
+/// The files that make a folder look like a complete dataset (and the table of its echoes):
+/// removed first when replaced.
+pub const MANIFEST_FILES: [&str; 4] = ["survey.toml", "truth.json", "echoes.json", "echoes.csv"];
 
 #[derive(Debug, Serialize, Deserialize)]
 struct Marker {

@@ -48,7 +48,9 @@ pub struct ChirpInfo {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RecordingEntry {
-    /// WAV file name, relative to survey.toml.
+    /// WAV file name, relative to survey.toml, written as `recording` (the key truth.json,
+    /// echoes.json and result.json use; `file`, the older key, is read too).
+    #[serde(rename = "recording", alias = "file")]
     pub file: String,
     /// Odometry since the previous recording in m (0 for the first).
     pub odometry_m: f64,

@@ -311,7 +311,9 @@ impl Network {
             }
             let length_m = positive(p.length_m, &table, "length_m", source)?;
             if length_m < PLAUSIBLE_LENGTH_M {
-                warnings.push(format!("{source}: [{table}] length_m: a pipe of {length_m} m is shorter than {PLAUSIBLE_LENGTH_M} m; is the unit metres?"));
+                warnings.push(format!(
+                    "{source}: [{table}] length_m: a pipe of {length_m} m is shorter than {PLAUSIBLE_LENGTH_M} m; is the unit metres?"
+                ));
             }
             if length_m > limits.max_pipe_length_m {
                 return Err(crate::limits::exceeded(

@@ -362,9 +362,9 @@ pub fn write_measurements(
         seed,
         label_floor: 0.0,
     };
-    writer.announce(["echoes.json", "truth.json", "survey.toml"].map(String::from))?;
+    writer.announce(["echoes.json", "echoes.csv", "truth.json", "survey.toml"].map(String::from))?;
     writer.remove_replaced()?;
-    write_json_atomic(&dir.join("echoes.json"), &echoes)?;
+    echoes.write(&dir.join("echoes.json"))?;
     write_json_atomic(&dir.join("truth.json"), &truth)?;
     write_bytes_atomic(&dir.join("survey.toml"), manifest.to_toml().as_bytes())?;
     Ok(())
@@ -372,6 +372,10 @@ pub fn write_measurements(
 
 /// The optional table of every arrival.
 pub const ARRIVALS_FILE: &str = "arrivals.csv";
+
+/// The columns of arrivals.csv.
+pub const ARRIVALS_COLUMNS: [&str; 11] =
+    ["pose", "recording", "x_m", "delay_s", "distance_m", "amplitude", "order", "kind", "static", "multiplicity", "path"];
 
 /// One row of arrivals.csv.
 #[derive(serde::Serialize)]
@@ -393,25 +397,20 @@ struct ArrivalRow<'a> {
 
 /// arrivals.csv: one row per arrival of every pose (pandas: `pd.read_csv("arrivals.csv")`).
 fn arrivals_csv(truth: &Truth, all: &[Vec<Arrival>]) -> Result<Vec<u8>> {
-    let bad = |e: csv::Error| SimError::Request(format!("{ARRIVALS_FILE}: {e}"));
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for (t, (pose, arrivals)) in truth.poses.iter().zip(all).enumerate() {
-        for a in arrivals {
-            w.serialize(ArrivalRow {
-                pose: t,
-                recording: &pose.recording,
-                x_m: pose.x_m,
-                delay_s: a.delay_s,
-                distance_m: a.distance_m,
-                amplitude: a.amplitude,
-                order: a.order,
-                kind: a.kind,
-                is_static: a.is_static,
-                multiplicity: a.multiplicity,
-                path: a.path.iter().map(|p| p.as_ref()).collect::<Vec<&str>>().join(" "),
-            })
-            .map_err(bad)?;
-        }
-    }
-    w.into_inner().map_err(|e| SimError::Request(format!("{ARRIVALS_FILE}: {e}")))
+    let rows = truth.poses.iter().zip(all).enumerate().flat_map(|(t, (pose, arrivals))| {
+        arrivals.iter().map(move |a| ArrivalRow {
+            pose: t,
+            recording: &pose.recording,
+            x_m: pose.x_m,
+            delay_s: a.delay_s,
+            distance_m: a.distance_m,
+            amplitude: a.amplitude,
+            order: a.order,
+            kind: a.kind,
+            is_static: a.is_static,
+            multiplicity: a.multiplicity,
+            path: a.path.iter().map(|p| p.as_ref()).collect::<Vec<&str>>().join(" "),
+        })
+    });
+    Ok(localize::files::csv_bytes(Path::new(ARRIVALS_FILE), &ARRIVALS_COLUMNS, rows)?)
 }
