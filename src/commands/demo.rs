@@ -70,7 +70,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     crate::say!();
     crate::say!(
-        "wrote {}: network.svg, ir.svg, ir_stack.svg/.png, localize_*/ (result.json, trajectory.svg, map.svg/.png), survey/",
+        "wrote {}: network.svg, ir.svg, ir_stack.svg/.png, localize_*/ (result.json, poses.csv, features.csv, trajectory.svg, map.svg/.png), survey/",
         a.out.display()
     );
     crate::say!("done in {:.1} s", started.elapsed().as_secs_f64());
