@@ -445,6 +445,13 @@ fn the_shipped_layouts_work_from_any_directory() {
     let here = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_echopipe")).current_dir(&d).args(args).output().unwrap();
     ok(&here(&["demo"]));
     assert!(d.join("out/demo/survey/survey.toml").is_file());
+    // Every picture in both formats.
+    for stem in ["network", "ir", "ir_stack", "localize_echo-slam/trajectory", "localize_echo-slam/map", "localize_advanced/map"] {
+        let png = std::fs::read(d.join(format!("out/demo/{stem}.png"))).unwrap_or_default();
+        assert!(png.starts_with(b"\x89PNG"), "{stem}.png");
+        let svg = std::fs::read_to_string(d.join(format!("out/demo/{stem}.svg"))).unwrap_or_default();
+        assert!(svg.contains("<svg"), "{stem}.svg");
+    }
     ok(&here(&["sweep", "--figure", "7a", "--trials", "2", "--out", "sw"]));
     let list = here(&["network", "--list"]);
     ok(&list);

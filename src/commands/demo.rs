@@ -42,10 +42,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let (echoes, processed) = run_front_end(&data, 0.02)?;
     echoes.write(&data.join("echoes.json"))?;
     let score = score_against_truth(&data, &echoes)?;
-    crate::plot::layout::draw(&net, &route, &a.out.join("network.svg"))?;
+    crate::plot::svg_and_png(&a.out.join("network.svg"), |p| crate::plot::layout::draw(&net, &route, p))?;
     let mid = route.length_m / 3.0;
     let ir = Synthesizer::new(&net, route.clone(), net.synthesis.clone()).impulse_response(mid)?;
-    crate::plot::ir::draw_single(&ir.samples, net.synthesis.sample_rate_hz, net.speed_of_sound_mps, &ir.arrivals, &a.out.join("ir.svg"))?;
+    crate::plot::svg_and_png(&a.out.join("ir.svg"), |p| {
+        crate::plot::ir::draw_single(&ir.samples, net.synthesis.sample_rate_hz, net.speed_of_sound_mps, &ir.arrivals, p)
+    })?;
     draw_survey_stack(&data, &processed, &a.out.join("ir_stack"))?;
     let mut table = Vec::new();
     for alg in Algorithm::ALL {
@@ -70,7 +72,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     crate::say!();
     crate::say!(
-        "wrote {}: network.svg, ir.svg, ir_stack.svg/.png, localize_*/ (result.json, poses.csv, features.csv, trajectory.svg, map.svg/.png), survey/",
+        "wrote {}: network.svg/.png, ir.svg/.png, ir_stack.svg/.png, localize_*/ (result.json, poses.csv, features.csv, trajectory.svg, map.svg/.png), survey/",
         a.out.display()
     );
     crate::say!("done in {:.1} s", started.elapsed().as_secs_f64());

@@ -21,7 +21,7 @@ pub struct Args {
     /// Most reflections per path (default: the layout's [synthesis] max_order, else 4).
     #[arg(long)]
     pub max_order: Option<u32>,
-    /// Output folder for ir.wav, arrivals.json and ir.svg.
+    /// Output folder for ir.wav, arrivals.json and ir.svg/.png.
     #[arg(long)]
     pub out: PathBuf,
     /// Write into --out even when it holds a dataset.
@@ -90,9 +90,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         arrivals: &ir.arrivals,
     };
     write_json_atomic(&a.out.join("arrivals.json"), &doc)?;
-    crate::plot::ir::draw_single(&ir.samples, settings.sample_rate_hz, net.speed_of_sound_mps, &ir.arrivals, &a.out.join("ir.svg"))?;
+    crate::plot::svg_and_png(&a.out.join("ir.svg"), |p| {
+        crate::plot::ir::draw_single(&ir.samples, settings.sample_rate_hz, net.speed_of_sound_mps, &ir.arrivals, p)
+    })?;
     crate::say!(
-        "{} arrivals at x = {} m ({} method); wrote {}/ir.wav, arrivals.json, ir.svg",
+        "{} arrivals at x = {} m ({} method); wrote {}/ir.wav, arrivals.json, ir.svg/.png",
         ir.arrivals.len(),
         a.at,
         if settings.method == sim::network::SynthesisMethod::Exact { "exact" } else { "paths" },

@@ -205,7 +205,14 @@ pub fn write_run(run: &Run, out: &Path, echo_source: &str) -> anyhow::Result<()>
     write_json_atomic(&out.join("result.json"), &doc)?;
     let truth_x: Option<Vec<f64>> = run.truth.as_ref().map(|t| t.poses.iter().map(|p| p.x_m).collect());
     for ext in ["svg", "png"] {
-        crate::plot::trajectory::draw(&run.estimate, &run.dead_reckoning, truth_x.as_deref(), &out.join(format!("trajectory.{ext}")))?;
+        let route_m = run.survey.route_length_m;
+        crate::plot::trajectory::draw(
+            &run.estimate,
+            &run.dead_reckoning,
+            truth_x.as_deref(),
+            route_m,
+            &out.join(format!("trajectory.{ext}")),
+        )?;
     }
     if run.estimate.maps() {
         let truth_map = run.truth.as_ref().map(|t| (t.map.positions_m.clone(), t.map.lateral_lengths_m.clone()));

@@ -12,7 +12,7 @@ pub struct Args {
     /// List the shipped layouts (usable by name wherever a layout is asked for).
     #[arg(long)]
     pub list: bool,
-    /// Also draw the layout (plan coordinates) as an SVG file.
+    /// Also draw the layout (plan coordinates) as this SVG file, and as PNG beside it.
     #[arg(long)]
     pub svg: Option<PathBuf>,
     /// Write --svg even over a file of a dataset.
@@ -24,6 +24,7 @@ pub struct Args {
 pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(svg) = &a.svg {
         localize::dataset::folder::check_output_file(svg, a.force)?;
+        localize::dataset::folder::check_output_file(&svg.with_extension("png"), a.force)?;
     }
     let Some(path) = &a.network else {
         for (name, text) in sim::network::shipped::SHIPPED {
@@ -40,7 +41,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     for n in g.node_indices() {
         let node = &g[n];
         let pipes: Vec<&str> = g.edges(n).map(|e| e.weight().id.as_str()).collect();
-        crate::say!("  node {:<8} {:<11} pipes: {}", node.id, format!("{:?}", node.kind).to_lowercase(), pipes.join(", "));
+        crate::say!("  node {:<8} {:<11} pipes: {}", node.id, node.kind.name(), pipes.join(", "));
     }
     for e in g.edge_references() {
         let p = e.weight();
@@ -61,8 +62,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     if let Some(svg) = a.svg {
         super::ensure_parent(&svg)?;
-        plot::layout::draw(&net, &route, &svg)?;
-        crate::say!("drew {}", svg.display());
+        plot::svg_and_png(&svg, |p| plot::layout::draw(&net, &route, p))?;
+        crate::say!("drew {} and {}", svg.with_extension("svg").display(), svg.with_extension("png").display());
     }
     Ok(())
 }

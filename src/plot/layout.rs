@@ -5,7 +5,8 @@ use plotters::prelude::*;
 use sim::network::{Network, Route};
 use std::path::Path;
 
-/// Draws the layout: pipes as lines (the route thicker), nodes labelled. Nodes without plan
+/// Draws the layout: pipes as lines whose width follows their diameter (the route in colour,
+/// other pipes grey), nodes as dots labelled beside them, and a legend. Nodes without plan
 /// coordinates are placed along a line, in order.
 pub fn draw(net: &Network, route: &Route, path: &Path) -> anyhow::Result<()> {
     let g = &net.graph;
@@ -19,6 +20,9 @@ pub fn draw(net: &Network, route: &Route, path: &Path) -> anyhow::Result<()> {
         y1 = y1.max(y);
     }
     let pad = 0.1 * (x1 - x0).max(y1 - y0).max(1.0);
+    let widest = g.edge_weights().map(|p| p.diameter_m).fold(f64::MIN_POSITIVE, f64::max);
+    // 2 px for the narrowest conceivable pipe to 10 px for the layout's widest.
+    let width = |d: f64| (2.0 + 8.0 * d / widest).round() as u32;
     crate::draw_to!(path, (900, 600), |root| {
         root.fill(&WHITE).map_err(super::pe)?;
         let mut chart = ChartBuilder::on(root)
@@ -29,20 +33,37 @@ pub fn draw(net: &Network, route: &Route, path: &Path) -> anyhow::Result<()> {
             .build_cartesian_2d((x0 - pad)..(x1 + pad), (y0 - pad)..(y1 + pad))
             .map_err(super::pe)?;
         chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").draw().map_err(super::pe)?;
+        let (mut route_labelled, mut other_labelled) = (false, false);
         for e in g.edge_references() {
             let (a, b) = (pos[e.source().index()], pos[e.target().index()]);
             let on = route.contains(e.id());
-            let style = ShapeStyle {
-                color: if on { super::colour(0).to_rgba() } else { super::colour(4).to_rgba() },
-                filled: false,
-                stroke_width: if on { 4 } else { 2 },
-            };
-            chart.draw_series(std::iter::once(PathElement::new(vec![a, b], style))).map_err(super::pe)?;
+            let col = if on { super::colour(0) } else { super::colour(4) };
+            let style = ShapeStyle { color: col.to_rgba(), filled: false, stroke_width: width(e.weight().diameter_m) };
+            let s = chart.draw_series(std::iter::once(PathElement::new(vec![a, b], style))).map_err(super::pe)?;
+            let first = if on { &mut route_labelled } else { &mut other_labelled };
+            if !*first {
+                *first = true;
+                s.label(if on { "route (width: diameter)" } else { "other pipes" })
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(4)));
+            }
         }
-        for n in g.node_indices() {
-            let p = pos[n.index()];
-            chart.draw_series(std::iter::once(Circle::new(p, 5, super::colour(1).filled()))).map_err(super::pe)?;
-            chart.draw_series(std::iter::once(Text::new(g[n].id.clone(), p, ("sans-serif", 14)))).map_err(super::pe)?;
-        }
+        let dot = super::colour(1);
+        chart
+            .draw_series(g.node_indices().map(|n| {
+                let label = format!("{} ({})", g[n].id, g[n].kind.name());
+                EmptyElement::at(pos[n.index()])
+                    + Circle::new((0, 0), 5, dot.filled())
+                    + Text::new(label, (8, -18), ("sans-serif", 13).into_font().color(&BLACK))
+            }))
+            .map_err(super::pe)?
+            .label("node (id, kind)")
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, dot.filled()));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(super::pe)?;
     })
 }

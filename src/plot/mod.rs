@@ -76,6 +76,13 @@ macro_rules! draw_to {
     }};
 }
 
+/// Draws a picture twice, as `path` with the extension `svg` and with `png`: every picture is
+/// offered both ways (SVG to zoom, PNG to paste).
+pub fn svg_and_png(path: &Path, draw: impl Fn(&Path) -> anyhow::Result<()>) -> anyhow::Result<()> {
+    draw(&path.with_extension("svg"))?;
+    draw(&path.with_extension("png"))
+}
+
 /// The colour of series `i` (a fixed, colour-blind-friendly palette).
 pub fn colour(i: usize) -> plotters::style::RGBColor {
     const P: [(u8, u8, u8); 6] = [(0, 114, 178), (213, 94, 0), (0, 158, 115), (204, 121, 167), (86, 86, 86), (230, 159, 0)];

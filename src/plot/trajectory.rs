@@ -6,12 +6,14 @@ use localize::slam::map::{MappedFeature, ProbabilityMap};
 use plotters::prelude::*;
 use std::path::Path;
 
-/// Position against pose index: estimate (with ±2σ), dead reckoning and truth; the estimate's
-/// points are coloured by pipe section.
-pub fn draw(est: &Estimate, dead_reckoning: &[f64], truth: Option<&[f64]>, path: &Path) -> anyhow::Result<()> {
+/// Position against pose index: the estimate with its reported ±2σ band, dead reckoning and
+/// truth; the estimate's points coloured by pipe section (alternating), and the route's ends
+/// (0 and `route_length_m`) as dashed lines, so an estimate past the end of the pipe shows.
+pub fn draw(est: &Estimate, dead_reckoning: &[f64], truth: Option<&[f64]>, route_length_m: f64, path: &Path) -> anyhow::Result<()> {
     let n = est.x.len();
-    let all = est.x.iter().chain(dead_reckoning).chain(truth.unwrap_or(&[]));
-    let (lo, hi) = all.fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
+    let band = est.x.iter().zip(&est.sigma).flat_map(|(&x, &s)| [x - 2.0 * s, x + 2.0 * s]);
+    let all = band.chain(dead_reckoning.iter().copied()).chain(truth.unwrap_or(&[]).iter().copied()).chain([0.0, route_length_m]);
+    let (lo, hi) = all.filter(|v| v.is_finite()).fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
     let pad = 0.05 * (hi - lo).max(1.0);
     crate::draw_to!(path, (1000, 550), |root| {
         root.fill(&WHITE).map_err(super::pe)?;
@@ -24,6 +26,21 @@ pub fn draw(est: &Estimate, dead_reckoning: &[f64], truth: Option<&[f64]>, path:
             .map_err(super::pe)?;
         chart.configure_mesh().x_desc("pose").y_desc("position along the pipe (m)").draw().map_err(super::pe)?;
         let line = |v: &[f64]| v.iter().enumerate().map(|(t, &x)| (t as f64, x)).collect::<Vec<_>>();
+        let band_col = super::colour(0).mix(0.18);
+        let upper = est.x.iter().zip(&est.sigma).enumerate().map(|(t, (&x, &s))| (t as f64, x + 2.0 * s));
+        let lower = est.x.iter().zip(&est.sigma).enumerate().rev().map(|(t, (&x, &s))| (t as f64, x - 2.0 * s));
+        chart
+            .draw_series(std::iter::once(Polygon::new(upper.chain(lower).collect::<Vec<_>>(), band_col.filled())))
+            .map_err(super::pe)?
+            .label("reported ± 2σ")
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], band_col.filled()));
+        let ends = ShapeStyle { color: BLACK.mix(0.6), filled: false, stroke_width: 1 };
+        for (k, end) in [0.0, route_length_m].into_iter().enumerate() {
+            let s = chart.draw_series(DashedLineSeries::new([(-0.5, end), (n as f64 - 0.5, end)], 6, 4, ends)).map_err(super::pe)?;
+            if k == 0 {
+                s.label("route ends").legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], ends));
+            }
+        }
         chart
             .draw_series(LineSeries::new(line(dead_reckoning), super::colour(4).stroke_width(1)))
             .map_err(super::pe)?
@@ -38,31 +55,25 @@ pub fn draw(est: &Estimate, dead_reckoning: &[f64], truth: Option<&[f64]>, path:
         }
         for (k, r) in est.sections.iter().enumerate() {
             let col = super::colour(k % 2 * 2);
-            chart.draw_series(r.clone().map(|t| Circle::new((t as f64, est.x[t]), 4, col.filled()))).map_err(super::pe)?;
+            let s = chart.draw_series(r.clone().map(|t| Circle::new((t as f64, est.x[t]), 4, col.filled()))).map_err(super::pe)?;
+            if k < 2 {
+                s.label(if k == 0 { "estimate (colours alternate by pipe section)" } else { "estimate, next section" })
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
+            }
         }
-        chart
-            .draw_series(
-                est.x
-                    .iter()
-                    .zip(&est.sigma)
-                    .enumerate()
-                    .map(|(t, (&x, &s))| PathElement::new(vec![(t as f64, x - 2.0 * s), (t as f64, x + 2.0 * s)], super::colour(0))),
-            )
-            .map_err(super::pe)?
-            .label("estimate ± 2σ (colour: pipe section)")
-            .legend(|(x, y)| Circle::new((x + 10, y), 4, super::colour(0).filled()));
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE)
+            .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()
             .map_err(super::pe)?;
     })
 }
 
-/// The (x, l) map: the probability map as a heat map when the algorithm makes one, mapped
-/// features as circles (with ±2σ bars where estimated), true features as crosses.
+/// The (x, l) map: the probability map as a heat map with its colour bar when the algorithm
+/// makes one, mapped features as black rings (with ±2σ bars where estimated), true features as
+/// red crosses, and a legend.
 pub fn draw_map(
     map: Option<&ProbabilityMap>,
     features: &[MappedFeature],
@@ -81,7 +92,8 @@ pub fn draw_map(
     let pad = 0.02 * (x1 - x0);
     crate::draw_to!(path, (1100, 450), |root| {
         root.fill(&WHITE).map_err(super::pe)?;
-        let mut chart = ChartBuilder::on(root)
+        let (plot, bar) = if map.is_some() { root.split_horizontally(1000) } else { root.split_horizontally(1100) };
+        let mut chart = ChartBuilder::on(&plot)
             .caption("(x, l) feature map", ("sans-serif", 20))
             .margin(15)
             .x_label_area_size(35)
@@ -98,18 +110,56 @@ pub fn draw_map(
                     Rectangle::new([(x, l), (x + c, l + c)], ViridisRGB::get_color(v).filled())
                 }))
                 .map_err(super::pe)?;
+            // The colour bar: probability 0.06 (the lowest drawn) to 1.
+            let mut cb = ChartBuilder::on(&bar)
+                .margin_top(45)
+                .margin_bottom(50)
+                .margin_left(5)
+                .right_y_label_area_size(45)
+                .caption("p", ("sans-serif", 14))
+                .build_cartesian_2d(0.0..1.0, 0.06..1.0)
+                .map_err(super::pe)?;
+            cb.configure_mesh()
+                .disable_x_mesh()
+                .disable_x_axis()
+                .disable_y_mesh()
+                .y_labels(5)
+                .y_label_style(("sans-serif", 12))
+                .y_label_formatter(&|v| format!("{v:.1}"))
+                .draw()
+                .map_err(super::pe)?;
+            let steps = 60;
+            cb.draw_series((0..steps).map(|k| {
+                let (a, b) = (0.06 + 0.94 * k as f64 / steps as f64, 0.06 + 0.94 * (k + 1) as f64 / steps as f64);
+                Rectangle::new([(0.0, a), (1.0, b)], ViridisRGB::get_color(0.5 * (a + b)).filled())
+            }))
+            .map_err(super::pe)?;
         }
         if let Some((xs, ls)) = truth {
-            chart.draw_series(xs.iter().zip(ls).map(|(&x, &l)| Cross::new((x, l), 6, RED.stroke_width(2)))).map_err(super::pe)?;
+            chart
+                .draw_series(xs.iter().zip(ls).map(|(&x, &l)| Cross::new((x, l), 6, RED.stroke_width(2))))
+                .map_err(super::pe)?
+                .label("true feature")
+                .legend(|(x, y)| Cross::new((x + 10, y), 5, RED.stroke_width(2)));
         }
-        let col = super::colour(0);
         chart
-            .draw_series(
-                features
-                    .iter()
-                    .filter_map(|f| f.sigma_x_m.map(|s| PathElement::new(vec![(f.x_m - 2.0 * s, f.l_m), (f.x_m + 2.0 * s, f.l_m)], col))),
-            )
+            .draw_series(features.iter().filter_map(|f| {
+                f.sigma_x_m.map(|s| PathElement::new(vec![(f.x_m - 2.0 * s, f.l_m), (f.x_m + 2.0 * s, f.l_m)], BLACK.stroke_width(2)))
+            }))
             .map_err(super::pe)?;
-        chart.draw_series(features.iter().map(|f| Circle::new((f.x_m, f.l_m), 6, col.stroke_width(2)))).map_err(super::pe)?;
+        // A white ring under a black one: visible on the dark and the bright end of the map.
+        chart.draw_series(features.iter().map(|f| Circle::new((f.x_m, f.l_m), 7, WHITE.stroke_width(4)))).map_err(super::pe)?;
+        chart
+            .draw_series(features.iter().map(|f| Circle::new((f.x_m, f.l_m), 7, BLACK.stroke_width(2))))
+            .map_err(super::pe)?
+            .label("mapped feature (± 2σ in x)")
+            .legend(|(x, y)| Circle::new((x + 10, y), 6, BLACK.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(super::pe)?;
     })
 }

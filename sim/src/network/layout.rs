@@ -63,6 +63,19 @@ pub enum NodeKind {
     Bend,
 }
 
+impl NodeKind {
+    /// The name a layout file gives the kind.
+    pub fn name(self) -> &'static str {
+        match self {
+            NodeKind::Manhole => "manhole",
+            NodeKind::Junction => "junction",
+            NodeKind::ClosedEnd => "closed_end",
+            NodeKind::OpenEnd => "open_end",
+            NodeKind::Bend => "bend",
+        }
+    }
+}
+
 /// A reflection-coefficient override: a number in [−1, 1] or a table file
 /// (CSV `frequency_hz,magnitude,phase_rad`, path relative to the layout file).
 #[derive(Debug, Clone, Deserialize, Serialize)]
