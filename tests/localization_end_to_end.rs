@@ -98,6 +98,12 @@ fn localize_command_writes_result_json_and_pictures() {
     }
     assert_eq!(r["priors"], "start");
     assert!(r["tool"].as_str().is_some_and(|t| t.starts_with("echopipe ")));
+    // The settings the run used, every algorithm's.
+    assert!(
+        r["settings"]["echo_slam"]["beam"].as_u64().is_some() && r["settings"]["paper"]["gnc"]["threshold"].as_f64().is_some(),
+        "{}",
+        r["settings"]
+    );
     for p in r["poses"].as_array().unwrap() {
         let (x, t, e) = (p["x_m"].as_f64().unwrap(), p["true_x_m"].as_f64().unwrap(), p["error_m"].as_f64().unwrap());
         assert!((e - (x - t).abs()).abs() < 1e-12, "{p:?}");

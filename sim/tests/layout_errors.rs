@@ -180,4 +180,7 @@ fn implausible_units_are_warned_about() {
     assert!(fast.len() == 1 && fast[0].contains("[medium] speed_of_sound_mps") && fast[0].contains("1480"), "{fast:?}");
     let hot = warnings(&format!("[medium]\ntemperature_c = 400.0\n{BASE}"));
     assert!(hot.len() == 1 && hot[0].contains("temperature_c"), "{hot:?}");
+    // Without two manholes the default route runs between pipe ends, and says so.
+    let ends = warnings(&BASE.replace("kind = \"manhole\"", "kind = \"closed_end\""));
+    assert!(ends.len() == 1 && ends[0].contains("fewer than two manholes") && ends[0].contains("A..B"), "{ends:?}");
 }

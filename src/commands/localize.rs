@@ -8,7 +8,7 @@ use localize::files::{csv_bytes, write_bytes_atomic, write_json_atomic};
 use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
 use localize::slam::map::{FeatureKind, MappedFeature};
 use localize::slam::metrics::{Metrics, metrics};
-use localize::slam::{Algorithm, Estimate, Input, Localizer, Priors};
+use localize::slam::{Algorithm, Estimate, Input, Localizer, Priors, Settings};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -93,6 +93,8 @@ struct ResultFile<'a> {
     priors: &'static str,
     /// Where the echoes came from: a file, or `detected` from the recordings.
     echoes: &'a str,
+    /// Every localizer setting the run used.
+    settings: &'a Settings,
     poses: Vec<PoseOut<'a>>,
     sections: Vec<Vec<usize>>,
     map: MapOut<'a>,
@@ -117,6 +119,8 @@ pub struct Run {
     pub metrics: Option<Metrics>,
     /// Whether the far end was a prior.
     pub end_known: bool,
+    /// The localizer's settings.
+    pub settings: Settings,
 }
 
 /// Runs `algorithm` on a folder with the given echoes.
@@ -131,9 +135,10 @@ pub fn run_on(dir: &Path, echoes: &Echoes, algorithm: Algorithm, end_known: bool
         features_m: t.map.positions_m.clone(),
         range_m: DEFAULT_RECOGNITION_RANGE_M,
     });
-    let estimate = Localizer::default().localize(&input, algorithm, lc.as_ref())?;
+    let localizer = Localizer::default();
+    let estimate = localizer.localize(&input, algorithm, lc.as_ref())?;
     let metrics = truth.as_ref().map(|t| metrics(&estimate.x, &t.poses.iter().map(|p| p.x_m).collect::<Vec<_>>()));
-    Ok(Run { dead_reckoning: input.dead_reckoning(), survey, estimate, truth, metrics, end_known })
+    Ok(Run { dead_reckoning: input.dead_reckoning(), survey, estimate, truth, metrics, end_known, settings: *localizer.settings() })
 }
 
 /// Writes result.json and the pictures of a run into `out`; `echo_source` says where its
@@ -154,6 +159,7 @@ pub fn write_run(run: &Run, out: &Path, echo_source: &str) -> anyhow::Result<()>
         algorithm: run.estimate.algorithm.name(),
         priors: if run.end_known { "start_and_end" } else { "start" },
         echoes: echo_source,
+        settings: &run.settings,
         poses: run
             .survey
             .recordings

@@ -12,7 +12,7 @@
 use super::{PoseGraph, Solution};
 
 /// GNC settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct GncSettings {
     /// TLS threshold on the normalised residual (default 3).
     pub threshold: f64,

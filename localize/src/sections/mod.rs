@@ -43,7 +43,7 @@ use spectral::{fiedler_split, normalised_cut};
 use std::ops::Range;
 
 /// Settings of the section estimate.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SectionSettings {
     /// Uniform share mixed into each density (default 1e-3).
     pub floor: f64,

@@ -14,7 +14,7 @@
 use std::ops::Range;
 
 /// Settings of the static-echo classification.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ClassSettings {
     /// Neighbours on each side (default 2).
     pub window: usize,

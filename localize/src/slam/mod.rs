@@ -468,7 +468,7 @@ impl Estimate {
 }
 
 /// Settings of the paper's two algorithms (Advanced and Simple).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct PaperSettings {
     /// Sections (Algorithm 2).
     pub sections: SectionSettings,
@@ -499,7 +499,7 @@ impl Default for PaperSettings {
 }
 
 /// Settings of every algorithm.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Settings {
     /// The paper's Advanced and Simple algorithms.
     pub paper: PaperSettings,
@@ -555,6 +555,11 @@ impl Localizer {
     /// A localizer with `settings`.
     pub fn new(settings: CheckedSettings) -> Self {
         Self { settings: settings.0 }
+    }
+
+    /// The settings it runs with.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
     }
 
     /// Runs `algorithm` on `input`. `truth` (true positions and feature positions) is needed

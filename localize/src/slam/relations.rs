@@ -19,7 +19,7 @@
 use super::features::{Hypothesis, hypotheses, mirrored};
 
 /// Settings of the relation search.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct RelationSettings {
     /// Pose pairs at most this many steps apart are related (default 12).
     pub max_gap: usize,

@@ -410,7 +410,7 @@ impl Network {
         for idx in graph.node_indices() {
             check_degree(&graph, idx, source)?;
         }
-        let net = Network {
+        let mut net = Network {
             name: layout.name,
             description: layout.description,
             source: source.to_string(),
@@ -424,7 +424,14 @@ impl Network {
             nodes_by_id,
             pipes_by_id,
         };
-        net.default_route()?;
+        let route = net.default_route()?;
+        let manholes = net.graph.node_weights().filter(|n| n.kind == NodeKind::Manhole).count();
+        if net.route_spec.is_none() && manholes < 2 {
+            let label = route.label(&net);
+            net.warnings.push(format!(
+                "{source}: no [route] table and fewer than two manholes: the default route runs between pipe ends ({label}); add a [route] table to choose"
+            ));
+        }
         Ok(net)
     }
 

@@ -53,7 +53,7 @@ use super::metrics::ERROR_THRESHOLD_M;
 use super::{Constraints, Estimate, Input, Warning};
 
 /// Settings of echo-slam (defaults in brackets).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct EchoSlamSettings {
     /// Hypotheses the sequential pass keeps (8).
     pub beam: usize,
