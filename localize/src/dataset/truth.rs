@@ -26,6 +26,19 @@ pub enum ArrivalKind {
     HigherOrder,
 }
 
+impl ArrivalKind {
+    /// The name truth.json and arrivals.csv give the kind.
+    pub fn name(self) -> &'static str {
+        match self {
+            ArrivalKind::FirstOrder => "first_order",
+            ArrivalKind::LateralEnd => "lateral_end",
+            ArrivalKind::SecondOrder => "second_order",
+            ArrivalKind::LateralDetour => "lateral_detour",
+            ArrivalKind::HigherOrder => "higher_order",
+        }
+    }
+}
+
 /// One physical arrival of the impulse response. A reflection at a blockage or a joint (a short
 /// narrow segment) arrives from each of its two faces: one arrival per face, the near face
 /// first. Paths of the same delay through the same reflectors (a static echo goes round both

@@ -1,0 +1,168 @@
+"""EchoPipe from Python: simulate sound in buried pipe networks and localize a robot from echoes.
+
+The same library as the ``echopipe`` command line, so the numbers are the CLI's on the same
+seed. Bad input raises ``ValueError`` with the CLI's message (file, table, field), an unknown
+keyword setting ``TypeError``, a file that cannot be read ``OSError``.
+
+>>> import echopipe
+>>> net = echopipe.Network.from_file("networks/lab.toml")
+>>> survey = echopipe.simulate(net, seed=1)
+>>> result = echopipe.localize(survey, echopipe.detect(survey))
+>>> result.metrics["error_rate"]
+0.0
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from . import _native
+
+__all__ = ["Network", "ImpulseResponse", "Survey", "Localization", "simulate", "load_survey", "detect", "localize"]
+
+
+@dataclass(frozen=True)
+class ImpulseResponse:
+    """An impulse response (direct sound excluded) with its labelled arrivals.
+
+    ``samples`` is float64, one per sample at ``sample_rate_hz``; ``arrivals`` holds columns of
+    equal length: ``delay_s``, ``distance_m``, ``amplitude`` (float64 arrays), ``order``
+    (uint32 array), ``kind`` and ``static`` (lists).
+    """
+
+    samples: np.ndarray
+    sample_rate_hz: int
+    arrivals: dict
+
+    def to_pandas(self):
+        """The arrivals as a pandas DataFrame (needs pandas)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.arrivals)
+
+
+class Network:
+    """A validated pipe network (a TOML layout). Use :meth:`from_file` or :meth:`from_toml`."""
+
+    def __init__(self, native):
+        self._native = native
+
+    @staticmethod
+    def from_file(path) -> "Network":
+        """Reads and validates a layout file; raises ValueError naming file, table and field."""
+        return Network(_native.NativeNetwork.from_file(str(path)))
+
+    @staticmethod
+    def from_toml(text: str, source: str = "<string>") -> "Network":
+        """Parses and validates layout text; ``source`` names it in errors."""
+        return Network(_native.NativeNetwork.from_toml(text, source))
+
+    @property
+    def name(self) -> str:
+        return self._native.name
+
+    @property
+    def warnings(self) -> list:
+        """Values accepted but implausible (a likely wrong unit)."""
+        return self._native.warnings
+
+    @property
+    def route_length_m(self) -> float:
+        """Length of the default route in m."""
+        return self._native.route_length_m
+
+    @property
+    def features(self) -> dict:
+        """The default route's map: ``id`` (list), ``position_m`` and ``lateral_length_m`` (float64)."""
+        return self._native.features()
+
+    def impulse_response(self, x_m: float, method: str = "paths", max_order: Optional[int] = None, sample_rate_hz: Optional[int] = None) -> ImpulseResponse:
+        """The impulse response at ``x_m`` m along the default route (``method``: "paths" or "exact")."""
+        samples, fs, arrivals = self._native.impulse_response(float(x_m), method, max_order, sample_rate_hz)
+        return ImpulseResponse(samples, fs, arrivals)
+
+
+class Survey:
+    """Recordings and what the robot knows; ``true_x_m`` when the truth is known.
+
+    ``recordings`` is a float64 array of shape (poses, samples) at full scale ±1, ``chirp`` and
+    ``odometry_m`` float64 arrays.
+    """
+
+    def __init__(self, native):
+        self._native = native
+
+    @property
+    def sample_rate_hz(self) -> int:
+        return self._native.sample_rate_hz
+
+    @property
+    def recordings(self) -> np.ndarray:
+        return self._native.recordings
+
+    @property
+    def recording_names(self) -> list:
+        return self._native.recording_names
+
+    @property
+    def chirp(self) -> np.ndarray:
+        return self._native.chirp
+
+    @property
+    def odometry_m(self) -> np.ndarray:
+        return self._native.odometry_m
+
+    @property
+    def true_x_m(self) -> Optional[np.ndarray]:
+        return self._native.true_x_m
+
+    def save(self, directory, force: bool = False) -> None:
+        """Writes exactly what ``echopipe simulate`` writes (a simulated survey only)."""
+        self._native.save(str(directory), force)
+
+
+@dataclass(frozen=True)
+class Localization:
+    """Positions ``x_m`` and their standard deviations ``sigma_m`` (float64, one per pose), the
+    mapped ``features`` as (kind, x_m, l_m, probability), ``warnings``, and ``metrics``
+    (error_rate, median/mean/max error) when the survey's truth is known."""
+
+    x_m: np.ndarray
+    sigma_m: np.ndarray
+    features: list
+    warnings: list
+    metrics: Optional[dict] = field(default=None)
+
+
+def simulate(net: Network, **settings) -> Survey:
+    """Simulates a survey of ``net``'s default route, as ``echopipe simulate``.
+
+    Keywords are ``[survey]`` settings (``seed``, ``step_m``, ``snr_db``, ``sigma_u_m``, …) on top
+    of the layout's own; an unknown one raises TypeError.
+    """
+    return Survey(_native.simulate(net._native, **settings))
+
+
+def load_survey(directory) -> Survey:
+    """Reads a survey folder: survey.toml, the chirp, the recordings, and truth.json if present."""
+    return Survey(_native.load_survey(str(directory)))
+
+
+def detect(survey: Survey) -> list:
+    """The sensing front end, as ``echopipe detect``: per recording (distances_m, amplitudes),
+    float64 arrays."""
+    return _native.detect(survey._native)
+
+
+def localize(survey: Survey, echoes: list, algorithm: str = "echo-slam", priors: str = "start") -> Localization:
+    """Localizes from per-recording (distances_m, amplitudes), as ``echopipe localize``.
+
+    ``algorithm``: echo-slam, advanced, simple, odometry, odometry-ends or loop-closure;
+    ``priors``: "start" (x₀ known) or "start_and_end".
+    """
+    pairs = [(np.asarray(d, dtype=float).tolist(), np.asarray(a, dtype=float).tolist()) for d, a in echoes]
+    x, sigma, features, warnings, metrics = _native.localize(survey._native, pairs, algorithm, priors)
+    return Localization(x, sigma, features, warnings, metrics)

@@ -1,0 +1,331 @@
+//! `echopipe._native`: the Python bindings. Every call goes through the same library functions
+//! as the command line, so the numbers are the CLI's on the same seed; heavy work runs with the
+//! GIL released. Errors become `ValueError` (bad input, with the CLI's message naming file,
+//! table and field), `TypeError` (an unknown keyword setting) or `OSError` (a file that cannot be
+//! read or written). The Python package `echopipe` wraps these in documented classes.
+
+use localize::dataset::echoes::{Echoes, RecordingEchoes};
+use localize::dataset::truth::Truth;
+use localize::sensing::{FrontEndSettings, LoadedSurvey};
+use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
+use localize::slam::metrics::metrics;
+use localize::slam::{Algorithm, Input, Localizer, Priors};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use sim::acoustics::synthesizer::Synthesizer;
+use sim::network::{Network, SynthesisMethod};
+use sim::robot::dataset::{SimulatedSurvey, WriteOptions, simulate_survey};
+use sim::robot::settings::SurveySettings;
+use std::path::{Path, PathBuf};
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A simulator error as the Python exception a user expects.
+fn sim_error(e: sim::error::SimError) -> PyErr {
+    match e {
+        sim::error::SimError::Io { .. } | sim::error::SimError::File(localize::LocalizeError::Io { .. }) => {
+            PyOSError::new_err(e.to_string())
+        }
+        other => value_error(other),
+    }
+}
+
+fn localize_error(e: localize::LocalizeError) -> PyErr {
+    match e {
+        localize::LocalizeError::Io { .. } => PyOSError::new_err(e.to_string()),
+        other => value_error(other),
+    }
+}
+
+/// A validated pipe network.
+#[pyclass(module = "echopipe._native", frozen)]
+struct NativeNetwork {
+    net: Network,
+}
+
+#[pymethods]
+impl NativeNetwork {
+    #[staticmethod]
+    fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        py.allow_threads(|| Network::from_file(&path)).map(|net| Self { net }).map_err(sim_error)
+    }
+
+    #[staticmethod]
+    #[pyo3(signature = (text, source = "<string>"))]
+    fn from_toml(text: &str, source: &str) -> PyResult<Self> {
+        Network::from_toml(text, source, Path::new(".")).map(|net| Self { net }).map_err(sim_error)
+    }
+
+    #[getter]
+    fn name(&self) -> &str {
+        &self.net.name
+    }
+
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.net.warnings.clone()
+    }
+
+    #[getter]
+    fn route_length_m(&self) -> PyResult<f64> {
+        Ok(self.net.default_route().map_err(sim_error)?.length_m)
+    }
+
+    /// The default route's map: ids, positions and lateral lengths.
+    fn features<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let route = self.net.default_route().map_err(sim_error)?;
+        let map = route.map(&self.net);
+        let d = PyDict::new(py);
+        d.set_item("id", map.features.iter().map(|f| f.id.to_string()).collect::<Vec<_>>())?;
+        d.set_item("position_m", map.positions_m().into_pyarray(py))?;
+        d.set_item("lateral_length_m", map.lateral_lengths_m().into_pyarray(py))?;
+        Ok(d)
+    }
+
+    /// (samples, sample rate, arrival columns) at route position `x_m`.
+    #[pyo3(signature = (x_m, method = "paths", max_order = None, sample_rate_hz = None))]
+    fn impulse_response<'py>(
+        &self,
+        py: Python<'py>,
+        x_m: f64,
+        method: &str,
+        max_order: Option<u32>,
+        sample_rate_hz: Option<u32>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, u32, Bound<'py, PyDict>)> {
+        let mut s = self.net.synthesis.clone();
+        s.method = match method {
+            "paths" => SynthesisMethod::Paths,
+            "exact" => SynthesisMethod::Exact,
+            other => return Err(value_error(format!("method must be \"paths\" or \"exact\", got {other:?}"))),
+        };
+        if let Some(k) = max_order {
+            if k == 0 {
+                return Err(value_error("max_order must be at least 1"));
+            }
+            s.max_order = k;
+        }
+        if let Some(fs) = sample_rate_hz {
+            if !(1000..=384_000).contains(&fs) {
+                return Err(value_error(format!("sample_rate_hz must lie in 1000–384000, got {fs}")));
+            }
+            s.sample_rate_hz = fs;
+        }
+        let route = self.net.default_route().map_err(sim_error)?;
+        let fs = s.sample_rate_hz;
+        let ir = py.allow_threads(|| Synthesizer::new(&self.net, route, s).impulse_response(x_m)).map_err(sim_error)?;
+        let a = &ir.arrivals;
+        let d = PyDict::new(py);
+        d.set_item("delay_s", a.iter().map(|x| x.delay_s).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("distance_m", a.iter().map(|x| x.distance_m).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("amplitude", a.iter().map(|x| x.amplitude).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("order", a.iter().map(|x| x.order).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("kind", a.iter().map(|x| x.kind.name()).collect::<Vec<_>>())?;
+        d.set_item("static", a.iter().map(|x| x.is_static).collect::<Vec<_>>())?;
+        Ok((ir.samples.into_pyarray(py), fs, d))
+    }
+}
+
+/// A survey: recordings and what the robot knows, with the truth when simulated.
+#[pyclass(module = "echopipe._native")]
+struct NativeSurvey {
+    loaded: LoadedSurvey,
+    truth: Option<Truth>,
+    simulated: Option<SimulatedSurvey>,
+}
+
+#[pymethods]
+impl NativeSurvey {
+    #[getter]
+    fn sample_rate_hz(&self) -> u32 {
+        self.loaded.survey.sample_rate_hz
+    }
+
+    #[getter]
+    fn recordings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.loaded.recordings.iter().map(|r| r.1.len()).max().unwrap_or(0);
+        let rows: Vec<Vec<f64>> = self
+            .loaded
+            .recordings
+            .iter()
+            .map(|(_, x)| {
+                let mut v = x.clone();
+                v.resize(n, 0.0);
+                v
+            })
+            .collect();
+        PyArray2::from_vec2(py, &rows).map_err(value_error)
+    }
+
+    #[getter]
+    fn recording_names(&self) -> Vec<String> {
+        self.loaded.recordings.iter().map(|r| r.0.clone()).collect()
+    }
+
+    #[getter]
+    fn chirp<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.loaded.chirp.clone().into_pyarray(py)
+    }
+
+    #[getter]
+    fn odometry_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.loaded.survey.recordings.iter().map(|r| r.odometry_m).collect::<Vec<_>>().into_pyarray(py)
+    }
+
+    #[getter]
+    fn true_x_m<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.truth.as_ref().map(|t| t.poses.iter().map(|p| p.x_m).collect::<Vec<_>>().into_pyarray(py))
+    }
+
+    /// Writes exactly what `echopipe simulate` writes (simulated surveys only).
+    #[pyo3(signature = (dir, force = false))]
+    fn save(&self, py: Python<'_>, dir: PathBuf, force: bool) -> PyResult<()> {
+        let s =
+            self.simulated.as_ref().ok_or_else(|| value_error("only a simulated survey can be saved; a loaded one is already on disk"))?;
+        py.allow_threads(|| s.write(&dir, WriteOptions { force, ..WriteOptions::default() })).map_err(sim_error)
+    }
+}
+
+/// The layout's `[survey]` table with `overrides` (Python keywords) on top, checked as the CLI
+/// checks a survey file: an unknown key is a `TypeError` naming it.
+fn survey_settings(net: &Network, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<SurveySettings> {
+    let mut table = net.survey.clone().unwrap_or_default();
+    if let Some(kw) = overrides {
+        for (k, v) in kw.iter() {
+            let key: String = k.extract()?;
+            let value = if let Ok(b) = v.extract::<bool>() {
+                toml::Value::Boolean(b)
+            } else if let Ok(i) = v.extract::<i64>() {
+                toml::Value::Integer(i)
+            } else if let Ok(f) = v.extract::<f64>() {
+                toml::Value::Float(f)
+            } else if let Ok(s) = v.extract::<String>() {
+                toml::Value::String(s)
+            } else {
+                return Err(PyTypeError::new_err(format!("setting {key}: expected a number, a bool or a string")));
+            };
+            table.insert(key, value);
+        }
+    }
+    SurveySettings::from_table(Some(&table), "simulate()").map_err(|e| {
+        let msg = e.to_string();
+        if msg.contains("unknown field") { PyTypeError::new_err(msg) } else { value_error(msg) }
+    })
+}
+
+/// Simulates a survey of the layout's default route, as `echopipe simulate` does.
+#[pyfunction]
+#[pyo3(signature = (net, **settings))]
+fn simulate(py: Python<'_>, net: &NativeNetwork, settings: Option<&Bound<'_, PyDict>>) -> PyResult<NativeSurvey> {
+    let s = survey_settings(&net.net, settings)?;
+    let route = net.net.default_route().map_err(sim_error)?;
+    let synthesis = net.net.synthesis.clone();
+    let survey = py.allow_threads(|| simulate_survey(&net.net, route, synthesis, &s, &|_| {})).map_err(sim_error)?;
+    Ok(NativeSurvey { loaded: survey.loaded(), truth: Some(survey.truth.clone()), simulated: Some(survey) })
+}
+
+/// Reads a survey folder (survey.toml, the chirp and the recordings; truth.json if present).
+#[pyfunction]
+fn load_survey(py: Python<'_>, dir: PathBuf) -> PyResult<NativeSurvey> {
+    py.allow_threads(|| {
+        let loaded = localize::sensing::load_survey(&dir)?;
+        let truth_file = dir.join("truth.json");
+        let truth = truth_file.exists().then(|| Truth::from_file_for(&truth_file, &loaded.survey)).transpose()?;
+        Ok(NativeSurvey { loaded, truth, simulated: None })
+    })
+    .map_err(localize_error)
+}
+
+/// The front end with its default settings, as `echopipe detect`: per recording (distances,
+/// amplitudes).
+#[pyfunction]
+fn detect<'py>(py: Python<'py>, survey: &NativeSurvey) -> PyResult<Bound<'py, PyList>> {
+    let (echoes, _) =
+        py.allow_threads(|| localize::sensing::detect(&survey.loaded, FrontEndSettings::default())).map_err(localize_error)?;
+    let out = PyList::empty(py);
+    for r in echoes.recordings {
+        out.append((r.distances_m.into_pyarray(py), r.amplitudes.into_pyarray(py)))?;
+    }
+    Ok(out)
+}
+
+/// Localizes as `echopipe localize`: (x, σ, features as (kind, x, l, probability) tuples,
+/// warnings, metrics or None).
+#[pyfunction(name = "localize")]
+#[pyo3(signature = (survey, echoes, algorithm = "echo-slam", priors = "start"))]
+#[allow(clippy::type_complexity)]
+fn localize_survey<'py>(
+    py: Python<'py>,
+    survey: &NativeSurvey,
+    echoes: Vec<(Vec<f64>, Vec<f64>)>,
+    algorithm: &str,
+    priors: &str,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Vec<(String, f64, f64, f64)>, Vec<String>, Option<Bound<'py, PyDict>>)>
+{
+    let algorithm = Algorithm::from_name(algorithm).ok_or_else(|| {
+        let names: Vec<&str> = Algorithm::ALL.iter().map(|a| a.name()).collect();
+        value_error(format!("algorithm must be one of {}, got {algorithm:?}", names.join(", ")))
+    })?;
+    let priors = match priors {
+        "start" => Priors::Start,
+        "start_and_end" => Priors::StartAndEnd,
+        other => return Err(value_error(format!("priors must be \"start\" or \"start_and_end\", got {other:?}"))),
+    };
+    if echoes.len() != survey.loaded.recordings.len() {
+        return Err(value_error(format!("{} echo sets for {} recordings", echoes.len(), survey.loaded.recordings.len())));
+    }
+    let echoes = Echoes {
+        speed_of_sound_mps: survey.loaded.survey.speed_of_sound_mps,
+        recordings: survey
+            .loaded
+            .recordings
+            .iter()
+            .zip(echoes)
+            .map(|((file, _), (d, a))| {
+                let (distances_m, amplitudes) = localize::dataset::echoes::merge_close_echoes(&d, &a);
+                RecordingEchoes { file: file.clone(), distances_m, amplitudes }
+            })
+            .collect(),
+    };
+    let truth = survey.truth.as_ref();
+    let est = py
+        .allow_threads(|| {
+            let input = Input::from_dataset(&survey.loaded.survey, &echoes, priors)?;
+            let lc = truth.map(|t| LoopClosureTruth {
+                positions_m: t.poses.iter().map(|p| p.x_m).collect(),
+                features_m: t.map.positions_m.clone(),
+                range_m: DEFAULT_RECOGNITION_RANGE_M,
+            });
+            Localizer::default().localize(&input, algorithm, lc.as_ref())
+        })
+        .map_err(localize_error)?;
+    let m = match truth {
+        Some(t) => {
+            let m = metrics(&est.x, &t.poses.iter().map(|p| p.x_m).collect::<Vec<_>>());
+            let d = PyDict::new(py);
+            d.set_item("error_rate", m.error_rate)?;
+            d.set_item("median_error_m", m.median_error_m)?;
+            d.set_item("mean_error_m", m.mean_error_m)?;
+            d.set_item("max_error_m", m.max_error_m)?;
+            Some(d)
+        }
+        None => None,
+    };
+    let features = est.features.iter().map(|f| (format!("{:?}", f.kind).to_lowercase(), f.x_m, f.l_m, f.probability)).collect();
+    let warnings = est.warnings.iter().map(|w| w.to_string()).collect();
+    Ok((est.x.into_pyarray(py), est.sigma.into_pyarray(py), features, warnings, m))
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeNetwork>()?;
+    m.add_class::<NativeSurvey>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(load_survey, m)?)?;
+    m.add_function(wrap_pyfunction!(detect, m)?)?;
+    m.add_function(wrap_pyfunction!(localize_survey, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,147 @@
+"""The Python package against the command line: same numbers on the same seed, the same error
+messages, documented dtypes and shapes, and every Python example of docs/formats.md running."""
+
+import json
+import os
+import re
+import subprocess
+import sys
+import wave
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import echopipe
+
+ROOT = Path(__file__).resolve().parents[2]
+LAB = ROOT / "networks" / "lab.toml"
+# The command line the Rust tests built (scripts/test sets it); else the release build.
+CLI = os.environ.get("ECHOPIPE_BIN", str(ROOT / "target" / "release" / "echopipe"))
+
+
+def cli(*args):
+    done = subprocess.run([CLI, *map(str, args)], capture_output=True, text=True)
+    return done
+
+
+def ok(*args):
+    done = cli(*args)
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+@pytest.fixture(scope="module")
+def lab_cli(tmp_path_factory):
+    """A lab survey (seed 3) made, detected and localized by the command line."""
+    d = tmp_path_factory.mktemp("cli") / "lab"
+    ok("simulate", LAB, "--seed", 3, "--out", d)
+    ok("detect", d)
+    ok("localize", d, "--algorithm", "echo-slam")
+    return d
+
+
+def test_simulate_detect_localize_equal_the_command_line(lab_cli, tmp_path):
+    net = echopipe.Network.from_file(LAB)
+    survey = echopipe.simulate(net, seed=3)
+    # Recordings: the CLI's WAVs are float32 of the same samples.
+    loaded = echopipe.load_survey(lab_cli)
+    assert survey.recordings.shape == loaded.recordings.shape
+    assert np.array_equal(survey.recordings, loaded.recordings)
+    assert survey.recording_names == loaded.recording_names
+    # Echoes: identical distances and amplitudes.
+    echoes = echopipe.detect(survey)
+    cli_echoes = json.loads((lab_cli / "echoes.json").read_text())["recordings"]
+    assert len(echoes) == len(cli_echoes)
+    for (d, a), c in zip(echoes, cli_echoes):
+        assert d.tolist() == c["distances_m"] and a.tolist() == c["amplitudes"]
+    # Positions: identical to result.json.
+    result = echopipe.localize(survey, echoes, algorithm="echo-slam")
+    cli_result = json.loads((lab_cli / "localize_echo-slam" / "result.json").read_text())
+    assert result.x_m.tolist() == [p["x_m"] for p in cli_result["poses"]]
+    assert result.sigma_m.tolist() == [p["sigma_m"] for p in cli_result["poses"]]
+    assert result.metrics == pytest.approx(cli_result["metrics"], rel=0, abs=0)
+    # save() writes what the CLI writes: the same recordings and truth.
+    survey.save(tmp_path / "py")
+    for name in ["rec_0000.wav", "rec_0007.wav", "truth.json", "survey.toml"]:
+        assert (tmp_path / "py" / name).read_bytes() == (lab_cli / name).read_bytes(), name
+
+
+def test_arrays_have_the_documented_dtypes_and_shapes():
+    net = echopipe.Network.from_file(LAB)
+    ir = net.impulse_response(9.0)
+    assert ir.samples.dtype == np.float64 and ir.samples.ndim == 1 and ir.sample_rate_hz == 16000
+    n = len(ir.arrivals["delay_s"])
+    assert n > 0
+    for col in ["distance_m", "amplitude", "order", "kind", "static"]:
+        assert len(ir.arrivals[col]) == n
+    assert ir.arrivals["order"].dtype == np.uint32
+    assert ir.arrivals["distance_m"].dtype == np.float64
+    assert np.allclose(ir.arrivals["distance_m"], 343.0 * ir.arrivals["delay_s"] / 2)
+    survey = echopipe.simulate(net, seed=1, step_m=4.0)
+    assert survey.recordings.dtype == np.float64 and survey.recordings.ndim == 2
+    assert survey.recordings.shape[0] == len(survey.odometry_m) == len(survey.true_x_m)
+    assert net.features["position_m"].tolist() == [0.0, 21.6, 27.6]
+    frame = ir.to_pandas()
+    assert list(frame.columns) == ["delay_s", "distance_m", "amplitude", "order", "kind", "static"]
+
+
+def test_errors_are_python_exceptions_with_the_command_lines_message(tmp_path):
+    bad = LAB.read_text().replace("length_m = 21.6", "length_m = -21.6", 1)
+    path = tmp_path / "bad.toml"
+    path.write_text(bad)
+    with pytest.raises(ValueError) as e:
+        echopipe.Network.from_file(path)
+    message = str(e.value)
+    assert "bad.toml" in message and "length_m" in message
+    assert message in cli("network", path).stderr
+    with pytest.raises(TypeError, match="stepm"):
+        echopipe.simulate(echopipe.Network.from_file(LAB), stepm=2.0)
+    with pytest.raises(ValueError, match="step_m"):
+        echopipe.simulate(echopipe.Network.from_file(LAB), step_m=-1.0)
+    with pytest.raises(OSError, match="nowhere"):
+        echopipe.load_survey(tmp_path / "nowhere")
+    with pytest.raises(ValueError, match="algorithm must be one of"):
+        survey = echopipe.simulate(echopipe.Network.from_file(LAB), step_m=8.0)
+        echopipe.localize(survey, echopipe.detect(survey), algorithm="magic")
+    with pytest.raises(ValueError, match="off the route|outside"):
+        echopipe.Network.from_file(LAB).impulse_response(100.0)
+
+
+def python_examples(markdown):
+    return re.findall(r"```python\n(.*?)```", markdown, flags=re.S)
+
+
+def test_every_python_example_of_the_formats_doc_runs(tmp_path):
+    d = tmp_path / "lab"
+    ok("simulate", LAB, "--labels", "full", "--sample-format", "pcm16", "--out", d)
+    ok("detect", d)
+    ok("localize", d, "--algorithm", "echo-slam")
+    examples = python_examples((ROOT / "docs" / "formats.md").read_text())
+    assert len(examples) >= 6
+    for code in examples:
+        exec(compile(code.replace("DIR", str(d)), "docs/formats.md", "exec"), {})
+
+
+def test_the_readme_example_runs(tmp_path):
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("## From Python", 1)[1].split("\n## ", 1)[0]
+    (code,) = python_examples(section)
+    os.chdir(ROOT)
+    exec(compile(code, "README.md", "exec"), {})
+
+
+def test_the_example_script_runs():
+    done = subprocess.run([sys.executable, str(ROOT / "python" / "examples" / "quickstart.py")], capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert "error rate" in done.stdout
+
+
+def test_a_pcm16_recording_reads_as_the_float_one_to_16_bits(lab_cli, tmp_path):
+    d = tmp_path / "pcm"
+    ok("simulate", LAB, "--seed", 3, "--sample-format", "pcm16", "--out", d)
+    with wave.open(str(d / "rec_0002.wav")) as w:
+        assert (w.getnchannels(), w.getsampwidth(), w.getframerate()) == (1, 2, 16000)
+        x = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2") / 32768.0
+    f = echopipe.load_survey(lab_cli).recordings[2]
+    assert np.max(np.abs(x - f)) <= 0.5 / 32768 + 1e-12
