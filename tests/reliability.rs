@@ -479,3 +479,20 @@ fn the_shipped_layouts_work_from_any_directory() {
     assert!(e.contains("nosuch") && e.contains("lab, long_pipe, paper_example, street"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The measurement-level simulator takes σz from the survey settings, as it takes σu, unless
+/// `--sigma-z` is given: the command line retypes no library default.
+#[test]
+fn measurement_level_defaults_come_from_the_survey() {
+    let d = tmp("sigmaz");
+    std::fs::write(d.join("s.toml"), "[survey]\nsigma_z_m = 0.23\nsigma_u_m = 0.37\n").unwrap();
+    let read = |dir: &Path| std::fs::read_to_string(dir.join("survey.toml")).unwrap();
+    let a = d.join("a");
+    ok(&run(&["simulate", "lab", "--measurements-only", "--survey", &s(&d.join("s.toml")), "--out", &s(&a)]));
+    let text = read(&a);
+    assert!(text.contains("sigma_z_m = 0.23") && text.contains("sigma_u_m = 0.37"), "{text}");
+    let b = d.join("b");
+    ok(&run(&["simulate", "lab", "--measurements-only", "--survey", &s(&d.join("s.toml")), "--sigma-z", "0.05", "--out", &s(&b)]));
+    assert!(read(&b).contains("sigma_z_m = 0.05"));
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -1,5 +1,5 @@
 //! The exact frequency-domain solver against closed forms, physical laws and the path
-//! synthesizer (physics brief §6.5, 6.8–6.10).
+//! synthesizer (docs/physics.md §8).
 
 use realfft::RealFftPlanner;
 use rustfft::num_complex::Complex64;

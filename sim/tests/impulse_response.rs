@@ -58,7 +58,7 @@ fn closed_end_gives_one_echo_at_2l_over_c_with_amplitude_exp_minus_2_alpha_l() {
     let expected = (-2.0 * attenuation_np_per_m(1000.0, 0.15, 343.0) * l).exp();
     assert!((a.amplitude - expected).abs() < 1e-12, "{} vs {expected}", a.amplitude);
     assert_eq!(a.kind, ArrivalKind::FirstOrder);
-    // The rendered response carries the same loss at 1 kHz (physics brief: 0.782 vs 0.780).
+    // The rendered response carries the same loss at 1 kHz (docs/physics.md §3: 0.780 by hand).
     let h = dft_at(&ir.samples, 1000.0, 16000.0).norm();
     assert!((h - expected).abs() / expected < 0.01, "|H(1 kHz)| = {h}, expected {expected}");
     // And the loss grows with frequency as √f.

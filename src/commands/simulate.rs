@@ -37,15 +37,16 @@ pub struct Args {
     /// Skip acoustics: write echoes.json from the measurement model (paper Section IV-D).
     #[arg(long)]
     pub measurements_only: bool,
-    /// Measurement level: echo-distance noise σz in m.
-    #[arg(long, default_value_t = 0.1)]
-    pub sigma_z: f64,
-    /// Measurement level: most false positives per pose (θfp).
-    #[arg(long, default_value_t = 8)]
-    pub theta_fp: u32,
-    /// Measurement level: most false negatives per pose (θfn).
-    #[arg(long, default_value_t = 2)]
-    pub theta_fn: u32,
+    /// Measurement level: echo-distance noise σz in m (default: the survey's sigma_z_m, as σu
+    /// is the survey's sigma_u_m).
+    #[arg(long)]
+    pub sigma_z: Option<f64>,
+    /// Measurement level: most false positives per pose, θfp (default 8, the paper's).
+    #[arg(long)]
+    pub theta_fp: Option<u32>,
+    /// Measurement level: most false negatives per pose, θfn (default 2, the paper's).
+    #[arg(long)]
+    pub theta_fn: Option<u32>,
     /// Most recordings the survey may make (default: the layout's [limits] max_recordings,
     /// else 20000).
     #[arg(long)]
@@ -128,11 +129,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     s.check(route.length_m, &source, &net.limits)?;
     if a.measurements_only {
         let map = route.map(&net);
+        // Every default from the library's: σz and σu from the survey, θ from the model's.
+        let model = MeasurementSettings::default();
+        let (sigma_z, theta_fp, theta_fn) =
+            (a.sigma_z.unwrap_or(s.sigma_z_m), a.theta_fp.unwrap_or(model.theta_fp), a.theta_fn.unwrap_or(model.theta_fn));
         let ms = MeasurementSettings {
-            sigma_z_m: a.sigma_z,
+            sigma_z_m: sigma_z,
             sigma_u_m: s.sigma_u_m,
-            theta_fp: a.theta_fp,
-            theta_fn: a.theta_fn,
+            theta_fp,
+            theta_fn,
             with_static: !a.no_static,
             step_m: s.step_m,
             step_jitter_m: s.step_jitter_m,
@@ -140,11 +145,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             end_offset_m: s.end_offset_m,
             ..MeasurementSettings::default()
         };
-        anyhow::ensure!(a.sigma_z.is_finite() && a.sigma_z > 0.0, "--sigma-z must be a positive number of m, got {}", a.sigma_z);
+        anyhow::ensure!(sigma_z.is_finite() && sigma_z > 0.0, "--sigma-z must be a positive number of m, got {sigma_z}");
         anyhow::ensure!(
-            a.theta_fp <= net.limits.max_false_echoes,
-            "--theta-fp {} false echoes per pose is more than the limit of {} (raise it with [limits] max_false_echoes in the layout)",
-            a.theta_fp,
+            theta_fp <= net.limits.max_false_echoes,
+            "--theta-fp {theta_fp} false echoes per pose is more than the limit of {} (raise it with [limits] max_false_echoes in the layout)",
             net.limits.max_false_echoes
         );
         ms.check(route.length_m, &net.limits)?;

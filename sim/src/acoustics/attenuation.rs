@@ -43,7 +43,7 @@ pub fn loss_factor(loss_length: f64, frequency_hz: f64, speed_of_sound_mps: f64)
 mod tests {
     use super::*;
 
-    /// Values from the physics brief (§3), computed there independently.
+    /// Values computed by hand from the formula (docs/physics.md §3).
     #[test]
     fn kirchhoff_attenuation_matches_reference_values() {
         let c = 343.0;

@@ -1,4 +1,4 @@
-//! The exact plane-wave solution of a pipe network in the frequency domain (physics brief §4):
+//! The exact plane-wave solution of a pipe network in the frequency domain (docs/physics.md §4):
 //! the reference against which the path synthesizer is checked, and the method of choice where
 //! many paths overlap.
 //!
@@ -10,7 +10,7 @@
 //! incoming ones: out_j − Σ_i S_ij·P_i·(wave leaving the far end of port i's segment) = s_j.
 //! The robot (and, for a transfer between two points, the receiver) is a *tap*: a transparent
 //! two-port (S = [[0, 1], [1, 0]]) that splits its segment in two. The source tap injects
-//! s = 1 on both ports, the normalisation QZ_c/2 of the brief that makes the direct sound a unit
+//! s = 1 on both ports, the normalisation QZ_c/2 = 1 (docs/physics.md §4) that makes the direct sound a unit
 //! pulse; the pressure at a tap is then s + in₀ + in₁, and the *echo* part returned here is
 //! in₀ + in₁ (the direct sound excluded, as in the path synthesizer).
 //!

@@ -3,7 +3,7 @@
 //!
 //! A network node is one vertex; each feature along a pipe is another, which splits the pipe
 //! into segments. The robot is not a vertex: it sits inside one segment and is transparent to
-//! waves (its body is not modelled), so paths pass it freely (physics brief §4).
+//! waves (its body is not modelled), so paths pass it freely (docs/physics.md §4).
 
 use super::scattering::{FLANGED_END_CORRECTION, Scatter};
 use crate::error::Result;

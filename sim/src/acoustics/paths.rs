@@ -1,7 +1,7 @@
 //! Enumeration of acoustic paths from the robot back to the robot.
 //!
 //! A pulse leaves the robot in both directions with unit amplitude (the normalisation of the
-//! physics brief §4, which makes the direct sound a unit pulse at t = 0). At every scatterer
+//! docs/physics.md §4, which makes the direct sound a unit pulse at t = 0). At every scatterer
 //! the wave splits into a reflection (S_ii) and transmissions (S_ij). Every time a wave
 //! reaches the robot it is recorded as an arrival and carries on (the robot is transparent).
 //!

@@ -3,7 +3,7 @@
 //! Every node and every feature along a pipe is a scatterer with one port per pipe segment
 //! that meets it. A pressure wave arriving on port i leaves on port j with the factor S_ij(f):
 //! S_ii is the reflection coefficient seen from port i, S_ij (j ≠ i) a transmission. Waves are
-//! pressure waves with e^{jωt} time convention (physics brief §2).
+//! pressure waves with e^{jωt} time convention (docs/physics.md §2).
 //!
 //! Each entry also has a *nominal* real gain used to label arrivals and to prune weak paths,
 //! and an optional *bulk delay* (an end correction) that is added to the path's delay so that
@@ -107,7 +107,7 @@ pub enum Scatter {
     },
     /// A short segment of reduced area (blockage, or a joint's lip) of axial length `length_m`
     /// and area ratio m = S/S_b, as a closed-form two-port referenced at its centre
-    /// (physics brief §2, checked there against the network solver):
+    /// (docs/physics.md §2):
     /// D = 2cos(kl) + j(m + 1/m)sin(kl), R = j(m − 1/m)sin(kl)/D·e^{jkl}, T = 2/D·e^{jkl}.
     /// The e^{jkl} moves the reference planes from the faces to the centre.
     Segment {
@@ -256,7 +256,7 @@ mod tests {
         std::f64::consts::PI * d * d / 4.0
     }
 
-    /// |R_i|² + Σ_j (S_j/S_i)|S_ij|² = 1 for every port of a lossless element (physics brief §6.3).
+    /// |R_i|² + Σ_j (S_j/S_i)|S_ij|² = 1 for every port of a lossless element (docs/physics.md §2).
     fn assert_energy_conserved(s: &Scatter, areas: &[f64], f: f64) {
         for i in 0..s.ports() {
             let mut energy = 0.0;
@@ -299,7 +299,7 @@ mod tests {
     fn manhole_reflects_strongly_and_tends_to_minus_one() {
         let a = area(0.15);
         let mh = Scatter::Junction { areas_m2: vec![a, a], shunt_area_m2: area(1.2), reflection_delay_s: vec![0.0; 2] };
-        // Physics brief §2: 150 mm through a 1.2 m shaft: R = −0.970, T = 0.030.
+        // docs/physics.md §2: 150 mm through a 1.2 m shaft: R = −0.970, T = 0.030.
         assert!((mh.constant(0, 0) + 0.970).abs() < 1e-3);
         assert!((mh.constant(0, 1) - 0.030).abs() < 1e-3);
         let huge = Scatter::Junction { areas_m2: vec![a, a], shunt_area_m2: area(100.0), reflection_delay_s: vec![0.0; 2] };

@@ -2,7 +2,7 @@
 //!
 //! In a rigid circular duct of radius a the pressure modes are J_m(j′_mn r/a)·cos(mφ); the
 //! first, (1,1), has j′₁₁ = 1.8412 (the first zero of J₁′) and cuts on at
-//! f₁₁ = j′₁₁·c/(2πa) = 1.8412·c/(π d) (physics brief §1: 1340 Hz in a 150 mm pipe). Above
+//! f₁₁ = j′₁₁·c/(2πa) = 1.8412·c/(π d) (docs/physics.md §1: 1340 Hz in a 150 mm pipe). Above
 //! cut-on it travels with the axial wavenumber k_z = √(k² − k_c²), k_c = j′₁₁/a, so its phase
 //! velocity is c·k/k_z and its group velocity c_g = c·√(1 − (f₁₁/f)²): dispersive, slow near
 //! cut-on. Below cut-on it is evanescent.
