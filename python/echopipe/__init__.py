@@ -123,6 +123,33 @@ class Survey:
         """Writes exactly what ``echopipe simulate`` writes (a simulated survey only)."""
         self._native.save(str(directory), force)
 
+    @staticmethod
+    def from_arrays(recordings, chirp, sample_rate_hz: int, odometry_m, route_length_m: float, sigma_u_m: float,
+                    sigma_z_m: float = 0.1, start_position_m: float = 0.0, end_position_m: Optional[float] = None,
+                    speed_of_sound_mps: float = 343.0) -> "Survey":
+        """A survey of recordings you made: ``recordings`` a float array (poses × samples, full
+        scale ±1), ``chirp`` the emitted signal at the same rate, ``odometry_m`` the step before
+        each recording (0 for the first). Integer audio is refused (scale it to ±1 first)."""
+        recordings = _float_samples(recordings, "recordings", 2)
+        chirp = _float_samples(chirp, "chirp", 1)
+        native = _native.survey_from_arrays(recordings, chirp, int(sample_rate_hz), [float(v) for v in np.asarray(odometry_m).ravel()],
+                                            float(route_length_m), float(sigma_u_m), float(sigma_z_m), float(start_position_m),
+                                            None if end_position_m is None else float(end_position_m), float(speed_of_sound_mps))
+        return Survey(native)
+
+
+def _float_samples(x, name: str, ndim: int) -> np.ndarray:
+    """``x`` as a C-contiguous float64 array of ``ndim`` dimensions, or a clear exception."""
+    a = np.asarray(x)
+    if a.dtype.kind in "iu":
+        raise TypeError(f"{name}: {a.dtype} samples; give floats at full scale ±1 (for int16 audio, x / 32768)")
+    if a.dtype.kind != "f":
+        raise TypeError(f"{name}: expected float samples, got dtype {a.dtype}")
+    if a.ndim != ndim:
+        shape = "(poses, samples)" if ndim == 2 else "(samples,)"
+        raise ValueError(f"{name}: expected a {ndim}-D array {shape}, got shape {a.shape}")
+    return np.ascontiguousarray(a, dtype=np.float64)
+
 
 @dataclass(frozen=True)
 class Localization:

@@ -239,6 +239,62 @@ fn load_survey(py: Python<'_>, dir: PathBuf) -> PyResult<NativeSurvey> {
     .map_err(localize_error)
 }
 
+/// A survey of recordings a user made: `recordings` (poses × samples, full scale ±1), the
+/// emitted `chirp`, and what the robot knows. Checked as survey.toml is.
+#[pyfunction]
+#[pyo3(signature = (recordings, chirp, sample_rate_hz, odometry_m, route_length_m, sigma_u_m, sigma_z_m = 0.1, start_position_m = 0.0, end_position_m = None, speed_of_sound_mps = 343.0))]
+#[allow(clippy::too_many_arguments)]
+fn survey_from_arrays(
+    recordings: numpy::PyReadonlyArray2<'_, f64>,
+    chirp: numpy::PyReadonlyArray1<'_, f64>,
+    sample_rate_hz: u32,
+    odometry_m: Vec<f64>,
+    route_length_m: f64,
+    sigma_u_m: f64,
+    sigma_z_m: f64,
+    start_position_m: f64,
+    end_position_m: Option<f64>,
+    speed_of_sound_mps: f64,
+) -> PyResult<NativeSurvey> {
+    let rows = recordings.as_array();
+    if odometry_m.len() != rows.nrows() {
+        return Err(value_error(format!(
+            "odometry_m has {} steps for {} recordings (one per recording, 0 for the first)",
+            odometry_m.len(),
+            rows.nrows()
+        )));
+    }
+    let names: Vec<String> = (0..rows.nrows()).map(|i| format!("rec_{i:04}.wav")).collect();
+    let recordings: Vec<(String, Vec<f64>)> = names.iter().cloned().zip(rows.outer_iter().map(|r| r.to_vec())).collect();
+    let chirp = chirp.as_array().to_vec();
+    for (name, x) in std::iter::once(("chirp", &chirp)).chain(recordings.iter().map(|(n, x)| (n.as_str(), x))) {
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(value_error(format!("{name}: sample {i} is not a finite number (NaN or infinity)")));
+        }
+    }
+    let survey = localize::dataset::survey::Survey {
+        sample_rate_hz,
+        speed_of_sound_mps,
+        chirp_file: "chirp.wav".to_string(),
+        sigma_u_m,
+        sigma_z_m,
+        start_position_m,
+        end_position_m,
+        route_length_m,
+        sensing_range_m: None,
+        seed: None,
+        chirp: None,
+        measurement_level: false,
+        recordings: names
+            .iter()
+            .zip(&odometry_m)
+            .map(|(n, &o)| localize::dataset::survey::RecordingEntry { file: n.clone(), odometry_m: o })
+            .collect(),
+    };
+    survey.check().map_err(value_error)?;
+    Ok(NativeSurvey { loaded: LoadedSurvey { survey, chirp, recordings }, truth: None, simulated: None })
+}
+
 /// The front end with its default settings, as `echopipe detect`: per recording (distances,
 /// amplitudes).
 #[pyfunction]
@@ -325,6 +381,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeSurvey>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(load_survey, m)?)?;
+    m.add_function(wrap_pyfunction!(survey_from_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(detect, m)?)?;
     m.add_function(wrap_pyfunction!(localize_survey, m)?)?;
     Ok(())

@@ -145,3 +145,34 @@ def test_a_pcm16_recording_reads_as_the_float_one_to_16_bits(lab_cli, tmp_path):
         x = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2") / 32768.0
     f = echopipe.load_survey(lab_cli).recordings[2]
     assert np.max(np.abs(x - f)) <= 0.5 / 32768 + 1e-12
+
+
+def test_a_survey_from_arrays_localizes_like_the_simulated_one():
+    net = echopipe.Network.from_file(LAB)
+    sim = echopipe.simulate(net, seed=2)
+    mine = echopipe.Survey.from_arrays(sim.recordings, sim.chirp, sim.sample_rate_hz, sim.odometry_m, net.route_length_m,
+                                       sigma_u_m=0.5, start_position_m=0.5)
+    assert mine.recording_names == sim.recording_names
+    a, b = echopipe.detect(sim), echopipe.detect(mine)
+    assert all(np.array_equal(x[0], y[0]) for x, y in zip(a, b))
+    assert echopipe.localize(mine, b).x_m.tolist() == echopipe.localize(sim, a).x_m.tolist()
+
+
+def test_bad_arrays_are_clear_exceptions():
+    net = echopipe.Network.from_file(LAB)
+    sim = echopipe.simulate(net, seed=2, step_m=6.0)
+    args = (sim.chirp, 16000, sim.odometry_m, 27.6, 0.5)
+    with pytest.raises(TypeError, match="int16"):
+        echopipe.Survey.from_arrays((sim.recordings * 32767).astype(np.int16), *args)
+    with pytest.raises(ValueError, match="2-D"):
+        echopipe.Survey.from_arrays(sim.recordings[0], *args)
+    bad = sim.recordings.copy()
+    bad[1, 7] = np.nan
+    with pytest.raises(ValueError, match="rec_0001.wav: sample 7"):
+        echopipe.Survey.from_arrays(bad, *args)
+    with pytest.raises(ValueError, match="odometry_m"):
+        echopipe.Survey.from_arrays(sim.recordings, sim.chirp, 16000, sim.odometry_m[:-1], 27.6, 0.5)
+    with pytest.raises(ValueError, match="sigma_z_m"):
+        echopipe.Survey.from_arrays(sim.recordings, *args, sigma_z_m=-1.0)
+    with pytest.raises(ValueError, match="longer than the recordings"):
+        echopipe.detect(echopipe.Survey.from_arrays(sim.recordings[:, :100], *args))
