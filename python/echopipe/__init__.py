@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _native
 
-__all__ = ["Network", "ImpulseResponse", "Survey", "Localization", "simulate", "load_survey", "detect", "localize"]
+__all__ = ["Network", "ImpulseResponse", "Survey", "Localization", "simulate", "load_survey", "detect", "localize", "survey_row", "survey_rows"]
 
 
 @dataclass(frozen=True)
@@ -193,3 +193,24 @@ def localize(survey: Survey, echoes: list, algorithm: str = "echo-slam", priors:
     pairs = [(np.asarray(d, dtype=float).tolist(), np.asarray(a, dtype=float).tolist()) for d, a in echoes]
     x, sigma, features, warnings, metrics = _native.localize(survey._native, pairs, algorithm, priors)
     return Localization(x, sigma, features, warnings, metrics)
+
+
+def survey_row(network_toml: str, seed: int, algorithm: str = "echo-slam", priors: str = "start", **settings) -> dict:
+    """Simulates, detects and localizes one survey of the layout ``network_toml`` (TOML text):
+    one plain row (seed, poses, error_rate, median_error_m, mean_error_m, max_error_m,
+    within_2sigma) — the unit of work :mod:`echopipe.dask` sends to a worker."""
+    net = Network.from_toml(network_toml)
+    survey = simulate(net, seed=seed, **settings)
+    result = localize(survey, detect(survey), algorithm=algorithm, priors=priors)
+    error = np.abs(result.x_m - survey.true_x_m)
+    return {"seed": seed, "poses": len(result.x_m), **result.metrics, "within_2sigma": float(np.mean(error <= 2 * result.sigma_m))}
+
+
+def survey_rows(network, seeds, algorithm: str = "echo-slam", priors: str = "start", **settings):
+    """:func:`survey_row` for each seed, in this process, as a pandas DataFrame (the serial twin
+    of :func:`echopipe.dask.survey_rows`)."""
+    import pandas as pd
+    from pathlib import Path
+
+    text = Path(network).read_text() if Path(str(network)).is_file() else str(network)
+    return pd.DataFrame([survey_row(text, seed, algorithm, priors, **settings) for seed in seeds])

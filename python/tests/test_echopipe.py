@@ -126,7 +126,7 @@ def test_every_python_example_of_the_formats_doc_runs(tmp_path):
 def test_the_readme_example_runs(tmp_path):
     readme = (ROOT / "README.md").read_text()
     section = readme.split("## From Python", 1)[1].split("\n## ", 1)[0]
-    (code,) = python_examples(section)
+    code = python_examples(section)[0]
     os.chdir(ROOT)
     exec(compile(code, "README.md", "exec"), {})
 
@@ -176,3 +176,15 @@ def test_bad_arrays_are_clear_exceptions():
         echopipe.Survey.from_arrays(sim.recordings, *args, sigma_z_m=-1.0)
     with pytest.raises(ValueError, match="longer than the recordings"):
         echopipe.detect(echopipe.Survey.from_arrays(sim.recordings[:, :100], *args))
+
+
+def test_the_dask_path_on_a_local_cluster_equals_the_serial_run():
+    from dask.distributed import Client, LocalCluster
+
+    import echopipe.dask
+
+    serial = echopipe.survey_rows(LAB, seeds=[1, 2, 3, 4], sigma_u_m=0.5)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:
+        parallel = echopipe.dask.survey_rows(client, LAB, seeds=[1, 2, 3, 4], sigma_u_m=0.5)
+    assert parallel.equals(serial), (parallel, serial)
+    assert list(serial.seed) == [1, 2, 3, 4] and (serial.poses > 10).all()
