@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _native
 
-__all__ = ["Network", "ImpulseResponse", "Survey", "Localization", "simulate", "load_survey", "detect", "localize", "survey_row", "survey_rows"]
+__all__ = ["Network", "ImpulseResponse", "Survey", "Localization", "simulate", "load_survey", "detect", "localize", "survey_row", "survey_rows", "sweep"]
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,11 @@ class Network:
     def from_file(path) -> "Network":
         """Reads and validates a layout file; raises ValueError naming file, table and field."""
         return Network(_native.NativeNetwork.from_file(str(path)))
+
+    @staticmethod
+    def shipped(name: str) -> "Network":
+        """A layout built into the package: lab, long_pipe, paper_example or street."""
+        return Network(_native.NativeNetwork.shipped(name))
 
     @staticmethod
     def from_toml(text: str, source: str = "<string>") -> "Network":
@@ -214,3 +219,18 @@ def survey_rows(network, seeds, algorithm: str = "echo-slam", priors: str = "sta
 
     text = Path(network).read_text() if Path(str(network)).is_file() else str(network)
     return pd.DataFrame([survey_row(text, seed, algorithm, priors, **settings) for seed in seeds])
+
+
+def sweep(figure: str, network="long_pipe", trials: Optional[int] = None, seed: int = 1):
+    """The paper's evaluation (``figure``: 7a–7d, 8a–8d, table2, noise1, noise2) on the
+    measurement-level simulator, as ``echopipe sweep``: the rows of its sweep.csv as a pandas
+    DataFrame. ``network`` is a :class:`Network`, a layout path, or a shipped layout's name."""
+    import io
+
+    import pandas as pd
+
+    if not isinstance(network, Network):
+        from pathlib import Path
+
+        network = Network.from_file(network) if Path(str(network)).is_file() else Network.shipped(str(network))
+    return pd.read_csv(io.StringIO(_native.sweep(figure, network._native, trials, seed)))

@@ -55,6 +55,14 @@ impl NativeNetwork {
     }
 
     #[staticmethod]
+    fn shipped(name: &str) -> PyResult<Self> {
+        let text = sim::network::shipped::text(name).ok_or_else(|| {
+            value_error(format!("{name}: no shipped layout of that name (they are: {})", sim::network::shipped::names().join(", ")))
+        })?;
+        Network::from_toml(text, &format!("networks/{name}.toml, built in"), Path::new(".")).map(|net| Self { net }).map_err(sim_error)
+    }
+
+    #[staticmethod]
     #[pyo3(signature = (text, source = "<string>"))]
     fn from_toml(text: &str, source: &str) -> PyResult<Self> {
         Network::from_toml(text, source, Path::new(".")).map(|net| Self { net }).map_err(sim_error)
@@ -375,6 +383,25 @@ fn localize_survey<'py>(
     Ok((est.x.into_pyarray(py), est.sigma.into_pyarray(py), features, warnings, m))
 }
 
+/// The paper's evaluation on the measurement-level simulator, as `echopipe sweep`: the rows of
+/// sweep.csv as CSV text.
+#[pyfunction]
+#[pyo3(signature = (figure, net, trials = None, seed = 1))]
+fn sweep(py: Python<'_>, figure: &str, net: &NativeNetwork, trials: Option<u64>, seed: u64) -> PyResult<String> {
+    use evaluation::sweep::{FIGURES, default_trials, figure_settings, run_sweep};
+    let settings =
+        figure_settings(figure).ok_or_else(|| value_error(format!("figure must be one of {}, got {figure:?}", FIGURES.join(", "))))?;
+    let trials = trials.unwrap_or_else(|| default_trials(figure));
+    if !(1..=100_000).contains(&trials) {
+        return Err(value_error(format!("trials must lie in 1..=100000, got {trials}")));
+    }
+    let route = net.net.default_route().map_err(sim_error)?;
+    let m = route.map(&net.net);
+    let map = localize::measurement_model::PipeMap::new(m.positions_m(), m.lateral_lengths_m());
+    let rows = py.allow_threads(|| run_sweep(&settings, &map, route.length_m, seed, trials, evaluation::shard::Shard::WHOLE, &|| {}));
+    evaluation::table::to_csv(&rows).map_err(value_error)
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeNetwork>()?;
@@ -382,6 +409,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(load_survey, m)?)?;
     m.add_function(wrap_pyfunction!(survey_from_arrays, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(detect, m)?)?;
     m.add_function(wrap_pyfunction!(localize_survey, m)?)?;
     Ok(())

@@ -188,3 +188,17 @@ def test_the_dask_path_on_a_local_cluster_equals_the_serial_run():
         parallel = echopipe.dask.survey_rows(client, LAB, seeds=[1, 2, 3, 4], sigma_u_m=0.5)
     assert parallel.equals(serial), (parallel, serial)
     assert list(serial.seed) == [1, 2, 3, 4] and (serial.poses > 10).all()
+
+
+def test_sweep_returns_the_command_lines_sweep_csv(tmp_path):
+    import pandas as pd
+
+    ok("sweep", "--figure", "7a", "--trials", 2, "--out", tmp_path / "sw")
+    cli_rows = pd.read_csv(tmp_path / "sw" / "sweep.csv")
+    rows = echopipe.sweep("7a", trials=2)
+    assert rows.equals(cli_rows)
+    assert echopipe.Network.shipped("lab").route_length_m == 27.6
+    with pytest.raises(ValueError, match="lab, long_pipe"):
+        echopipe.Network.shipped("nosuch")
+    with pytest.raises(ValueError, match="figure must be one of"):
+        echopipe.sweep("9z")
