@@ -124,6 +124,13 @@ class Survey:
     def true_x_m(self) -> Optional[np.ndarray]:
         return self._native.true_x_m
 
+    @property
+    def truth(self) -> Optional[dict]:
+        """The truth when known: ``x_m``, ``map_positions_m``, ``map_lateral_lengths_m`` (float64)
+        and ``arrivals``, per pose the columns truth.json lists (delay_s, distance_m, amplitude,
+        order, kind, static)."""
+        return self._native.truth
+
     def save(self, directory, force: bool = False) -> None:
         """Writes exactly what ``echopipe simulate`` writes (a simulated survey only)."""
         self._native.save(str(directory), force)
@@ -183,10 +190,12 @@ def load_survey(directory) -> Survey:
     return Survey(_native.load_survey(str(directory)))
 
 
-def detect(survey: Survey) -> list:
+def detect(survey: Survey, **settings) -> list:
     """The sensing front end, as ``echopipe detect``: per recording (distances_m, amplitudes),
-    float64 arrays."""
-    return _native.detect(survey._native)
+    float64 arrays. Keywords are front-end settings (threshold, min_separation_m, prominence,
+    noise_factor, blank_m, max_range_m, lambda, band_hz, band_order, envelope "rms"|"hilbert");
+    an unknown one raises TypeError."""
+    return _native.detect(survey._native, **settings)
 
 
 def localize(survey: Survey, echoes: list, algorithm: str = "echo-slam", priors: str = "start") -> Localization:

@@ -188,6 +188,30 @@ impl NativeSurvey {
         self.truth.as_ref().map(|t| t.poses.iter().map(|p| p.x_m).collect::<Vec<_>>().into_pyarray(py))
     }
 
+    /// The truth, when known: true positions, the route map, and per pose its listed arrivals
+    /// as columns (as truth.json holds them).
+    #[getter]
+    fn truth<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(t) = &self.truth else { return Ok(None) };
+        let d = PyDict::new(py);
+        d.set_item("x_m", t.poses.iter().map(|p| p.x_m).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("map_positions_m", t.map.positions_m.clone().into_pyarray(py))?;
+        d.set_item("map_lateral_lengths_m", t.map.lateral_lengths_m.clone().into_pyarray(py))?;
+        let poses = PyList::empty(py);
+        for p in &t.poses {
+            let a = PyDict::new(py);
+            a.set_item("delay_s", p.arrivals.iter().map(|x| x.delay_s).collect::<Vec<_>>().into_pyarray(py))?;
+            a.set_item("distance_m", p.arrivals.iter().map(|x| x.distance_m).collect::<Vec<_>>().into_pyarray(py))?;
+            a.set_item("amplitude", p.arrivals.iter().map(|x| x.amplitude).collect::<Vec<_>>().into_pyarray(py))?;
+            a.set_item("order", p.arrivals.iter().map(|x| x.order).collect::<Vec<_>>().into_pyarray(py))?;
+            a.set_item("kind", p.arrivals.iter().map(|x| x.kind.name()).collect::<Vec<_>>())?;
+            a.set_item("static", p.arrivals.iter().map(|x| x.is_static).collect::<Vec<_>>())?;
+            poses.append(a)?;
+        }
+        d.set_item("arrivals", poses)?;
+        Ok(Some(d))
+    }
+
     /// Writes exactly what `echopipe simulate` writes (simulated surveys only).
     #[pyo3(signature = (dir, force = false))]
     fn save(&self, py: Python<'_>, dir: PathBuf, force: bool) -> PyResult<()> {
@@ -303,12 +327,47 @@ fn survey_from_arrays(
     Ok(NativeSurvey { loaded: LoadedSurvey { survey, chirp, recordings }, truth: None, simulated: None })
 }
 
-/// The front end with its default settings, as `echopipe detect`: per recording (distances,
+/// Front-end settings: the defaults with `overrides` (Python keywords) on top; an unknown
+/// keyword is a `TypeError` naming it. The front end checks the values when it is built.
+fn front_end_settings(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<FrontEndSettings> {
+    let mut s = FrontEndSettings::default();
+    let Some(kw) = overrides else { return Ok(s) };
+    for (k, v) in kw.iter() {
+        let key: String = k.extract()?;
+        match key.as_str() {
+            "threshold" => s.threshold = v.extract()?,
+            "min_separation_m" => s.min_separation_m = v.extract()?,
+            "prominence" => s.prominence = v.extract()?,
+            "noise_factor" => s.noise_factor = v.extract()?,
+            "blank_m" => s.blank_m = v.extract()?,
+            "max_range_m" => s.max_range_m = v.extract()?,
+            "lambda" => s.lambda = v.extract()?,
+            "band_hz" => s.band_hz = v.extract()?,
+            "band_order" => s.band_order = v.extract()?,
+            "envelope" => {
+                s.envelope = match v.extract::<String>()?.as_str() {
+                    "rms" => localize::sensing::EnvelopeKind::Rms,
+                    "hilbert" => localize::sensing::EnvelopeKind::Hilbert,
+                    other => return Err(value_error(format!("envelope must be \"rms\" or \"hilbert\", got {other:?}"))),
+                }
+            }
+            _ => {
+                return Err(PyTypeError::new_err(format!(
+                    "detect() got an unexpected keyword {key:?} (front-end settings: threshold, min_separation_m, prominence, noise_factor, blank_m, max_range_m, lambda, band_hz, band_order, envelope)"
+                )));
+            }
+        }
+    }
+    Ok(s)
+}
+
+/// The front end, as `echopipe detect` (its settings as keywords): per recording (distances,
 /// amplitudes).
 #[pyfunction]
-fn detect<'py>(py: Python<'py>, survey: &NativeSurvey) -> PyResult<Bound<'py, PyList>> {
-    let (echoes, _) =
-        py.allow_threads(|| localize::sensing::detect(&survey.loaded, FrontEndSettings::default())).map_err(localize_error)?;
+#[pyo3(signature = (survey, **settings))]
+fn detect<'py>(py: Python<'py>, survey: &NativeSurvey, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Bound<'py, PyList>> {
+    let settings = front_end_settings(settings)?;
+    let (echoes, _) = py.allow_threads(|| localize::sensing::detect(&survey.loaded, settings)).map_err(localize_error)?;
     let out = PyList::empty(py);
     for r in echoes.recordings {
         out.append((r.distances_m.into_pyarray(py), r.amplitudes.into_pyarray(py)))?;

@@ -61,6 +61,13 @@ def test_simulate_detect_localize_equal_the_command_line(lab_cli, tmp_path):
     assert result.x_m.tolist() == [p["x_m"] for p in cli_result["poses"]]
     assert result.sigma_m.tolist() == [p["sigma_m"] for p in cli_result["poses"]]
     assert result.metrics == pytest.approx(cli_result["metrics"], rel=0, abs=0)
+    # The truth: truth.json's positions, map and arrivals.
+    truth = json.loads((lab_cli / "truth.json").read_text())
+    assert survey.truth["x_m"].tolist() == [p["x_m"] for p in truth["poses"]]
+    assert survey.truth["map_positions_m"].tolist() == truth["map"]["positions_m"]
+    for mine, theirs in zip(survey.truth["arrivals"], truth["poses"]):
+        assert np.allclose(mine["distance_m"], theirs["arrivals"]["distance_m"], rtol=0, atol=1e-6)
+        assert mine["kind"] == theirs["arrivals"]["kind"]
     # save() writes what the CLI writes: the same recordings and truth.
     survey.save(tmp_path / "py")
     for name in ["rec_0000.wav", "rec_0007.wav", "truth.json", "survey.toml"]:
@@ -202,3 +209,14 @@ def test_sweep_returns_the_command_lines_sweep_csv(tmp_path):
         echopipe.Network.shipped("nosuch")
     with pytest.raises(ValueError, match="figure must be one of"):
         echopipe.sweep("9z")
+
+
+def test_detect_takes_front_end_settings_as_keywords():
+    survey = echopipe.simulate(echopipe.Network.from_file(LAB), seed=2, step_m=4.0)
+    default = sum(len(d) for d, _ in echopipe.detect(survey))
+    strict = sum(len(d) for d, _ in echopipe.detect(survey, threshold=0.2))
+    assert strict < default
+    with pytest.raises(TypeError, match="treshold"):
+        echopipe.detect(survey, treshold=0.2)
+    with pytest.raises(ValueError, match="envelope"):
+        echopipe.detect(survey, envelope="box")
