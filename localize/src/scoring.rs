@@ -113,6 +113,10 @@ pub fn faint_echoes(arrivals: &[Arrival], label_floor: f64, s: ScoreSettings) ->
     clusters(faint, s, 0.0).into_iter().filter(|c| c.amplitude >= FAINT_FLOOR).map(|c| c.distance_m).collect()
 }
 
+/// Scoring ignores echoes this much beyond the front end's blanking distance, m: a detection at
+/// the edge of the blanked direct sound is the direct sound's tail, not an echo.
+pub const BLANK_MARGIN_M: f64 = 0.1;
+
 /// Weakest merged amplitude of a faint echo, relative to the direct sound (0.005, −46 dB: a
 /// quarter of the weakest echo that excuses a detection near a manhole-dominated pose).
 pub const FAINT_FLOOR: f64 = 0.005;
@@ -172,7 +176,7 @@ pub fn score(
 }
 
 /// Scores a whole survey's echoes against its truth, pose by pose, ignoring distances the
-/// front-end `fe` blanks (plus 0.1 m of margin) or does not reach.
+/// front-end `fe` blanks (plus [`BLANK_MARGIN_M`]) or does not reach.
 pub fn score_dataset(
     truth: &crate::dataset::truth::Truth,
     echoes: &crate::dataset::echoes::Echoes,
@@ -189,7 +193,7 @@ pub fn score_dataset(
     let max = fe.max_range_m.unwrap_or(truth.route_length_m + crate::sensing::RANGE_MARGIN_M);
     let mut total = Score::default();
     for (p, r) in truth.poses.iter().zip(&echoes.recordings) {
-        total.add(score(&r.distances_m, &p.arrivals, &p.faint_m, s, fe.blank_m + 0.1, max, truth.label_floor));
+        total.add(score(&r.distances_m, &p.arrivals, &p.faint_m, s, fe.blank_m + BLANK_MARGIN_M, max, truth.label_floor));
     }
     Ok(total)
 }

@@ -51,8 +51,8 @@ pub struct FrontEndSettings {
     /// (default 0.2).
     pub prominence: f64,
     /// A peak must exceed this many times the median of the envelope, a robust estimate of
-    /// the noise floor (default 3; 0 turns it off). The relative threshold alone would let
-    /// noise through at low SNR.
+    /// the noise floor (default 0: off; 3 keeps noise out at low SNR, where the relative
+    /// threshold alone lets it through).
     pub noise_factor: f64,
     /// Echo distances below this are the direct sound and are dropped, in m (default 0.4).
     pub blank_m: f64,

@@ -16,8 +16,8 @@
 
 use localize::dataset::truth::Arrival;
 use localize::files::write_bytes_atomic;
-use localize::scoring::{Score, ScoreSettings, score};
-use localize::sensing::{FrontEnd, FrontEndSettings};
+use localize::scoring::{BLANK_MARGIN_M, Score, ScoreSettings, score};
+use localize::sensing::{FrontEnd, FrontEndSettings, RANGE_MARGIN_M};
 use plotters::prelude::*;
 use rayon::prelude::*;
 use sim::acoustics::synthesizer::Synthesizer;
@@ -105,7 +105,15 @@ fn score_setting(
         Trace { envelope: Vec::new(), metres_per_sample: net.speed_of_sound_mps / (2.0 * s.sample_rate_hz as f64), detections: Vec::new() };
     for r in per_pose {
         let (det, arr, env) = r?;
-        total.add(score(&det, &arr, &[], ScoreSettings::default(), fe_settings.blank_m + 0.1, route.length_m + 5.0, 0.0));
+        total.add(score(
+            &det,
+            &arr,
+            &[],
+            ScoreSettings::default(),
+            fe_settings.blank_m + BLANK_MARGIN_M,
+            route.length_m + RANGE_MARGIN_M,
+            0.0,
+        ));
         if let Some(e) = env {
             trace.envelope = e;
             trace.detections = det;
