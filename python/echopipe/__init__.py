@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _native
 
-__all__ = ["Network", "ImpulseResponse", "Survey", "Localization", "simulate", "load_survey", "detect", "localize", "survey_row", "survey_rows", "sweep"]
+__all__ = ["Network", "ImpulseResponse", "Survey", "Localization", "simulate", "load_survey", "detect", "localize", "survey_row", "survey_rows", "sweep", "bench"]
 
 
 @dataclass(frozen=True)
@@ -243,3 +243,15 @@ def sweep(figure: str, network="long_pipe", trials: Optional[int] = None, seed: 
 
         network = Network.from_file(network) if Path(str(network)).is_file() else Network.shipped(str(network))
     return pd.read_csv(io.StringIO(_native.sweep(figure, network._native, trials, seed)))
+
+
+def bench(layouts, seeds: int = 10, first_seed: int = 1, sigma_u_m=(0.1, 0.5, 1.0), priors: str = "both"):
+    """The end-to-end benchmark (simulate, detect, localize with every algorithm) on layout
+    files, as ``echopipe bench FILES``: the rows of its bench.csv as a pandas DataFrame.
+    ``priors``: "x0", "ends" or "both"."""
+    import io
+
+    import pandas as pd
+
+    paths = [str(p) for p in ([layouts] if isinstance(layouts, (str, bytes)) or hasattr(layouts, "__fspath__") else layouts)]
+    return pd.read_csv(io.StringIO(_native.bench(paths, int(seeds), int(first_seed), [float(v) for v in sigma_u_m], priors)))

@@ -461,6 +461,45 @@ fn sweep(py: Python<'_>, figure: &str, net: &NativeNetwork, trials: Option<u64>,
     evaluation::table::to_csv(&rows).map_err(value_error)
 }
 
+/// The end-to-end benchmark on layout files, as `echopipe bench FILES --seeds N --sigma-u …
+/// --priors …`: the rows of bench.csv as CSV text.
+#[pyfunction(name = "bench")]
+#[pyo3(signature = (layouts, seeds = 10, first_seed = 1, sigma_u_m = vec![0.1, 0.5, 1.0], priors = "both"))]
+fn bench_layouts(
+    py: Python<'_>,
+    layouts: Vec<PathBuf>,
+    seeds: u64,
+    first_seed: u64,
+    sigma_u_m: Vec<f64>,
+    priors: &str,
+) -> PyResult<String> {
+    use evaluation::bench::{BenchSettings, LayoutSource};
+    let priors = match priors {
+        "x0" => vec![Priors::Start],
+        "ends" => vec![Priors::StartAndEnd],
+        "both" => Priors::ALL.to_vec(),
+        other => return Err(value_error(format!("priors must be \"x0\", \"ends\" or \"both\", got {other:?}"))),
+    };
+    let bench = BenchSettings {
+        layouts: LayoutSource::Files(layouts),
+        seeds,
+        first_seed,
+        sigma_u_m,
+        snr_db: vec![None],
+        method: None,
+        sensor_radius_ratio: None,
+        priors,
+        algorithms: Algorithm::ALL.to_vec(),
+    }
+    .check()
+    .map_err(value_error)?;
+    let rows: Vec<_> = py.allow_threads(|| {
+        let layouts = bench.layouts();
+        bench.run(&layouts, evaluation::shard::Shard::WHOLE, false, &|_| {}).into_iter().flat_map(|o| o.rows).collect()
+    });
+    evaluation::table::to_csv(&rows).map_err(value_error)
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeNetwork>()?;
@@ -469,6 +508,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load_survey, m)?)?;
     m.add_function(wrap_pyfunction!(survey_from_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_layouts, m)?)?;
     m.add_function(wrap_pyfunction!(detect, m)?)?;
     m.add_function(wrap_pyfunction!(localize_survey, m)?)?;
     Ok(())

@@ -220,3 +220,13 @@ def test_detect_takes_front_end_settings_as_keywords():
         echopipe.detect(survey, treshold=0.2)
     with pytest.raises(ValueError, match="envelope"):
         echopipe.detect(survey, envelope="box")
+
+
+def test_bench_returns_the_command_lines_bench_csv(tmp_path):
+    import pandas as pd
+
+    ok("bench", LAB, "--seeds", 2, "--sigma-u", "0.5", "--priors", "x0", "--out", tmp_path / "b")
+    cli_rows = pd.read_csv(tmp_path / "b" / "bench.csv")
+    rows = echopipe.bench(LAB, seeds=2, sigma_u_m=[0.5], priors="x0")
+    timing = [c for c in cli_rows.columns if c.endswith("_s") and "time" in c]
+    assert rows.drop(columns=timing).equals(cli_rows.drop(columns=timing))
