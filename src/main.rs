@@ -9,8 +9,9 @@
 
 mod commands;
 mod output;
-mod plot;
 mod progress;
+
+use echopipe::{draw_to, plot};
 
 use clap::{Parser, Subcommand};
 

@@ -84,6 +84,11 @@ class Network:
         """The default route's map: ``id`` (list), ``position_m`` and ``lateral_length_m`` (float64)."""
         return self._native.features()
 
+    def to_svg(self) -> str:
+        """The plan of the layout as SVG text (pipe widths by diameter, the route in colour), as
+        ``echopipe network --svg`` draws it."""
+        return self._native.to_svg()
+
     def impulse_response(self, x_m: float, method: str = "paths", max_order: Optional[int] = None, sample_rate_hz: Optional[int] = None) -> ImpulseResponse:
         """The impulse response at ``x_m`` m along the default route (``method``: "paths" or "exact")."""
         samples, fs, arrivals = self._native.impulse_response(float(x_m), method, max_order, sample_rate_hz)

@@ -83,6 +83,20 @@ impl NativeNetwork {
         Ok(self.net.default_route().map_err(sim_error)?.length_m)
     }
 
+    /// The plan of the layout as SVG text, as `echopipe network --svg` draws it.
+    fn to_svg(&self, py: Python<'_>) -> PyResult<String> {
+        static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let route = self.net.default_route().map_err(sim_error)?;
+        let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let path = std::env::temp_dir().join(format!("echopipe-plan-{}-{n}.svg", std::process::id()));
+        py.allow_threads(|| {
+            echopipe::plot::layout::draw(&self.net, &route, &path).map_err(|e| PyOSError::new_err(format!("{e:#}")))?;
+            let text = std::fs::read_to_string(&path).map_err(|e| PyOSError::new_err(format!("{}: {e}", path.display())));
+            let _ = std::fs::remove_file(&path);
+            text
+        })
+    }
+
     /// The default route's map: ids, positions and lateral lengths.
     fn features<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let route = self.net.default_route().map_err(sim_error)?;

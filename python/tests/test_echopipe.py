@@ -230,3 +230,9 @@ def test_bench_returns_the_command_lines_bench_csv(tmp_path):
     rows = echopipe.bench(LAB, seeds=2, sigma_u_m=[0.5], priors="x0")
     timing = [c for c in cli_rows.columns if c.endswith("_s") and "time" in c]
     assert rows.drop(columns=timing).equals(cli_rows.drop(columns=timing))
+
+
+def test_to_svg_draws_what_the_command_line_draws(tmp_path):
+    svg = echopipe.Network.from_file(LAB).to_svg()
+    ok("network", LAB, "--svg", tmp_path / "plan.svg")
+    assert svg.startswith("<svg") and svg == (tmp_path / "plan.svg").read_text()
