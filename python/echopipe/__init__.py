@@ -81,7 +81,9 @@ class Network:
 
     @property
     def features(self) -> dict:
-        """The default route's map: ``id`` (list), ``position_m`` and ``lateral_length_m`` (float64)."""
+        """The default route's map: ``id`` and ``kind`` (lists: a node's kind, e.g. manhole or
+        junction, or "feature" for one along a pipe), ``position_m`` and ``lateral_length_m``
+        (float64)."""
         return self._native.features()
 
     def to_svg(self) -> str:
@@ -203,12 +205,15 @@ def detect(survey: Survey, **settings) -> list:
     return _native.detect(survey._native, **settings)
 
 
-def localize(survey: Survey, echoes: list, algorithm: str = "echo-slam", priors: str = "start") -> Localization:
-    """Localizes from per-recording (distances_m, amplitudes), as ``echopipe localize``.
+def localize(survey: Survey, echoes: Optional[list] = None, algorithm: str = "echo-slam", priors: str = "start") -> Localization:
+    """Localizes from per-recording (distances_m, amplitudes) — by default those
+    :func:`detect` finds — as ``echopipe localize``.
 
     ``algorithm``: echo-slam, advanced, simple, odometry, odometry-ends or loop-closure;
     ``priors``: "start" (x₀ known) or "start_and_end".
     """
+    if echoes is None:
+        echoes = detect(survey)
     pairs = [(np.asarray(d, dtype=float).tolist(), np.asarray(a, dtype=float).tolist()) for d, a in echoes]
     x, sigma, features, warnings, metrics = _native.localize(survey._native, pairs, algorithm, priors)
     return Localization(x, sigma, features, warnings, metrics)

@@ -97,12 +97,19 @@ impl NativeNetwork {
         })
     }
 
-    /// The default route's map: ids, positions and lateral lengths.
+    /// The default route's map: ids, kinds, positions and lateral lengths.
     fn features<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let route = self.net.default_route().map_err(sim_error)?;
         let map = route.map(&self.net);
         let d = PyDict::new(py);
         d.set_item("id", map.features.iter().map(|f| f.id.to_string()).collect::<Vec<_>>())?;
+        // A node's kind as a layout names it (a lateral, `NODE>PIPE`, by its junction's); a
+        // feature along a pipe (a blockage) is a "feature".
+        let kind = |id: &str| {
+            let node = id.split('>').next().unwrap_or(id);
+            self.net.node(node).map_or("feature", |n| self.net.graph[n].kind.name())
+        };
+        d.set_item("kind", map.features.iter().map(|f| kind(&f.id)).collect::<Vec<_>>())?;
         d.set_item("position_m", map.positions_m().into_pyarray(py))?;
         d.set_item("lateral_length_m", map.lateral_lengths_m().into_pyarray(py))?;
         Ok(d)

@@ -61,6 +61,7 @@ def test_simulate_detect_localize_equal_the_command_line(lab_cli, tmp_path):
     assert result.x_m.tolist() == [p["x_m"] for p in cli_result["poses"]]
     assert result.sigma_m.tolist() == [p["sigma_m"] for p in cli_result["poses"]]
     assert result.metrics == pytest.approx(cli_result["metrics"], rel=0, abs=0)
+    assert echopipe.localize(survey).x_m.tolist() == result.x_m.tolist()   # echoes default to detect()
     # The truth: truth.json's positions, map and arrivals.
     truth = json.loads((lab_cli / "truth.json").read_text())
     assert survey.truth["x_m"].tolist() == [p["x_m"] for p in truth["poses"]]
@@ -89,6 +90,7 @@ def test_arrays_have_the_documented_dtypes_and_shapes():
     assert survey.recordings.dtype == np.float64 and survey.recordings.ndim == 2
     assert survey.recordings.shape[0] == len(survey.odometry_m) == len(survey.true_x_m)
     assert net.features["position_m"].tolist() == [0.0, 21.6, 27.6]
+    assert net.features["kind"] == ["manhole", "junction", "manhole"]
     frame = ir.to_pandas()
     assert list(frame.columns) == ["delay_s", "distance_m", "amplitude", "order", "kind", "static"]
 
