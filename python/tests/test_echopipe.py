@@ -238,3 +238,21 @@ def test_to_svg_draws_what_the_command_line_draws(tmp_path):
     svg = echopipe.Network.from_file(LAB).to_svg()
     ok("network", LAB, "--svg", tmp_path / "plan.svg")
     assert svg.startswith("<svg") and svg == (tmp_path / "plan.svg").read_text()
+
+
+def test_a_damaged_survey_folder_is_a_clear_exception(lab_cli, tmp_path):
+    import shutil
+
+    d = tmp_path / "lab"
+    shutil.copytree(lab_cli, d)
+    (d / "rec_0004.wav").unlink()
+    with pytest.raises(OSError, match="rec_0004.wav"):
+        echopipe.load_survey(d)
+    # A recording at another rate than survey.toml's (8 kHz PCM written with the wave module).
+    with wave.open(str(d / "rec_0004.wav"), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(8000)
+        w.writeframes(np.zeros(12000, dtype="<i2").tobytes())
+    with pytest.raises(ValueError, match="rec_0004.wav.*8000 Hz"):
+        echopipe.load_survey(d)
