@@ -61,7 +61,7 @@ pub enum SimError {
     },
     /// The exact frequency-domain solver failed.
     #[error(transparent)]
-    Solver(#[from] crate::acoustics::exact_solver::SolverError),
+    Solver(#[from] SolverError),
     /// A file could not be read or written by the dataset layer (it names the file).
     #[error(transparent)]
     File(#[from] localize::LocalizeError),
@@ -79,3 +79,18 @@ impl SimError {
 
 /// Result alias of the simulator.
 pub type Result<T> = std::result::Result<T, SimError>;
+
+/// A failure of the sparse solve.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SolverError {
+    /// The numeric factorisation met a singular system: only a lossless, undamped resonance
+    /// could cause it, and the complex-frequency damping rules that out.
+    #[error("the network system is singular at {frequency_hz:.1} Hz")]
+    Singular {
+        /// The bin's frequency.
+        frequency_hz: f64,
+    },
+    /// The symbolic analysis failed (out of memory).
+    #[error("symbolic analysis of the network system failed: {0}")]
+    Symbolic(String),
+}

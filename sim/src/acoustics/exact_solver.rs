@@ -51,6 +51,7 @@ use super::attenuation::loss_exponent;
 use super::graph::{AcousticGraph, RobotSite};
 use super::paths::Path;
 use super::sensor_mode::{self, MODE_11_ROOT};
+use crate::error::SolverError;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::SymbolicSparseColMatRef;
 use faer::sparse::linalg::lu::{LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu};
@@ -68,21 +69,6 @@ pub const ALIAS_EPSILON: f64 = 1e-4;
 pub const GUARD_SHARE: f64 = 0.125;
 /// The spectral taper falls from 1 at this share of Nyquist to 0 at Nyquist.
 const HIGH_EDGE_SHARE: f64 = 0.8;
-
-/// A failure of the sparse solve.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SolverError {
-    /// The numeric factorisation met a singular system: only a lossless, undamped resonance
-    /// could cause it, and the complex-frequency damping rules that out.
-    #[error("the network system is singular at {frequency_hz:.1} Hz")]
-    Singular {
-        /// The bin's frequency.
-        frequency_hz: f64,
-    },
-    /// The symbolic analysis failed (out of memory).
-    #[error("symbolic analysis of the network system failed: {0}")]
-    Symbolic(String),
-}
 
 /// Prepared solver for one acoustic graph, sample rate and impulse-response length.
 pub struct ExactSolver {
