@@ -234,10 +234,16 @@ def survey_rows(network, seeds, algorithm: str = "echo-slam", priors: str = "sta
     """:func:`survey_row` for each seed, in this process, as a pandas DataFrame (the serial twin
     of :func:`echopipe.dask.survey_rows`)."""
     import pandas as pd
+
+    text = layout_text(network)
+    return pd.DataFrame([survey_row(text, seed, algorithm, priors, **settings) for seed in seeds])
+
+
+def layout_text(network) -> str:
+    """A layout as TOML text: ``network`` is a layout file's path, or the text itself."""
     from pathlib import Path
 
-    text = Path(network).read_text() if Path(str(network)).is_file() else str(network)
-    return pd.DataFrame([survey_row(text, seed, algorithm, priors, **settings) for seed in seeds])
+    return Path(network).read_text() if Path(str(network)).is_file() else str(network)
 
 
 def sweep(figure: str, network="long_pipe", trials: Optional[int] = None, seed: int = 1):

@@ -14,9 +14,7 @@ memory="8GB")); client.cluster.scale(jobs=10)``, then the same call.
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from . import survey_row
+from . import layout_text, survey_row
 
 
 def survey_rows(client, network, seeds, algorithm: str = "echo-slam", priors: str = "start", **settings):
@@ -27,6 +25,6 @@ def survey_rows(client, network, seeds, algorithm: str = "echo-slam", priors: st
     """
     import pandas as pd
 
-    text = Path(network).read_text() if Path(str(network)).is_file() else str(network)
+    text = layout_text(network)
     futures = [client.submit(survey_row, text, seed, algorithm, priors, pure=True, **settings) for seed in seeds]
     return pd.DataFrame(client.gather(futures))

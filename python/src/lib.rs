@@ -41,6 +41,19 @@ fn localize_error(e: localize::LocalizeError) -> PyErr {
     }
 }
 
+/// Arrivals as columns (delay_s, distance_m, amplitude, order as numpy arrays; kind, static
+/// as lists), the layout of truth.json's.
+fn arrival_columns<'py>(py: Python<'py>, a: &[localize::dataset::truth::Arrival]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("delay_s", a.iter().map(|x| x.delay_s).collect::<Vec<_>>().into_pyarray(py))?;
+    d.set_item("distance_m", a.iter().map(|x| x.distance_m).collect::<Vec<_>>().into_pyarray(py))?;
+    d.set_item("amplitude", a.iter().map(|x| x.amplitude).collect::<Vec<_>>().into_pyarray(py))?;
+    d.set_item("order", a.iter().map(|x| x.order).collect::<Vec<_>>().into_pyarray(py))?;
+    d.set_item("kind", a.iter().map(|x| x.kind.name()).collect::<Vec<_>>())?;
+    d.set_item("static", a.iter().map(|x| x.is_static).collect::<Vec<_>>())?;
+    Ok(d)
+}
+
 /// A validated pipe network.
 #[pyclass(module = "echopipe._native", frozen)]
 struct NativeNetwork {
@@ -146,14 +159,7 @@ impl NativeNetwork {
         let route = self.net.default_route().map_err(sim_error)?;
         let fs = s.sample_rate_hz;
         let ir = py.allow_threads(|| Synthesizer::new(&self.net, route, s).impulse_response(x_m)).map_err(sim_error)?;
-        let a = &ir.arrivals;
-        let d = PyDict::new(py);
-        d.set_item("delay_s", a.iter().map(|x| x.delay_s).collect::<Vec<_>>().into_pyarray(py))?;
-        d.set_item("distance_m", a.iter().map(|x| x.distance_m).collect::<Vec<_>>().into_pyarray(py))?;
-        d.set_item("amplitude", a.iter().map(|x| x.amplitude).collect::<Vec<_>>().into_pyarray(py))?;
-        d.set_item("order", a.iter().map(|x| x.order).collect::<Vec<_>>().into_pyarray(py))?;
-        d.set_item("kind", a.iter().map(|x| x.kind.name()).collect::<Vec<_>>())?;
-        d.set_item("static", a.iter().map(|x| x.is_static).collect::<Vec<_>>())?;
+        let d = arrival_columns(py, &ir.arrivals)?;
         Ok((ir.samples.into_pyarray(py), fs, d))
     }
 }
@@ -220,14 +226,7 @@ impl NativeSurvey {
         d.set_item("map_lateral_lengths_m", t.map.lateral_lengths_m.clone().into_pyarray(py))?;
         let poses = PyList::empty(py);
         for p in &t.poses {
-            let a = PyDict::new(py);
-            a.set_item("delay_s", p.arrivals.iter().map(|x| x.delay_s).collect::<Vec<_>>().into_pyarray(py))?;
-            a.set_item("distance_m", p.arrivals.iter().map(|x| x.distance_m).collect::<Vec<_>>().into_pyarray(py))?;
-            a.set_item("amplitude", p.arrivals.iter().map(|x| x.amplitude).collect::<Vec<_>>().into_pyarray(py))?;
-            a.set_item("order", p.arrivals.iter().map(|x| x.order).collect::<Vec<_>>().into_pyarray(py))?;
-            a.set_item("kind", p.arrivals.iter().map(|x| x.kind.name()).collect::<Vec<_>>())?;
-            a.set_item("static", p.arrivals.iter().map(|x| x.is_static).collect::<Vec<_>>())?;
-            poses.append(a)?;
+            poses.append(arrival_columns(py, &p.arrivals)?)?;
         }
         d.set_item("arrivals", poses)?;
         Ok(Some(d))

@@ -38,13 +38,7 @@ pub fn draw_single(samples: &[f64], sample_rate_hz: u32, c: f64, arrivals: &[Arr
                 .label(name)
                 .legend(move |(x, y)| PathElement::new(vec![(x + 10, y - 6), (x + 10, y + 6)], col.stroke_width(2)));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(super::pe)?;
+        super::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     })
 }
 
@@ -116,12 +110,6 @@ pub fn draw_stack(rows: &[StackRow<'_>], sample_rate_hz: u32, c: f64, max_distan
                 dots.label("detected echo").legend(|(x, y)| Circle::new((x + 10, y), 3, super::colour(1).filled()));
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(super::pe)?;
+        super::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     })
 }

@@ -58,12 +58,6 @@ pub fn draw(net: &Network, route: &Route, path: &Path) -> anyhow::Result<()> {
             .map_err(super::pe)?
             .label("node (id, kind)")
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, dot.filled()));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(super::pe)?;
+        super::legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     })
 }

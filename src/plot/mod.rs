@@ -83,6 +83,20 @@ pub fn svg_and_png(path: &Path, draw: impl Fn(&Path) -> anyhow::Result<()>) -> a
     draw(&path.with_extension("png"))
 }
 
+/// Draws the chart's legend at `position` on a translucent white box with a black border.
+pub fn legend<'a, DB, CT>(
+    chart: &mut plotters::chart::ChartContext<'a, DB, CT>,
+    position: plotters::chart::SeriesLabelPosition,
+) -> anyhow::Result<()>
+where
+    DB: plotters::prelude::DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
+    use plotters::style::{BLACK, Color, WHITE};
+    chart.configure_series_labels().position(position).background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(pe)?;
+    Ok(())
+}
+
 /// The colour of series `i` (a fixed, colour-blind-friendly palette).
 pub fn colour(i: usize) -> plotters::style::RGBColor {
     const P: [(u8, u8, u8); 6] = [(0, 114, 178), (213, 94, 0), (0, 158, 115), (204, 121, 167), (86, 86, 86), (230, 159, 0)];

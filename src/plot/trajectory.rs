@@ -61,13 +61,7 @@ pub fn draw(est: &Estimate, dead_reckoning: &[f64], truth: Option<&[f64]>, route
                     .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(super::pe)?;
+        super::legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     })
 }
 
@@ -154,12 +148,6 @@ pub fn draw_map(
             .map_err(super::pe)?
             .label("mapped feature (± 2σ in x)")
             .legend(|(x, y)| Circle::new((x + 10, y), 6, BLACK.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(super::pe)?;
+        super::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     })
 }
