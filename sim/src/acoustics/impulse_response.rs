@@ -89,8 +89,6 @@ pub struct Renderer {
     window_cos: Vec<(f64, f64)>,
     /// `responses[v][i * ports + j][bin]` for vertices with frequency-dependent entries.
     responses: Vec<Option<(usize, Vec<Vec<Complex64>>)>>,
-    /// The graph's segments' areas and lengths, for [`face_terms`].
-    graph: AcousticGraph,
     /// Face echoes weaker than this are not rendered (the path search's floor).
     amplitude_floor: f64,
 }
@@ -131,7 +129,6 @@ impl Renderer {
             loss_k: (0..bins).map(|m| loss_per_unit_length(freq(m), c)).collect(),
             window_cos: window_cos.collect(),
             responses,
-            graph: graph.clone(),
             amplitude_floor,
         }
     }
@@ -141,8 +138,9 @@ impl Renderer {
         path.length_m / self.speed_of_sound_mps + path.bulk_delay_s
     }
 
-    /// Renders `paths` into an impulse response of `n_samples` samples.
-    pub fn render(&self, paths: &[Path], n_samples: usize) -> Vec<f64> {
+    /// Renders `paths` of `graph` (the graph the renderer was made for) into an impulse
+    /// response of `n_samples` samples.
+    pub fn render(&self, graph: &AcousticGraph, paths: &[Path], n_samples: usize) -> Vec<f64> {
         let mut out = vec![0.0; n_samples];
         let mut buffers = Buffers {
             spectrum: vec![Complex64::new(0.0, 0.0); self.kernel_len / 2 + 1],
@@ -152,7 +150,7 @@ impl Renderer {
         for p in paths {
             // Faces within a sample of the centre (a joint's 2 cm lip) render as one kernel:
             // the coarse interpolation of their phase slope then errs by under 0.2 %.
-            let (split, terms) = face_terms(&self.graph, p, self.amplitude_floor, 1.0 / self.sample_rate_hz);
+            let (split, terms) = face_terms(graph, p, self.amplitude_floor, 1.0 / self.sample_rate_hz);
             let tau = self.delay_s(p) * self.sample_rate_hz;
             for (shift, factor) in terms {
                 self.add_kernel(p, tau + shift * self.sample_rate_hz, factor, &split, &mut buffers, &mut out);

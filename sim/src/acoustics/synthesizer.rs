@@ -174,13 +174,13 @@ impl<'a> Synthesizer<'a> {
         let samples = match (&self.exact, self.settings.method) {
             (Some(exact), SynthesisMethod::Exact) => exact.impulse_response(site, ratio)?,
             (Some(exact), SynthesisMethod::Paths) => {
-                let mut h = self.renderer.render(&paths, self.n_samples());
+                let mut h = self.renderer.render(&self.graph, &paths, self.n_samples());
                 for (v, m) in h.iter_mut().zip(exact.mode_11_response(site, ratio)?) {
                     *v += m;
                 }
                 h
             }
-            (None, _) => self.renderer.render(&paths, self.n_samples()),
+            (None, _) => self.renderer.render(&self.graph, &paths, self.n_samples()),
         };
         Ok(ImpulseResponse { position_m: x_m, samples, arrivals: self.arrivals(&paths) })
     }
