@@ -230,11 +230,24 @@ fn ir_command_offers_both_methods_and_rejects_a_bad_sensor_position() {
     let peak = |h: &[f32]| (0..h.len()).max_by(|&a, &b| h[a].abs().total_cmp(&h[b].abs())).unwrap();
     assert!((peak(&e) as i64 - peak(&p) as i64).abs() <= 1);
     assert!((peak(&e) as f64 / 16000.0 - 18.0 / 343.0).abs() < 0.002);
+    // --direct adds the direct sound, a unit sample at t = 0, and changes nothing else.
+    let direct = tmp("ir_direct");
+    assert!(echopipe(&["ir", "networks/lab.toml", "--at", "9", "--method", "exact", "--direct", "--out"], &direct).status.success());
+    let d = read(&direct);
+    assert!((d[0] - e[0] - 1.0).abs() < 1e-6 && d[1..] == e[1..]);
+    // The T-joint option moves the lateral's echoes, not the manhole's.
+    let tee = tmp("ir_tee");
+    assert!(
+        echopipe(&["ir", "networks/lab.toml", "--at", "9", "--method", "exact", "--junction", "t-joint", "--out"], &tee).status.success()
+    );
+    let t = read(&tee);
+    assert_eq!(peak(&t), peak(&e));
+    assert!(t.iter().zip(&e).any(|(a, b)| (a - b).abs() > 1e-4));
     let bad = tmp("ir_bad");
     let run = echopipe(&["ir", "networks/lab.toml", "--at", "9", "--sensor-radius-ratio", "1.5", "--out"], &bad);
     assert!(!run.status.success());
     assert!(String::from_utf8_lossy(&run.stderr).contains("--sensor-radius-ratio must lie in [0, 1]"));
-    for d in [exact, paths] {
+    for d in [exact, paths, direct, tee] {
         std::fs::remove_dir_all(d).unwrap();
     }
 }

@@ -294,7 +294,7 @@ fn survey_settings(text: &str, route_length_m: f64) -> Outcome {
     // One recording, when it is short enough to keep the run quick.
     if s.samples_per_recording() <= 200_000.0 {
         let conv = Convolver::new(&x, 65);
-        let rec = record(&conv, &[0.0; 64], &s, 0);
+        let rec = record(&conv, &[0.0; 64], 0, &s, 0);
         assert!(rec.samples.iter().all(|v| v.is_finite()), "a checked survey recorded non-finite samples");
     }
     Outcome::Accepted

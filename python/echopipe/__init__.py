@@ -26,9 +26,12 @@ __all__ = ["Network", "ImpulseResponse", "Survey", "Localization", "simulate", "
 
 @dataclass(frozen=True)
 class ImpulseResponse:
-    """An impulse response (direct sound excluded) with its labelled arrivals.
+    """An impulse response with its labelled arrivals, as ``echopipe ir`` writes ``ir.wav``.
 
-    ``samples`` is float64, one per sample at ``sample_rate_hz``; ``arrivals`` holds columns of
+    ``samples`` is float64, one per sample at ``sample_rate_hz`` from t = 0: the echoes, plus the
+    direct sound (a unit pulse at t = 0) if asked for, with the pre-ringing of echoes that
+    arrive within a few samples of t = 0 folded circularly into the last samples (so that the
+    DFT of ``samples`` is the network's transfer function); ``arrivals`` holds columns of
     equal length: ``delay_s``, ``distance_m``, ``amplitude`` (float64 arrays), ``order``
     (uint32 array), ``kind`` and ``static`` (lists).
     """
@@ -91,10 +94,27 @@ class Network:
         ``echopipe network --svg`` draws it."""
         return self._native.to_svg()
 
-    def impulse_response(self, x_m: float, method: str = "paths", max_order: Optional[int] = None, sample_rate_hz: Optional[int] = None) -> ImpulseResponse:
-        """The impulse response at ``x_m`` m along the default route (``method``: "paths" or "exact")."""
-        samples, fs, arrivals = self._native.impulse_response(float(x_m), method, max_order, sample_rate_hz)
+    def impulse_response(
+        self,
+        x_m: float,
+        method: str = "paths",
+        max_order: Optional[int] = None,
+        sample_rate_hz: Optional[int] = None,
+        junction: Optional[str] = None,
+        direct: bool = False,
+    ) -> ImpulseResponse:
+        """The impulse response at ``x_m`` m along the default route (``method``: "paths" or
+        "exact"; ``junction``: "plane_wave" or "t_joint", default the layout's; ``direct``: add
+        the direct sound)."""
+        samples, fs, arrivals = self._native.impulse_response(float(x_m), method, max_order, sample_rate_hz, junction, bool(direct))
         return ImpulseResponse(samples, fs, arrivals)
+
+    def transfer_function(self, x_m: float, frequencies_hz, junction: Optional[str] = None, direct: bool = True) -> np.ndarray:
+        """The exact plane-wave pressure response at ``x_m`` m along the default route, at the
+        real ``frequencies_hz`` (complex128), in units of the direct sound: 1 + H with
+        ``direct``, the echo part H without. Any frequency resolution, no band limit."""
+        f = np.asarray(frequencies_hz, dtype=float).ravel()
+        return self._native.transfer_function(float(x_m), f.tolist(), junction, bool(direct))
 
 
 class Survey:

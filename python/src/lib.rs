@@ -15,7 +15,7 @@ use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use sim::acoustics::synthesizer::Synthesizer;
-use sim::network::{Network, SynthesisMethod};
+use sim::network::{JunctionModel, Network, SynthesisMethod};
 use sim::robot::dataset::{SimulatedSurvey, WriteOptions, simulate_survey};
 use sim::robot::settings::SurveySettings;
 use std::path::{Path, PathBuf};
@@ -128,8 +128,10 @@ impl NativeNetwork {
         Ok(d)
     }
 
-    /// (samples, sample rate, arrival columns) at route position `x_m`.
-    #[pyo3(signature = (x_m, method = "paths", max_order = None, sample_rate_hz = None))]
+    /// (samples, sample rate, arrival columns) at route position `x_m`: the samples as in
+    /// `ir.wav` (pre-ringing folded into the end; the direct sound added when `direct`).
+    #[pyo3(signature = (x_m, method = "paths", max_order = None, sample_rate_hz = None, junction = None, direct = false))]
+    #[allow(clippy::too_many_arguments)]
     fn impulse_response<'py>(
         &self,
         py: Python<'py>,
@@ -137,8 +139,13 @@ impl NativeNetwork {
         method: &str,
         max_order: Option<u32>,
         sample_rate_hz: Option<u32>,
+        junction: Option<&str>,
+        direct: bool,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, u32, Bound<'py, PyDict>)> {
         let mut s = self.net.synthesis.clone();
+        if let Some(j) = junction {
+            s.junction = junction_model(j)?;
+        }
         s.method = match method {
             "paths" => SynthesisMethod::Paths,
             "exact" => SynthesisMethod::Exact,
@@ -160,7 +167,43 @@ impl NativeNetwork {
         let fs = s.sample_rate_hz;
         let ir = py.allow_threads(|| Synthesizer::new(&self.net, route, s).impulse_response(x_m)).map_err(sim_error)?;
         let d = arrival_columns(py, &ir.arrivals)?;
-        Ok((ir.samples.into_pyarray(py), fs, d))
+        Ok((ir.folded(if direct { 1.0 } else { 0.0 }).into_pyarray(py), fs, d))
+    }
+
+    /// The exact plane-wave transfer function at route position `x_m` and the real
+    /// `frequencies_hz`: the echo part H, plus 1 (the direct sound) when `direct`.
+    #[pyo3(signature = (x_m, frequencies_hz, junction = None, direct = true))]
+    fn transfer_function<'py>(
+        &self,
+        py: Python<'py>,
+        x_m: f64,
+        frequencies_hz: Vec<f64>,
+        junction: Option<&str>,
+        direct: bool,
+    ) -> PyResult<Bound<'py, PyArray1<numpy::Complex64>>> {
+        if let Some(f) = frequencies_hz.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
+            return Err(value_error(format!("frequencies_hz must be positive numbers of Hz, got {f}")));
+        }
+        if frequencies_hz.len() > 10_000_000 {
+            return Err(value_error(format!("at most 10 000 000 frequencies at a time, got {}", frequencies_hz.len())));
+        }
+        let mut s = self.net.synthesis.clone();
+        if let Some(j) = junction {
+            s.junction = junction_model(j)?;
+        }
+        let route = self.net.default_route().map_err(sim_error)?;
+        let h = py.allow_threads(|| Synthesizer::new(&self.net, route, s).transfer_function(x_m, &frequencies_hz)).map_err(sim_error)?;
+        let add = if direct { 1.0 } else { 0.0 };
+        Ok(h.into_iter().map(|v| numpy::Complex64::new(v.re + add, v.im)).collect::<Vec<_>>().into_pyarray(py))
+    }
+}
+
+/// A junction model by its layout name.
+fn junction_model(name: &str) -> PyResult<JunctionModel> {
+    match name {
+        "plane_wave" => Ok(JunctionModel::PlaneWave),
+        "t_joint" => Ok(JunctionModel::TJoint),
+        other => Err(value_error(format!("junction must be \"plane_wave\" or \"t_joint\", got {other:?}"))),
     }
 }
 

@@ -93,6 +93,21 @@ def test_arrays_have_the_documented_dtypes_and_shapes():
     assert net.features["kind"] == ["manhole", "junction", "manhole"]
     frame = ir.to_pandas()
     assert list(frame.columns) == ["delay_s", "distance_m", "amplitude", "order", "kind", "static"]
+    with_direct = net.impulse_response(9.0, direct=True)
+    assert with_direct.samples[0] - ir.samples[0] == 1.0 and np.array_equal(with_direct.samples[1:], ir.samples[1:])
+    # The DFT of the exact response (direct sound added) is the exact transfer function, on a
+    # pipe whose response ends within the window (a closed end and an anechoic one).
+    pipe = echopipe.Network.from_toml(
+        '[synthesis]\nduration_s = 0.1\n[[nodes]]\nid = "A"\nkind = "closed_end"\n[[nodes]]\nid = "B"\nkind = "open_end"\n'
+        'reflection = 0.0\n[[pipes]]\nid = "p"\nfrom = "A"\nto = "B"\nlength_m = 4.0\n'
+    )
+    exact = pipe.impulse_response(0.3, method="exact", direct=True).samples
+    spectrum = np.fft.rfft(exact)
+    freqs = np.fft.rfftfreq(len(exact), 1 / 16000)
+    band = (freqs > 100) & (freqs < 6000)  # below, the wall loss's slow √f tail outlasts 0.1 s
+    h = pipe.transfer_function(0.3, freqs[band])
+    assert h.dtype == np.complex128
+    assert np.max(np.abs(spectrum[band] - h)) < 1e-5
 
 
 def test_errors_are_python_exceptions_with_the_command_lines_message(tmp_path):
@@ -115,6 +130,10 @@ def test_errors_are_python_exceptions_with_the_command_lines_message(tmp_path):
         echopipe.localize(survey, echopipe.detect(survey), algorithm="magic")
     with pytest.raises(ValueError, match="off the route|outside"):
         echopipe.Network.from_file(LAB).impulse_response(100.0)
+    with pytest.raises(ValueError, match="junction must be"):
+        echopipe.Network.from_file(LAB).transfer_function(9.0, [500.0], junction="tee")
+    with pytest.raises(ValueError, match="frequencies_hz must be positive"):
+        echopipe.Network.from_file(LAB).transfer_function(9.0, [500.0, -1.0])
 
 
 def python_examples(markdown):

@@ -3,7 +3,7 @@
 //! cores, labels included, writing excluded) on the shipped lab and long_pipe layouts.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use sim::acoustics::synthesizer::Synthesizer;
+use sim::acoustics::synthesizer::{LEAD_SAMPLES, Synthesizer};
 use sim::network::{Network, SynthesisMethod};
 use sim::robot::chirp::chirp;
 use sim::robot::dataset::simulate_survey;
@@ -61,7 +61,7 @@ fn recordings(c: &mut Criterion) {
     let mut synthesis = net.synthesis.clone();
     synthesis.duration_s = s.recording_s - s.chirp.duration_s;
     let synth = Synthesizer::new(&net, net.default_route().expect("route"), synthesis);
-    let conv = Convolver::new(&chirp(&s.chirp, s.sample_rate_hz), synth.n_samples() + 1);
+    let conv = Convolver::new(&chirp(&s.chirp, s.sample_rate_hz), synth.n_samples() + LEAD_SAMPLES + 1);
     let positions: Vec<f64> = (0..64).map(|i| 0.5 + i as f64 * 0.41).collect();
     let mut g = c.benchmark_group("recording");
     g.throughput(Throughput::Elements(positions.len() as u64));
@@ -71,7 +71,7 @@ fn recordings(c: &mut Criterion) {
             let v: Vec<_> = positions
                 .par_iter()
                 .enumerate()
-                .map(|(i, &x)| record(&conv, &synth.impulse_response(x).expect("on route").samples, &s, i))
+                .map(|(i, &x)| record(&conv, &synth.impulse_response(x).expect("on route").samples, LEAD_SAMPLES, &s, i))
                 .collect();
             black_box(v)
         })

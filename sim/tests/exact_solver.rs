@@ -80,7 +80,7 @@ fn single_feature_networks_agree_exactly_with_the_path_sum() {
     for text in [closed_end, blockage] {
         let n = net(&text);
         let s = synthesizer(&n);
-        let solver = ExactSolver::new(s.graph(), 8000.0, 2000);
+        let solver = ExactSolver::new(s.graph(), 8000.0, 2000, 0);
         let site = s.site(6.0).unwrap();
         let p = paths(&s, 6.0, 6);
         assert_eq!(p.len(), 1);
@@ -129,7 +129,7 @@ fn path_sum_converges_geometrically_to_the_exact_solution() {
     );
     let n = net(&text);
     let s = synthesizer(&n);
-    let solver = ExactSolver::new(s.graph(), 8000.0, 2000);
+    let solver = ExactSolver::new(s.graph(), 8000.0, 2000, 0);
     let site = s.site(4.0).unwrap();
     let exact = solver.spectrum(site, site).unwrap();
     let errors: Vec<f64> = (1..=7).map(|k| relative_error(&solver.path_spectrum(&paths(&s, 4.0, k)), &exact)).collect();
@@ -183,7 +183,7 @@ fn transfer_functions_are_reciprocal() {
     );
     let n = net(&text);
     let s = synthesizer(&n);
-    let solver = ExactSolver::new(s.graph(), 8000.0, 2000);
+    let solver = ExactSolver::new(s.graph(), 8000.0, 2000, 0);
     let (a, b) = (s.site(3.0).unwrap(), s.site(11.0).unwrap());
     let (sa, sb) = (0.15f64.powi(2), 0.3f64.powi(2));
     let ab: Vec<Complex64> = solver.spectrum(a, b).unwrap().iter().map(|h| h / sa).collect();
@@ -217,7 +217,7 @@ fn closed_closed_pipe_resonates_at_multiples_of_c_over_2l() {
     let n = net(text);
     let s = synthesizer(&n);
     // 1 s at 8 kHz: 1 Hz bins; the modes are 17.15 Hz apart.
-    let solver = ExactSolver::new(s.graph(), 8000.0, 8000);
+    let solver = ExactSolver::new(s.graph(), 8000.0, 8000, 0);
     let site = s.site(1.3).unwrap();
     let h: Vec<f64> = solver.spectrum(site, site).unwrap().iter().map(|e| (e + 1.0).norm()).collect();
     let spacing = 343.0 / 20.0;
@@ -251,7 +251,7 @@ fn exact_response_is_causal_and_independent_of_the_fft_length() {
     let s = synthesizer(&n);
     let x = 12.0;
     let site = s.site(x).unwrap();
-    let solver = ExactSolver::new(s.graph(), 16000.0, 8000);
+    let solver = ExactSolver::new(s.graph(), 16000.0, 8000, 0);
     let h = solver.impulse_response(site, 0.0).unwrap();
     // The direct pulse is the inverse transform of the taper: Parseval on the full spectrum.
     let taper = solver.taper();
@@ -264,7 +264,7 @@ fn exact_response_is_causal_and_independent_of_the_fft_length() {
     assert!(pre < 1e-4 * direct, "pre-arrival energy {pre:e}, direct {direct:e}");
     let echoes: f64 = h.iter().map(|v| v * v).sum();
     assert!(echoes > 1e-2 * direct);
-    let long = ExactSolver::new(s.graph(), 16000.0, 16000).impulse_response(site, 0.0).unwrap();
+    let long = ExactSolver::new(s.graph(), 16000.0, 16000, 0).impulse_response(site, 0.0).unwrap();
     let diff = h.iter().zip(&long).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let peak = h.iter().map(|v| v.abs()).fold(0.0, f64::max);
     assert!(diff < 1e-3 * peak, "doubling N changed the response by {diff:e} (peak {peak:e})");
@@ -293,7 +293,7 @@ fn rendered_paths_converge_to_the_exact_response_on_the_lab_network() {
         let s = synthesizer(&n);
         let rendered = s.impulse_response(x).unwrap().samples;
         // Taper the rendered response as the solver does.
-        let solver = ExactSolver::new(s.graph(), 16000.0, rendered.len());
+        let solver = ExactSolver::new(s.graph(), 16000.0, rendered.len(), 0);
         let nfft = solver.fft_len();
         let mut planner = RealFftPlanner::<f64>::new();
         let mut buf = rendered.clone();
@@ -342,7 +342,7 @@ fn off_axis_mode_echo_travels_at_the_group_velocity() {
     let n = net(&text);
     let s = synthesizer(&n);
     let l = 10.0;
-    let solver = ExactSolver::new(s.graph(), 16000.0, 4000);
+    let solver = ExactSolver::new(s.graph(), 16000.0, 4000, 0);
     let site = s.site(l).unwrap();
     let mode = solver.mode_11_response(site, 0.8).unwrap();
     assert!(solver.mode_11_response(site, 0.0).unwrap().iter().all(|&v| v == 0.0));
@@ -369,4 +369,53 @@ fn off_axis_mode_echo_travels_at_the_group_velocity() {
         assert!((got - expected).abs() < 0.004, "f0 = {f0:.0} Hz: echo at {got:.4} s, group delay {expected:.4} s");
         assert!(got > 2.0 * l / 343.0 + 0.01, "the mode is slower than the plane wave");
     }
+}
+
+/// No lost samples: with the robot 5 cm from a closed end (its echo 4.7 samples after the
+/// emission at 16 kHz), the DFT of the exact method's `ir.wav` form (`folded`, direct sound
+/// included) equals 1 + H(f) from the real-frequency solve to 10⁻⁵ of the direct sound on every
+/// bin below the taper. The causal samples alone, the pre-ringing dropped, miss by far more.
+#[test]
+fn the_response_keeps_its_pre_ringing_so_its_spectrum_is_the_transfer_function() {
+    let text = r#"
+        [synthesis]
+        method = "exact"
+        duration_s = 0.1
+        [[nodes]]
+        id = "A"
+        kind = "closed_end"
+        [[nodes]]
+        id = "B"
+        kind = "open_end"
+        reflection = 0.0
+        [[pipes]]
+        id = "p"
+        from = "A"
+        to = "B"
+        length_m = 2.0
+    "#;
+    let n = net(text);
+    let s = Synthesizer::new(&n, n.default_route().unwrap(), n.synthesis.clone());
+    let ir = s.impulse_response(0.05).unwrap();
+    let fs = 16000.0;
+    let spectrum = |h: &[f64]| {
+        let mut buf = h.to_vec();
+        let mut planner = RealFftPlanner::<f64>::new();
+        let fft = planner.plan_fft_forward(buf.len());
+        let mut spec = fft.make_output_vec();
+        fft.process(&mut buf, &mut spec).unwrap();
+        spec
+    };
+    let folded = spectrum(&ir.folded(1.0));
+    let mut causal = ir.causal().to_vec();
+    causal[0] += 1.0;
+    let causal = spectrum(&causal);
+    let len = ir.causal().len();
+    let bins: Vec<usize> = (1..len / 2).filter(|&k| (k as f64 * fs / len as f64) < 0.75 * fs / 2.0).collect();
+    let freqs: Vec<f64> = bins.iter().map(|&k| k as f64 * fs / len as f64).collect();
+    let h = s.transfer_function(0.05, &freqs).unwrap();
+    let worst = |spec: &[Complex64]| bins.iter().zip(&h).map(|(&k, h)| (spec[k] - (1.0 + h)).norm()).fold(0.0, f64::max);
+    assert!(h.iter().any(|h| h.norm() > 0.9), "the closed end's echo is there");
+    assert!(worst(&folded) < 1e-5, "folded: {:.2e}", worst(&folded));
+    assert!(worst(&causal) > 1e-3, "causal only: {:.2e}", worst(&causal));
 }

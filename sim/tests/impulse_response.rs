@@ -5,7 +5,7 @@ use localize::dataset::truth::ArrivalKind;
 use localize::measurement_model::PipeMap;
 use realfft::RealFftPlanner;
 use rustfft::num_complex::Complex64;
-use sim::acoustics::attenuation::attenuation_np_per_m;
+use sim::acoustics::attenuation::WallLoss;
 use sim::acoustics::synthesizer::Synthesizer;
 use sim::network::{Network, SynthesisMethod};
 use std::path::Path;
@@ -55,15 +55,16 @@ fn closed_end_gives_one_echo_at_2l_over_c_with_amplitude_exp_minus_2_alpha_l() {
     let a = &ir.arrivals[0];
     assert!((a.delay_s - 2.0 * l / 343.0).abs() < 1e-12);
     assert!((a.distance_m - l).abs() < 1e-9);
-    let expected = (-2.0 * attenuation_np_per_m(1000.0, 0.15, 343.0) * l).exp();
+    let wall = WallLoss::new(&n.medium);
+    let expected = (-2.0 * wall.np_per_m(1000.0, 0.15) * l).exp();
     assert!((a.amplitude - expected).abs() < 1e-12, "{} vs {expected}", a.amplitude);
     assert_eq!(a.kind, ArrivalKind::FirstOrder);
     // The rendered response carries the same loss at 1 kHz (docs/physics.md §3: 0.780 by hand).
-    let h = dft_at(&ir.samples, 1000.0, 16000.0).norm();
+    let h = dft_at(ir.causal(), 1000.0, 16000.0).norm();
     assert!((h - expected).abs() / expected < 0.01, "|H(1 kHz)| = {h}, expected {expected}");
     // And the loss grows with frequency as √f.
-    let h400 = dft_at(&ir.samples, 400.0, 16000.0).norm();
-    let e400 = (-2.0 * attenuation_np_per_m(400.0, 0.15, 343.0) * l).exp();
+    let h400 = dft_at(ir.causal(), 400.0, 16000.0).norm();
+    let e400 = (-2.0 * wall.np_per_m(400.0, 0.15) * l).exp();
     assert!((h400 - e400).abs() / e400 < 0.01, "|H(400 Hz)| = {h400}, expected {e400}");
 }
 
@@ -123,7 +124,7 @@ fn equal_area_tee_echoes_minus_one_third_and_four_ninths() {
     // Rendered: on-grid delays give the amplitude at the sample (the kernel drops the
     // Nyquist bin, an error of 1/kernel_len).
     for (samples, amp) in [(1000, -1.0 / 3.0), (1500, 4.0 / 9.0), (2000, -4.0 / 27.0)] {
-        assert!((ir.samples[samples] - amp).abs() < 0.01, "sample {samples}: {} vs {amp}", ir.samples[samples]);
+        assert!((ir.causal()[samples] - amp).abs() < 0.01, "sample {samples}: {} vs {amp}", ir.causal()[samples]);
     }
 }
 
@@ -135,11 +136,11 @@ fn fractional_delays_are_band_limited_not_rounded() {
         let ir = synth.impulse_response(x).unwrap();
         let true_delay = ir.arrivals[0].delay_s * 16000.0;
         // Band-limited interpolation by 64× spectral zero padding.
-        let len = ir.samples.len();
+        let len = ir.causal().len();
         let up = 64;
         let mut planner = RealFftPlanner::<f64>::new();
         let mut spec = planner.plan_fft_forward(len).make_output_vec();
-        planner.plan_fft_forward(len).process(&mut ir.samples.clone(), &mut spec).unwrap();
+        planner.plan_fft_forward(len).process(&mut ir.causal().to_vec(), &mut spec).unwrap();
         let mut big = vec![Complex64::new(0.0, 0.0); len * up / 2 + 1];
         big[..spec.len()].copy_from_slice(&spec);
         let mut fine = vec![0.0; len * up];
@@ -148,7 +149,7 @@ fn fractional_delays_are_band_limited_not_rounded() {
         let peak = imax as f64 / up as f64;
         assert!((peak - true_delay).abs() < 0.1, "x = {x}: peak {peak} vs delay {true_delay}");
         // The nearest whole sample would be off by up to half a sample; this one is not rounded.
-        assert!((ir.samples[true_delay.round() as usize]).abs() < 1.0);
+        assert!((ir.causal()[true_delay.round() as usize]).abs() < 1.0);
     }
 }
 
@@ -220,7 +221,8 @@ fn isolated_echoes_match_their_closed_forms_in_band_in_both_methods() {
         let e = Complex64::from_polar(1.0, -4.0 * std::f64::consts::PI * f * l_face / c);
         (r * (1.0 - e) / (1.0 - r * r * e)).norm()
     };
-    let wall = |f: f64| (-2.0 * attenuation_np_per_m(f, 0.15, c) * 10.0).exp();
+    let loss = WallLoss::new(&net(&closed_end_pipe(1.0, "")).medium);
+    let wall = |f: f64| (-2.0 * loss.np_per_m(f, 0.15) * 10.0).exp();
     let cases: [(String, f64, &dyn Fn(f64) -> f64); 2] =
         [(closed_end_pipe(1.0, "duration_s = 0.25"), 10.0, &wall), (blockage.to_string(), x, &blockage_closed_form)];
     for (text, at, closed_form) in cases {
@@ -230,7 +232,7 @@ fn isolated_echoes_match_their_closed_forms_in_band_in_both_methods() {
             settings.method = method;
             let ir = Synthesizer::new(&n, n.default_route().unwrap(), settings).impulse_response(at).unwrap();
             for f in [400.0, 800.0, 1500.0, 2200.0, 3000.0] {
-                let (got, want) = (dft_at(&ir.samples, f, 16000.0).norm(), closed_form(f));
+                let (got, want) = (dft_at(ir.causal(), f, 16000.0).norm(), closed_form(f));
                 assert!((got - want).abs() < 0.01 * want, "{method:?} at {at} m, {f} Hz: |H| = {got}, closed form {want}");
             }
         }

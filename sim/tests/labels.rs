@@ -88,7 +88,7 @@ fn every_strong_label_has_its_peak_within_a_sample_and_every_strong_peak_is_labe
     for method in [SynthesisMethod::Paths, SynthesisMethod::Exact] {
         for x in [3.0, 20.0] {
             let (ir, fs) = response(method, x);
-            let h = &ir.samples;
+            let h = ir.causal();
             let p = peaks(h, 0.01);
             let lone = isolated(&ir.arrivals, fs, 0.05);
             assert!(lone.len() >= 4, "{method:?} x = {x}: {} lone labels", lone.len());

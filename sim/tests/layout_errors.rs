@@ -178,8 +178,11 @@ fn implausible_units_are_warned_about() {
     assert!(short.len() == 1 && short[0].contains("length_m") && short[0].contains("0.005"), "{short:?}");
     let fast = warnings(&format!("[medium]\nspeed_of_sound_mps = 1480.0\n{BASE}"));
     assert!(fast.len() == 1 && fast[0].contains("[medium] speed_of_sound_mps") && fast[0].contains("1480"), "{fast:?}");
-    let hot = warnings(&format!("[medium]\ntemperature_c = 400.0\n{BASE}"));
-    assert!(hot.len() == 1 && hot[0].contains("temperature_c"), "{hot:?}");
+    let hot = Network::from_toml(&format!("[medium]\ntemperature_c = 400.0\n{BASE}"), "odd.toml", Path::new(".")).unwrap_err().to_string();
+    assert!(hot.contains("odd.toml") && hot.contains("temperature_c") && hot.contains("100 °C") && hot.contains("400"), "{hot}");
+    let wet =
+        Network::from_toml(&format!("[medium]\nrelative_humidity = 80.0\n{BASE}"), "odd.toml", Path::new(".")).unwrap_err().to_string();
+    assert!(wet.contains("relative_humidity") && wet.contains("not a percentage"), "{wet}");
     // Without two manholes the default route runs between pipe ends, and says so.
     let ends = warnings(&BASE.replace("kind = \"manhole\"", "kind = \"closed_end\""));
     assert!(ends.len() == 1 && ends[0].contains("fewer than two manholes") && ends[0].contains("A..B"), "{ends:?}");

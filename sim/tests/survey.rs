@@ -2,7 +2,7 @@
 
 use localize::dataset::survey::Survey;
 use localize::dataset::truth::Truth;
-use sim::acoustics::synthesizer::Synthesizer;
+use sim::acoustics::synthesizer::{LEAD_SAMPLES, Synthesizer};
 use sim::network::Network;
 use sim::robot::chirp::chirp;
 use sim::robot::dataset::{WriteOptions, write_dataset};
@@ -41,10 +41,11 @@ fn recording_equals_naive_time_domain_convolution() {
     let ir = synth.impulse_response(5.0).unwrap();
     let x = chirp(&s.chirp, 16000);
     let conv = Convolver::new(&x, ir.samples.len() + 1);
-    let rec = record(&conv, &ir.samples, &s, 0);
+    let rec = record(&conv, &ir.samples, LEAD_SAMPLES, &s, 0);
     let mut h = ir.samples.clone();
-    h[0] += 1.0;
-    let oracle = naive_convolution(&x, &h, rec.samples.len());
+    h[LEAD_SAMPLES] += 1.0;
+    // The response starts LEAD_SAMPLES before t = 0, the recording at t = 0.
+    let oracle = naive_convolution(&x, &h, rec.samples.len() + LEAD_SAMPLES).split_off(LEAD_SAMPLES);
     let scale = oracle.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let err = rec.samples.iter().zip(&oracle).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
     assert!(err / scale < 1e-6, "relative error {}", err / scale);
@@ -59,8 +60,8 @@ fn noise_meets_the_requested_snr() {
         let mut s = SurveySettings { snr_db: snr, hum_harmonics: 0, ..SurveySettings::default() };
         s.noise = toml::Value::String(colour.into()).try_into().unwrap();
         let conv = Convolver::new(&chirp(&s.chirp, 16000), ir.samples.len() + 1);
-        let noisy = record(&conv, &ir.samples, &s, 3);
-        let clean = record(&conv, &ir.samples, &SurveySettings { snr_db: 400.0, ..s.clone() }, 3);
+        let noisy = record(&conv, &ir.samples, LEAD_SAMPLES, &s, 3);
+        let clean = record(&conv, &ir.samples, LEAD_SAMPLES, &SurveySettings { snr_db: 400.0, ..s.clone() }, 3);
         let noise: Vec<f64> = noisy.samples.iter().zip(&clean.samples).map(|(a, b)| a - b).collect();
         let measured = 10.0 * (power(&clean.samples) / power(&noise)).log10();
         assert!((measured - snr).abs() < 0.2, "{colour}: {measured} dB vs {snr} dB");

@@ -46,7 +46,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let mid = route.length_m / 3.0;
     let ir = Synthesizer::new(&net, route.clone(), net.synthesis.clone()).impulse_response(mid)?;
     crate::plot::svg_and_png(&a.out.join("ir.svg"), |p| {
-        crate::plot::ir::draw_single(&ir.samples, net.synthesis.sample_rate_hz, net.speed_of_sound_mps, &ir.arrivals, p)
+        crate::plot::ir::draw_single(ir.causal(), net.synthesis.sample_rate_hz, net.medium.speed_of_sound_mps, &ir.arrivals, p)
     })?;
     draw_survey_stack(&data, &processed, &a.out.join("ir_stack"))?;
     let mut table = Vec::new();

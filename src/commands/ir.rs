@@ -27,6 +27,10 @@ pub struct Args {
     /// Write into --out even when it holds a dataset.
     #[arg(long)]
     pub force: bool,
+    /// Add the direct sound (a unit pulse at t = 0) to ir.wav; without it ir.wav holds the
+    /// echoes only, as the recordings' `direct_coupling` adds it.
+    #[arg(long)]
+    pub direct: bool,
     #[command(flatten)]
     pub acoustics: super::AcousticsArgs,
 }
@@ -80,18 +84,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let synth = Synthesizer::new(&net, route, settings.clone());
     let ir = synth.impulse_response(a.at)?;
     super::ensure_dir(&a.out)?;
-    let samples: Vec<f32> = ir.samples.iter().map(|&v| v as f32).collect();
+    let samples: Vec<f32> = ir.folded(if a.direct { 1.0 } else { 0.0 }).iter().map(|&v| v as f32).collect();
     write_wav_f32(&a.out.join("ir.wav"), &samples, settings.sample_rate_hz)?;
     let doc = ArrivalsFile {
         position_m: a.at,
-        speed_of_sound_mps: net.speed_of_sound_mps,
+        speed_of_sound_mps: net.medium.speed_of_sound_mps,
         sample_rate_hz: settings.sample_rate_hz,
         route_length_m,
         arrivals: &ir.arrivals,
     };
     write_json_atomic(&a.out.join("arrivals.json"), &doc)?;
     crate::plot::svg_and_png(&a.out.join("ir.svg"), |p| {
-        crate::plot::ir::draw_single(&ir.samples, settings.sample_rate_hz, net.speed_of_sound_mps, &ir.arrivals, p)
+        crate::plot::ir::draw_single(ir.causal(), settings.sample_rate_hz, net.medium.speed_of_sound_mps, &ir.arrivals, p)
     })?;
     crate::say!(
         "{} arrivals at x = {} m ({} method); wrote {}/ir.wav, arrivals.json, ir.svg/.png",

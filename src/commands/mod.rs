@@ -14,7 +14,7 @@ pub mod sweep;
 
 use anyhow::Context;
 use sim::network::layout::RouteSpec;
-use sim::network::{Network, Route, SynthesisMethod, SynthesisSettings};
+use sim::network::{JunctionModel, Network, Route, SynthesisMethod, SynthesisSettings};
 use std::path::Path;
 
 /// How impulse responses are computed (see `sim::network::SynthesisMethod`).
@@ -36,6 +36,19 @@ pub struct AcousticsArgs {
     /// axis the (1,1) mode adds dispersive clutter above its cut-on (default: the layout's, else 0).
     #[arg(long)]
     pub sensor_radius_ratio: Option<f64>,
+    /// Model of plain three-way junctions: the plane-wave junction, or the T-joint with its
+    /// acoustic masses (default: the layout's [synthesis] junction, else plane-wave).
+    #[arg(long, value_enum)]
+    pub junction: Option<Junction>,
+}
+
+/// `--junction` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum Junction {
+    /// Pressure continuity and flow conservation (the paper's model).
+    PlaneWave,
+    /// The same with the T-joint's shunt and series masses (Dubos et al. 1999).
+    TJoint,
 }
 
 impl AcousticsArgs {
@@ -50,6 +63,12 @@ impl AcousticsArgs {
         if let Some(r) = self.sensor_radius_ratio {
             anyhow::ensure!((0.0..=1.0).contains(&r), "--sensor-radius-ratio must lie in [0, 1] (0 on the axis, 1 at the wall), got {r}");
             s.sensor_radius_ratio = r;
+        }
+        if let Some(j) = self.junction {
+            s.junction = match j {
+                Junction::PlaneWave => JunctionModel::PlaneWave,
+                Junction::TJoint => JunctionModel::TJoint,
+            };
         }
         Ok(())
     }

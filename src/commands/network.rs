@@ -37,7 +37,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let net = super::load_network(path)?;
     let g = &net.graph;
     crate::say!("{} — {}", net.name, net.description);
-    crate::say!("speed of sound {:.1} m/s; {} nodes, {} pipes", net.speed_of_sound_mps, g.node_count(), g.edge_count());
+    crate::say!("speed of sound {:.1} m/s; {} nodes, {} pipes", net.medium.speed_of_sound_mps, g.node_count(), g.edge_count());
     for n in g.node_indices() {
         let node = &g[n];
         let pipes: Vec<&str> = g.edges(n).map(|e| e.weight().id.as_str()).collect();

@@ -153,7 +153,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
         ms.check(route.length_m, &net.limits)?;
         let run = simulate(&PipeMap::new(map.positions_m(), map.lateral_lengths_m()), route.length_m, &ms, s.seed, 0);
-        write_measurements(&run, route.length_m, net.speed_of_sound_mps, &ms, s.seed, &a.out, a.force)?;
+        write_measurements(&run, route.length_m, net.medium.speed_of_sound_mps, &ms, s.seed, &a.out, a.force)?;
         crate::say!("{} poses of echo sets written to {}/echoes.json (seed {})", run.echoes.len(), a.out.display(), s.seed);
         return Ok(());
     }

@@ -20,7 +20,7 @@ use localize::scoring::{BLANK_MARGIN_M, Score, ScoreSettings, score};
 use localize::sensing::{FrontEnd, FrontEndSettings, RANGE_MARGIN_M};
 use plotters::prelude::*;
 use rayon::prelude::*;
-use sim::acoustics::synthesizer::Synthesizer;
+use sim::acoustics::synthesizer::{LEAD_SAMPLES, Synthesizer};
 use sim::network::SynthesisSettings;
 use sim::robot::chirp::chirp;
 use sim::robot::recording::{Convolver, record};
@@ -83,9 +83,9 @@ fn score_setting(
     synthesis.duration_s = s.recording_s - s.chirp.duration_s;
     let synth = Synthesizer::new(net, route.clone(), synthesis);
     let x = chirp(&s.chirp, s.sample_rate_hz);
-    let conv = Convolver::new(&x, synth.n_samples() + 1);
+    let conv = Convolver::new(&x, synth.n_samples() + LEAD_SAMPLES + 1);
     let n = (s.recording_s * s.sample_rate_hz as f64).round() as usize;
-    let fe = FrontEnd::new(fe_settings.clone(), &x, n, s.sample_rate_hz as f64, net.speed_of_sound_mps, route.length_m)?;
+    let fe = FrontEnd::new(fe_settings.clone(), &x, n, s.sample_rate_hz as f64, net.medium.speed_of_sound_mps, route.length_m)?;
     let middle = traj.positions_m.len() / 2;
     // Per pose: detections, true arrivals, and the envelope of the middle pose.
     type PoseResult = (Vec<f64>, Vec<Arrival>, Option<Vec<f64>>);
@@ -95,14 +95,17 @@ fn score_setting(
         .enumerate()
         .map(|(i, &pos)| {
             let ir = synth.impulse_response(pos)?;
-            let rec = record(&conv, &ir.samples, s, i);
+            let rec = record(&conv, &ir.samples, LEAD_SAMPLES, s, i);
             let processed = fe.process("r", &rec.samples);
             Ok((processed.echoes.distances_m, ir.arrivals, (i == middle).then_some(processed.envelope)))
         })
         .collect();
     let mut total = Score::default();
-    let mut trace =
-        Trace { envelope: Vec::new(), metres_per_sample: net.speed_of_sound_mps / (2.0 * s.sample_rate_hz as f64), detections: Vec::new() };
+    let mut trace = Trace {
+        envelope: Vec::new(),
+        metres_per_sample: net.medium.speed_of_sound_mps / (2.0 * s.sample_rate_hz as f64),
+        detections: Vec::new(),
+    };
     for r in per_pose {
         let (det, arr, env) = r?;
         total.add(score(

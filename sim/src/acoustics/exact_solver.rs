@@ -34,20 +34,25 @@
 //! σ ≈ 30 s⁻¹. (Blockages at the real frequency made their faces' echoes, ±l/c from the
 //! centre, 3 % weak and strong for 0.3 m.)
 //!
-//! **Band.** The spectrum is tapered by a raised cosine from 80 % of Nyquist to Nyquist,
-//! which keeps the result free of Gibbs ringing; below that it is the full plane-wave
-//! response, DC included (the damping makes H(σ) finite). Unlike the undamped case no low-edge
-//! taper is applied: a zero-phase taper rings before each arrival, and whatever rings before
-//! t = 0 wraps to the end of the period, where the e^{σt} undamping multiplies it by up to 1/ε.
-//! For the same reason the FFT period is [`GUARD_SHARE`] longer than the response: the short
-//! pre-ringing of the high-frequency edge then never reaches an output sample.
+//! **Band.** The spectrum is band-limited by a Gaussian roll-off, ½·erfc((f − f_c)/(√2σ_f)),
+//! centred at 90 % of Nyquist with [`TAPER_SIGMAS`] standard deviations to 80 % of Nyquist
+//! (where it is 1 to 10⁻⁹) and to Nyquist (0 to 10⁻⁹); below that the result is the full
+//! plane-wave response, DC included (the damping makes H(σ) finite). The band limit is zero
+//! phase, so every arrival rings before it; a Gaussian roll-off makes that ringing decay as a
+//! Gaussian in time (a raised cosine's decays as 1/t³). That matters twice. Ringing from
+//! before t = 0 wraps to the end of the period, where the e^{σt} undamping multiplies it by up
+//! to 1/ε; the FFT period is [`GUARD_SHARE`] (and at least two leads) longer than the
+//! response, so what wraps into an output sample has decayed below 10⁻¹⁰ first. And an echo
+//! within a few samples of t = 0 rings into negative time: the last `lead` samples of the
+//! period are kept as t < 0 (see [`ExactSolver::impulse_response`]) rather than dropped. No
+//! low-edge taper is applied, for the same reason.
 //!
 //! **Off-axis sensor.** A sensor at radial position r = ρ·a excites and hears the first
 //! circumferential mode (1,1) above its cut-on f₁₁ = 1.8412·c/(π d) (see [`sensor_mode`]).
 //! That mode travels through the same network with the dispersive wavenumber
 //! k_z = √(k² − k_c²); its echoes are solved by the same system with those propagation factors.
 
-use super::attenuation::loss_exponent;
+use super::attenuation::LossLength;
 use super::graph::{AcousticGraph, RobotSite};
 use super::paths::Path;
 use super::sensor_mode::{self, MODE_11_ROOT};
@@ -67,14 +72,19 @@ use std::sync::Arc;
 pub const ALIAS_EPSILON: f64 = 1e-4;
 /// The FFT period exceeds the impulse response by this share of it (see "Band").
 pub const GUARD_SHARE: f64 = 0.125;
-/// The spectral taper falls from 1 at this share of Nyquist to 0 at Nyquist.
+/// The spectral taper is 1 (to 10⁻⁹) up to this share of Nyquist and 0 (to 10⁻⁹) at Nyquist.
 const HIGH_EDGE_SHARE: f64 = 0.8;
+/// Half the taper's transition band, from its centre to either edge, in standard deviations of
+/// its Gaussian roll-off.
+const TAPER_SIGMAS: f64 = 6.0;
 
 /// Prepared solver for one acoustic graph, sample rate and impulse-response length.
 pub struct ExactSolver {
     graph: AcousticGraph,
     sample_rate_hz: f64,
     n_samples: usize,
+    /// Samples kept before t = 0 (see [`ExactSolver::impulse_response`]).
+    lead: usize,
     fft_len: usize,
     damping_per_s: f64,
     plan: Arc<dyn ComplexToReal<f64>>,
@@ -95,7 +105,7 @@ impl std::fmt::Debug for ExactSolver {
 #[derive(Debug, Clone, Copy)]
 struct Piece {
     length_m: f64,
-    loss_per_m: f64,
+    loss_per_m: LossLength,
     radius_m: f64,
 }
 
@@ -146,27 +156,44 @@ enum Propagation {
     Mode11,
 }
 
+/// A complex frequency ω − jσ at which the system is solved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct At {
+    frequency_hz: f64,
+    damping_per_s: f64,
+}
+
+impl At {
+    /// s = σ + jω.
+    fn laplace(self) -> Complex64 {
+        Complex64::new(self.damping_per_s, 2.0 * PI * self.frequency_hz)
+    }
+
+    /// k̃ = ω̃/c = (ω − jσ)/c = −js/c.
+    fn wavenumber(self, c: f64) -> Complex64 {
+        Complex64::new(0.0, -1.0) * self.laplace() / c
+    }
+}
+
 impl ExactSolver {
-    /// Prepares the solver: impulse responses of `n_samples` samples at `sample_rate_hz`.
-    pub fn new(graph: &AcousticGraph, sample_rate_hz: f64, n_samples: usize) -> Self {
-        let fft_len = fast_len(((n_samples as f64 * (1.0 + GUARD_SHARE)).ceil() as usize).max(64));
+    /// Prepares the solver: impulse responses of `n_samples` samples at `sample_rate_hz` from
+    /// t = 0, preceded by `lead` samples of negative time.
+    pub fn new(graph: &AcousticGraph, sample_rate_hz: f64, n_samples: usize, lead: usize) -> Self {
+        let guarded = ((n_samples as f64 * (1.0 + GUARD_SHARE)).ceil() as usize).max(n_samples + 2 * lead);
+        let fft_len = fast_len(guarded.max(64));
         let t_fft = fft_len as f64 / sample_rate_hz;
         let bins = fft_len / 2 + 1;
         let nyquist = sample_rate_hz / 2.0;
         let taper = (0..bins)
             .map(|k| {
                 let f = k as f64 * sample_rate_hz / fft_len as f64;
-                let hi0 = HIGH_EDGE_SHARE * nyquist;
-                if k == bins - 1 {
-                    0.0
-                } else if f > hi0 {
-                    0.5 + 0.5 * (PI * (f - hi0) / (nyquist - hi0)).cos()
-                } else {
-                    1.0
-                }
+                let half_width = 0.5 * (1.0 - HIGH_EDGE_SHARE) * nyquist;
+                let centre = nyquist - half_width;
+                let sigma = half_width / TAPER_SIGMAS;
+                if k == bins - 1 { 0.0 } else { 0.5 * libm::erfc((f - centre) / (std::f64::consts::SQRT_2 * sigma)) }
             })
             .collect();
-        let c = graph.speed_of_sound_mps;
+        let c = graph.medium.speed_of_sound_mps;
         let fixed_entries = graph
             .vertices
             .iter()
@@ -189,6 +216,7 @@ impl ExactSolver {
             graph: graph.clone(),
             sample_rate_hz,
             n_samples,
+            lead,
             fft_len,
             damping_per_s: (1.0 / ALIAS_EPSILON).ln() / t_fft,
             plan: RealFftPlanner::<f64>::new().plan_fft_inverse(fft_len),
@@ -223,13 +251,28 @@ impl ExactSolver {
         let mut out = vec![Complex64::new(0.0, 0.0); self.fft_len / 2 + 1];
         let mut work = Work::new(&sys);
         for (k, h) in out.iter_mut().enumerate().take(self.fft_len / 2) {
-            *h = self.solve_bin(&sys, &mut work, k, Propagation::Plane)?;
+            *h = self.solve_at(&sys, &mut work, self.bin(k), Propagation::Plane)?;
         }
         Ok(out)
     }
 
+    /// The echo transfer function H(f) (direct sound excluded, in units of it) of a robot at
+    /// `site` at the real frequencies `frequencies_hz`: the undamped plane-wave solution, no
+    /// taper, for comparison with other models at any frequency resolution.
+    pub fn transfer_function(&self, site: RobotSite, frequencies_hz: &[f64]) -> Result<Vec<Complex64>, SolverError> {
+        let sys = System::new(&self.graph, site, site)?;
+        let mut work = Work::new(&sys);
+        frequencies_hz
+            .iter()
+            .map(|&f| self.solve_at(&sys, &mut work, At { frequency_hz: f, damping_per_s: 0.0 }, Propagation::Plane))
+            .collect()
+    }
+
     /// The echo impulse response (direct sound excluded) of a robot at `site` whose sensor sits
-    /// at `sensor_radius_ratio` = r/a of its pipe's radius (0 on the axis; see [`sensor_mode`]).
+    /// at `sensor_radius_ratio` = r/a of its pipe's radius (0 on the axis; see [`sensor_mode`]):
+    /// `lead` samples of negative time (t = −lead/fs … −1/fs), then `n_samples` from t = 0. The
+    /// band limit is zero phase, so an echo arriving within a few samples of t = 0 (a reflector
+    /// beside the robot) rings before it; the lead keeps that pre-ringing instead of dropping it.
     pub fn impulse_response(&self, site: RobotSite, sensor_radius_ratio: f64) -> Result<Vec<f64>, SolverError> {
         self.impulse_response_of(site, sensor_radius_ratio, true)
     }
@@ -247,22 +290,22 @@ impl ExactSolver {
         let mut spectrum = vec![Complex64::new(0.0, 0.0); bins];
         let radius = self.graph.segments[site.segment].radius_m;
         let shape = sensor_mode::coupling(ratio);
-        let cut_on_hz = sensor_mode::cut_on_hz(2.0 * radius, self.graph.speed_of_sound_mps);
+        let cut_on_hz = sensor_mode::cut_on_hz(2.0 * radius, self.graph.medium.speed_of_sound_mps);
         for (k, h) in spectrum.iter_mut().enumerate().take(bins - 1) {
             if self.taper[k] == 0.0 {
                 continue;
             }
             let mut v = Complex64::new(0.0, 0.0);
             if plane {
-                v += self.solve_bin(&sys, &mut work, k, Propagation::Plane)?;
+                v += self.solve_at(&sys, &mut work, self.bin(k), Propagation::Plane)?;
             }
             let f = self.frequency_hz(k);
             // Below f₁₁/2 the mode is evanescent (decaying by e^{−κL} with κ ≥ 0.87·k_c, 20 /m
             // in a 150 mm pipe) and neglected; starting there keeps the onset smooth.
             if shape > 0.0 && f > 0.5 * cut_on_hz {
-                let k0 = self.wavenumber(k);
+                let k0 = self.bin(k).wavenumber(self.graph.medium.speed_of_sound_mps);
                 let kz = sensor_mode::axial_wavenumber(k0, MODE_11_ROOT / radius);
-                v += shape * sensor_mode::modal_gain(k0, kz) * self.solve_bin(&sys, &mut work, k, Propagation::Mode11)?;
+                v += shape * sensor_mode::modal_gain(k0, kz) * self.solve_at(&sys, &mut work, self.bin(k), Propagation::Mode11)?;
             }
             *h = v * self.taper[k];
         }
@@ -273,35 +316,31 @@ impl ExactSolver {
         // fail, so its result is not checked.
         spectrum[0].im = 0.0;
         let _ = self.plan.process_with_scratch(&mut spectrum, &mut samples, &mut scratch);
-        let n = self.fft_len as f64;
-        let grow = (self.damping_per_s / self.sample_rate_hz).exp();
-        let mut g = 1.0 / n;
-        Ok(samples
-            .iter()
-            .take(self.n_samples)
-            .map(|&s| {
-                let v = s * g;
-                g *= grow;
-                v
-            })
-            .collect())
+        // Sample i of the period is t = i/fs, except the last `lead` samples, which are the
+        // negative times t = (i − N)/fs of the zero-phase band limit's pre-ringing; each is
+        // undamped by e^{σt} at its own t.
+        let n = self.fft_len;
+        let at = |i: usize, t: f64| samples[i] * (self.damping_per_s * t).exp() / n as f64;
+        let fs = self.sample_rate_hz;
+        let before = (n - self.lead..n).map(|i| at(i, (i as f64 - n as f64) / fs));
+        Ok(before.chain((0..self.n_samples).map(|i| at(i, i as f64 / fs))).collect())
     }
 
     /// The path sum Σ_p A_p(ω̃)·e^{−s τ_p} on the solver's bins (s = σ + jω), with the same
     /// element responses and losses: the path synthesizer's answer before rendering, to
     /// compare with [`ExactSolver::spectrum`].
     pub fn path_spectrum(&self, paths: &[Path]) -> Vec<Complex64> {
-        let c = self.graph.speed_of_sound_mps;
+        let c = self.graph.medium.speed_of_sound_mps;
         let bins = self.fft_len / 2 + 1;
         let mut out = vec![Complex64::new(0.0, 0.0); bins];
         let mut entries = Vec::new();
         for (k, h) in out.iter_mut().enumerate().take(bins - 1) {
             let f = self.frequency_hz(k);
-            let s = self.laplace(k);
+            let s = self.bin(k).laplace();
             let root_s = s.sqrt();
             for p in paths {
                 let tau = p.length_m / c + p.bulk_delay_s;
-                let mut v = (-s * tau - loss_exponent(p.loss_length, root_s, c)).exp() * p.constant_gain;
+                let mut v = (-s * tau - self.graph.wall_loss.exponent(p.loss_length, root_s)).exp() * p.constant_gain;
                 for &(vx, i, j) in &p.factors {
                     let scatter = &self.graph.vertices[vx as usize].scatter;
                     let n = scatter.ports();
@@ -315,27 +354,21 @@ impl ExactSolver {
         out
     }
 
-    /// s = σ + jω at bin k.
-    fn laplace(&self, k: usize) -> Complex64 {
-        Complex64::new(self.damping_per_s, 2.0 * PI * self.frequency_hz(k))
+    /// The damped frequency of bin k.
+    fn bin(&self, k: usize) -> At {
+        At { frequency_hz: self.frequency_hz(k), damping_per_s: self.damping_per_s }
     }
 
-    /// k̃ = ω̃/c = (ω − jσ)/c = −js/c at bin k.
-    fn wavenumber(&self, k: usize) -> Complex64 {
-        Complex64::new(0.0, -1.0) * self.laplace(k) / self.graph.speed_of_sound_mps
-    }
-
-    /// Every vertex's scattering entries at bin `k`, bulk delays included.
-    fn fill_entries(&self, work: &mut Work, k: usize) {
-        let c = self.graph.speed_of_sound_mps;
-        let f = self.frequency_hz(k);
-        let s = self.laplace(k);
+    /// Every vertex's scattering entries at `at`, bulk delays included.
+    fn fill_entries(&self, work: &mut Work, at: At) {
+        let c = self.graph.medium.speed_of_sound_mps;
+        let s = at.laplace();
         for (v, vertex) in self.graph.vertices.iter().enumerate() {
             let n = vertex.scatter.ports();
             let out = &mut work.entries[v];
             match &self.fixed_entries[v] {
                 Some(fixed) => out[..n * n].copy_from_slice(fixed),
-                None => vertex.scatter.responses(f, self.damping_per_s, c, out),
+                None => vertex.scatter.responses(at.frequency_hz, at.damping_per_s, c, out),
             }
             for (x, &delay) in out.iter_mut().zip(&self.bulk_delays_s[v]) {
                 if delay != 0.0 {
@@ -343,18 +376,17 @@ impl ExactSolver {
                 }
             }
         }
-        work.entries_bin = Some(k);
+        work.entries_at = Some(at);
     }
 
-    /// Solves bin `k` and returns in₀ + in₁ at the receiver.
-    fn solve_bin(&self, sys: &System, work: &mut Work, k: usize, prop: Propagation) -> Result<Complex64, SolverError> {
-        let c = self.graph.speed_of_sound_mps;
-        let f = self.frequency_hz(k);
-        let k0 = self.wavenumber(k);
-        if work.entries_bin != Some(k) {
-            self.fill_entries(work, k);
+    /// Solves the system at `at` and returns in₀ + in₁ at the receiver.
+    fn solve_at(&self, sys: &System, work: &mut Work, at: At, prop: Propagation) -> Result<Complex64, SolverError> {
+        let f = at.frequency_hz;
+        let k0 = at.wavenumber(self.graph.medium.speed_of_sound_mps);
+        if work.entries_at != Some(at) {
+            self.fill_entries(work, at);
         }
-        let root_s = self.laplace(k).sqrt();
+        let root_s = at.laplace().sqrt();
         for (p, piece) in work.propagation.iter_mut().zip(&sys.pieces) {
             let (kz, grazing) = match prop {
                 Propagation::Plane => (k0, 1.0),
@@ -363,7 +395,7 @@ impl ExactSolver {
                     (kz, sensor_mode::modal_gain(k0, kz).norm())
                 }
             };
-            let loss = loss_exponent(piece.loss_per_m * piece.length_m * grazing, root_s, c);
+            let loss = self.graph.wall_loss.exponent(piece.loss_per_m.times(piece.length_m * grazing), root_s);
             *p = (Complex64::new(0.0, -1.0) * kz * piece.length_m - loss).exp();
         }
         work.values.iter_mut().for_each(|x| *x = Complex64::new(0.0, 0.0));
@@ -406,8 +438,8 @@ impl ExactSolver {
 struct Work {
     propagation: Vec<Complex64>,
     entries: Vec<Vec<Complex64>>,
-    /// The bin `entries` hold.
-    entries_bin: Option<usize>,
+    /// The frequency `entries` hold.
+    entries_at: Option<At>,
     values: Vec<Complex64>,
     rhs: Vec<Complex64>,
     numeric: NumericLu<usize, Complex64>,
@@ -422,7 +454,7 @@ impl Work {
         Work {
             propagation: vec![Complex64::new(0.0, 0.0); sys.pieces.len()],
             entries: sys.ports.iter().map(|p| vec![Complex64::new(0.0, 0.0); p.len() * p.len()]).collect(),
-            entries_bin: None,
+            entries_at: None,
             values: vec![Complex64::new(0.0, 0.0); sys.row_idx.len()],
             rhs: vec![Complex64::new(0.0, 0.0); n],
             numeric: NumericLu::new(),

@@ -5,10 +5,12 @@
 //! into segments. The robot is not a vertex: it sits inside one segment and is transparent to
 //! waves (its body is not modelled), so paths pass it freely (docs/physics.md §4).
 
-use super::scattering::{FLANGED_END_CORRECTION, Scatter};
+use super::attenuation::{LossLength, WallLoss};
+use super::medium::Medium;
+use super::scattering::{FLANGED_END_CORRECTION, Scatter, main_ports, t_joint_lengths};
 use crate::error::Result;
 use crate::network::layout::{FeatureKind, NodeKind};
-use crate::network::{BEND_EFFECTIVE_LENGTH_PER_DIAMETER, Network, Route};
+use crate::network::{BEND_EFFECTIVE_LENGTH_PER_DIAMETER, JunctionModel, Network, Route};
 use petgraph::graph::EdgeIndex;
 use std::f64::consts::PI;
 
@@ -34,8 +36,8 @@ pub struct Segment {
     pub port: [usize; 2],
     /// Length in m.
     pub length_m: f64,
-    /// Loss multiplier / radius, in 1/m: the segment adds `length_m × this` to a path's loss length.
-    pub loss_per_m: f64,
+    /// Loss length per metre: the segment adds `length_m` times this to a path's loss length.
+    pub loss_per_m: LossLength,
     /// Internal radius of the pipe in m.
     pub radius_m: f64,
     /// The pipe it belongs to.
@@ -56,8 +58,10 @@ pub struct RobotSite {
 /// The acoustic graph of a network.
 #[derive(Debug, Clone)]
 pub struct AcousticGraph {
-    /// Speed of sound in m/s.
-    pub speed_of_sound_mps: f64,
+    /// The air.
+    pub medium: Medium,
+    /// Its wall-loss model.
+    pub wall_loss: WallLoss,
     /// Scatterers.
     pub vertices: Vec<Vertex>,
     /// Pipe stretches.
@@ -69,10 +73,48 @@ fn area(d: f64) -> f64 {
     PI * d * d / 4.0
 }
 
+/// The side branch among the three ports of junction `node` (port pipes `pipes`, areas
+/// `areas`): the narrowest pipe if one is at least 1 % narrower than the others; else, when the
+/// junction and the far nodes of its pipes have plan positions, the pipe left out of the most
+/// nearly opposite pair (the main); else, when `route` passes the junction, the pipe it does
+/// not take; else the last-listed pipe.
+fn side_branch(net: &Network, route: &Route, node: petgraph::graph::NodeIndex, pipes: &[EdgeIndex], areas: &[f64]) -> usize {
+    let narrowest = (0..3).min_by(|&i, &j| areas[i].total_cmp(&areas[j])).unwrap_or(2);
+    if (0..3).all(|i| i == narrowest || areas[narrowest] < 0.99 * areas[i]) {
+        return narrowest;
+    }
+    let g = &net.graph;
+    let direction = |e: EdgeIndex| -> Option<[f64; 2]> {
+        let pipe = &g[e];
+        let far = if pipe.from == node { pipe.to } else { pipe.from };
+        let (p0, p1) = (g[node].position?, g[far].position?);
+        let (dx, dy) = (p1[0] - p0[0], p1[1] - p0[1]);
+        let norm = dx.hypot(dy);
+        (norm > 0.0).then(|| [dx / norm, dy / norm])
+    };
+    let dirs: Option<Vec<[f64; 2]>> = pipes.iter().map(|&e| direction(e)).collect();
+    match dirs {
+        Some(d) => {
+            let dot = |i: usize, j: usize| d[i][0] * d[j][0] + d[i][1] * d[j][1];
+            // The side is the port left out of the most nearly opposite pair.
+            let pair = |side: usize| {
+                let [a, b] = main_ports(side);
+                dot(a, b)
+            };
+            (0..3).min_by(|&s, &t| pair(s).total_cmp(&pair(t))).unwrap_or(2)
+        }
+        None => {
+            let off: Vec<usize> = (0..3).filter(|&i| !route.contains(pipes[i])).collect();
+            if off.len() == 1 { off[0] } else { 2 }
+        }
+    }
+}
+
 impl AcousticGraph {
-    /// Builds the graph of a network.
-    pub fn new(net: &Network) -> Self {
-        let c = net.speed_of_sound_mps;
+    /// Builds the graph of a network, with its plain junctions modelled by `junction`; `route`
+    /// tells a T-joint's side branch from its main where the layout's geometry does not.
+    pub fn new(net: &Network, junction: JunctionModel, route: &Route) -> Self {
+        let c = net.medium.speed_of_sound_mps;
         let g = &net.graph;
         let mut vertices: Vec<Vertex> = g
             .node_indices()
@@ -82,6 +124,8 @@ impl AcousticGraph {
         let mut pipe_segments = vec![Vec::new(); g.edge_count()];
         // Port areas of each vertex, in port order.
         let mut port_area: Vec<Vec<f64>> = vec![Vec::new(); vertices.len()];
+        // The pipe of each port of each network node.
+        let mut port_pipe: Vec<Vec<EdgeIndex>> = vec![Vec::new(); vertices.len()];
         for e in g.edge_indices() {
             let pipe = &g[e];
             let a = area(pipe.diameter_m);
@@ -108,14 +152,20 @@ impl AcousticGraph {
                 let p0 = vertices[v0].ports.len();
                 vertices[v0].ports.push((s, 0));
                 port_area[v0].push(a);
+                if let Some(pp) = port_pipe.get_mut(v0) {
+                    pp.push(e);
+                }
                 let p1 = vertices[v1].ports.len();
                 vertices[v1].ports.push((s, 1));
                 port_area[v1].push(a);
+                if let Some(pp) = port_pipe.get_mut(v1) {
+                    pp.push(e);
+                }
                 segments.push(Segment {
                     ends: [v0, v1],
                     port: [p0, p1],
                     length_m: x1 - x0,
-                    loss_per_m: pipe.loss_multiplier / (pipe.diameter_m / 2.0),
+                    loss_per_m: LossLength::per_metre(pipe.diameter_m / 2.0, pipe.loss_multiplier),
                     radius_m: pipe.diameter_m / 2.0,
                     pipe: e,
                     start_offset_m: x0,
@@ -130,6 +180,12 @@ impl AcousticGraph {
                 (Some(r), _) => Scatter::Override { reflection: r.clone(), areas_m2: areas },
                 (None, NodeKind::ClosedEnd) => Scatter::ClosedEnd,
                 (None, NodeKind::OpenEnd) => Scatter::OpenEnd { radius_m: (areas[0] / PI).sqrt(), flanged: node.flanged },
+                (None, NodeKind::Junction) if junction == JunctionModel::TJoint && areas.len() == 3 => {
+                    let side = side_branch(net, route, n, &port_pipe[n.index()], &areas);
+                    let main = areas.iter().enumerate().filter(|&(i, _)| i != side).map(|(_, a)| *a).fold(0.0, f64::max);
+                    let (t_s, t_a) = t_joint_lengths((main / PI).sqrt(), (areas[side] / PI).sqrt());
+                    Scatter::TJoint { areas_m2: areas, side, shunt_length_m: t_s, series_length_m: t_a }
+                }
                 (None, NodeKind::Junction) => {
                     Scatter::Junction { reflection_delay_s: vec![0.0; areas.len()], areas_m2: areas, shunt_area_m2: 0.0 }
                 }
@@ -143,7 +199,7 @@ impl AcousticGraph {
                 }
             };
         }
-        Self { speed_of_sound_mps: c, vertices, segments, pipe_segments }
+        Self { medium: net.medium, wall_loss: WallLoss::new(&net.medium), vertices, segments, pipe_segments }
     }
 
     /// Where route position `x_m` lies. A robot exactly on a scatterer is moved 1 mm into the

@@ -22,7 +22,7 @@
 //! the coarse interpolation weakens it (one kernel at the segment's centre rendered a 0.3 m
 //! blockage's faces 12–20 % weak in band). The labels are the same terms.
 
-use super::attenuation::loss_per_unit_length;
+use super::attenuation::WallLoss;
 use super::graph::AcousticGraph;
 use super::paths::Path;
 use super::scattering::{Scatter, segment_face_series};
@@ -49,7 +49,7 @@ pub const MAX_FACE_TERMS: usize = 64;
 /// `floor`, the strongest [`MAX_FACE_TERMS`]. A path with no segment reflection: no index and
 /// the one term (0, 1).
 pub fn face_terms(graph: &AcousticGraph, p: &Path, floor: f64, min_offset_s: f64) -> (Vec<usize>, Vec<(f64, f64)>) {
-    let c = graph.speed_of_sound_mps;
+    let c = graph.medium.speed_of_sound_mps;
     let gain = p.constant_gain.abs().max(f64::MIN_POSITIVE);
     let mut split = Vec::new();
     let mut terms = vec![(0.0, 1.0)];
@@ -85,7 +85,9 @@ pub struct Renderer {
     kernel_len: usize,
     speed_of_sound_mps: f64,
     plan: Arc<dyn ComplexToReal<f64>>,
-    loss_k: Vec<f64>,
+    wall_loss: WallLoss,
+    /// √(jω) on every bin of the kernel grid, for the wall loss.
+    root_jw: Vec<Complex64>,
     window_cos: Vec<(f64, f64)>,
     /// `responses[v][i * ports + j][bin]` for vertices with frequency-dependent entries.
     responses: Vec<Option<(usize, Vec<Vec<Complex64>>)>>,
@@ -103,7 +105,7 @@ impl Renderer {
     /// Prepares rendering of `graph` at `sample_rate_hz` with `kernel_len`-tap kernels
     /// (a power of two ≥ 32); segments' face echoes weaker than `amplitude_floor` are dropped.
     pub fn new(graph: &AcousticGraph, sample_rate_hz: f64, kernel_len: usize, amplitude_floor: f64) -> Self {
-        let c = graph.speed_of_sound_mps;
+        let c = graph.medium.speed_of_sound_mps;
         let bins = kernel_len / 2 + 1;
         let freq = |m: usize| m as f64 * sample_rate_hz / kernel_len as f64;
         let responses = graph
@@ -126,7 +128,8 @@ impl Renderer {
             kernel_len,
             speed_of_sound_mps: c,
             plan: RealFftPlanner::<f64>::new().plan_fft_inverse(kernel_len),
-            loss_k: (0..bins).map(|m| loss_per_unit_length(freq(m), c)).collect(),
+            wall_loss: graph.wall_loss,
+            root_jw: (0..bins).map(|m| Complex64::new(0.0, 2.0 * PI * freq(m)).sqrt()).collect(),
             window_cos: window_cos.collect(),
             responses,
             amplitude_floor,
@@ -139,9 +142,10 @@ impl Renderer {
     }
 
     /// Renders `paths` of `graph` (the graph the renderer was made for) into an impulse
-    /// response of `n_samples` samples.
-    pub fn render(&self, graph: &AcousticGraph, paths: &[Path], n_samples: usize) -> Vec<f64> {
-        let mut out = vec![0.0; n_samples];
+    /// response of `lead` samples of negative time followed by `n_samples` from t = 0 (the
+    /// kernels' taps before an early echo are kept there, as in the exact solver).
+    pub fn render(&self, graph: &AcousticGraph, paths: &[Path], n_samples: usize, lead: usize) -> Vec<f64> {
+        let mut out = vec![0.0; lead + n_samples];
         let mut buffers = Buffers {
             spectrum: vec![Complex64::new(0.0, 0.0); self.kernel_len / 2 + 1],
             kernel: vec![0.0; self.kernel_len],
@@ -151,7 +155,7 @@ impl Renderer {
             // Faces within a sample of the centre (a joint's 2 cm lip) render as one kernel:
             // the coarse interpolation of their phase slope then errs by under 0.2 %.
             let (split, terms) = face_terms(graph, p, self.amplitude_floor, 1.0 / self.sample_rate_hz);
-            let tau = self.delay_s(p) * self.sample_rate_hz;
+            let tau = self.delay_s(p) * self.sample_rate_hz + lead as f64;
             for (shift, factor) in terms {
                 self.add_kernel(p, tau + shift * self.sample_rate_hz, factor, &split, &mut buffers, &mut out);
             }
@@ -177,8 +181,7 @@ impl Renderer {
         let mut phase = Complex64::new(1.0, 0.0);
         // The smooth part A_p(f) on every COARSE-th bin, linearly interpolated between.
         let smooth = |m: usize| {
-            let a = p.loss_length * self.loss_k[m];
-            let mut v = Complex64::from_polar(factor * p.constant_gain * (-a).exp(), -a);
+            let mut v = (-self.wall_loss.exponent(p.loss_length, self.root_jw[m])).exp() * (factor * p.constant_gain);
             for (k, &(vx, i, j)) in p.factors.iter().enumerate() {
                 if let (false, Some((n, r))) = (split.contains(&k), &self.responses[vx as usize]) {
                     v *= r[i as usize * n + j as usize][m];

@@ -17,7 +17,7 @@
 //! pipe can raise the pressure amplitude (T up to 2), a pruned path could in principle grow
 //! back above the floor. This is an approximation; the exact solver is the reference for it.
 
-use super::attenuation::loss_per_unit_length;
+use super::attenuation::{LossLength, WallLoss};
 use super::graph::{AcousticGraph, RobotSite};
 
 /// Limits of the search.
@@ -50,8 +50,8 @@ pub struct Path {
     pub nominal_gain: f64,
     /// Product of the frequency-independent entries only.
     pub constant_gain: f64,
-    /// Loss length Λ = Σ m·L/a (see `attenuation`).
-    pub loss_length: f64,
+    /// Loss length Λ = (Σ m·L/a, Σ m·L/a²) (see `attenuation`).
+    pub loss_length: LossLength,
     /// Number of reflections.
     pub order: u32,
     /// Times the wave passed the robot before this arrival.
@@ -70,7 +70,7 @@ struct Walk<'a> {
     on_route: &'a [bool],
     limits: SearchLimits,
     nominal: &'a [Vec<f64>],
-    loss_k: f64,
+    wall_loss: WallLoss,
     out: Vec<Path>,
     factors: Vec<(u32, u8, u8)>,
     visited: Vec<u32>,
@@ -83,7 +83,7 @@ struct State {
     bulk_delay_s: f64,
     nominal_gain: f64,
     constant_gain: f64,
-    loss_length: f64,
+    loss_length: LossLength,
     order: u32,
     passes: u32,
     off_route: bool,
@@ -103,7 +103,7 @@ pub struct NominalGains(Vec<Vec<f64>>, Vec<usize>);
 impl NominalGains {
     /// The gains of `graph`'s vertices at `reference_hz`.
     pub fn new(graph: &AcousticGraph, reference_hz: f64) -> Self {
-        let c = graph.speed_of_sound_mps;
+        let c = graph.medium.speed_of_sound_mps;
         Self(
             graph
                 .vertices
@@ -131,14 +131,14 @@ pub fn enumerate_with(
     on_route: &[bool],
     limits: SearchLimits,
 ) -> Result<Vec<Path>, TooManyPaths> {
-    let c = graph.speed_of_sound_mps;
+    let c = graph.medium.speed_of_sound_mps;
     let mut walk = Walk {
         graph,
         site,
         on_route,
         limits,
         nominal: &nominal.0,
-        loss_k: loss_per_unit_length(limits.reference_hz, c),
+        wall_loss: graph.wall_loss,
         out: Vec::new(),
         factors: Vec::new(),
         visited: Vec::new(),
@@ -152,7 +152,7 @@ pub fn enumerate_with(
             bulk_delay_s: 0.0,
             nominal_gain: 1.0,
             constant_gain: 1.0,
-            loss_length: d * seg.loss_per_m,
+            loss_length: seg.loss_per_m.times(d),
             order: 0,
             passes: 0,
             off_route: !on_route[site.segment],
@@ -170,7 +170,7 @@ pub fn enumerate_with(
 impl Walk<'_> {
     fn arrive(&mut self, v: usize, in_port: usize, st: State) {
         let graph = self.graph;
-        let c = graph.speed_of_sound_mps;
+        let c = graph.medium.speed_of_sound_mps;
         let vertex = &graph.vertices[v];
         let n = vertex.ports.len();
         for j in 0..n {
@@ -190,7 +190,7 @@ impl Walk<'_> {
                 bulk_delay_s: st.bulk_delay_s + vertex.scatter.bulk_delay_s(in_port, j, c),
                 nominal_gain: st.nominal_gain * g,
                 constant_gain: st.constant_gain,
-                loss_length: st.loss_length + seg.length_m * seg.loss_per_m,
+                loss_length: st.loss_length + seg.loss_per_m.times(seg.length_m),
                 order,
                 passes: st.passes,
                 off_route: st.off_route || !self.on_route[s],
@@ -198,8 +198,9 @@ impl Walk<'_> {
             // The wave reaches the robot (if it is on this segment) before the segment's end.
             let to_robot =
                 (s == self.site.segment).then_some(if end == 0 { self.site.from_end0_m } else { seg.length_m - self.site.from_end0_m });
-            let amplitude = |loss_length: f64| (next.nominal_gain * (-loss_length * self.loss_k).exp()).abs();
-            let arrival_loss = st.loss_length + to_robot.unwrap_or(0.0) * seg.loss_per_m;
+            let reference_hz = self.limits.reference_hz;
+            let amplitude = |loss: LossLength| (next.nominal_gain * (-self.wall_loss.attenuation_np(loss, reference_hz)).exp()).abs();
+            let arrival_loss = st.loss_length + seg.loss_per_m.times(to_robot.unwrap_or(0.0));
             if amplitude(arrival_loss) < self.limits.amplitude_floor {
                 continue;
             }

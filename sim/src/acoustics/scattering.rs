@@ -79,6 +79,55 @@ pub fn segment_face_series(m: f64, length_m: f64, c: f64, floor: f64, max_terms:
     out
 }
 
+/// The two main ports of a three-port junction whose side branch is port `side`.
+pub(crate) fn main_ports(side: usize) -> [usize; 2] {
+    match side {
+        0 => [1, 2],
+        1 => [0, 2],
+        _ => [0, 1],
+    }
+}
+
+/// Solves A·X = B in place for 3 × 3 complex matrices (Gaussian elimination with partial
+/// pivoting): on return `b` holds X. A T-joint's matrix is far from singular (its last row is
+/// the port areas).
+fn solve3(a: &mut [[Complex64; 3]; 3], b: &mut [[Complex64; 3]; 3]) {
+    for col in 0..3 {
+        let pivot = (col..3).max_by(|&x, &y| a[x][col].norm().total_cmp(&a[y][col].norm())).unwrap_or(col);
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        for row in col + 1..3 {
+            let f = a[row][col] / a[col][col];
+            for c in 0..3 {
+                let (ac, bc) = (a[col][c], b[col][c]);
+                a[row][c] -= f * ac;
+                b[row][c] -= f * bc;
+            }
+        }
+    }
+    for col in (0..3).rev() {
+        let mut x = b[col];
+        for k in col + 1..3 {
+            for (v, &bk) in x.iter_mut().zip(&b[k]) {
+                *v -= a[col][k] * bk;
+            }
+        }
+        b[col] = x.map(|v| v / a[col][col]);
+    }
+}
+
+/// The end corrections (t_s, t_a) in m of a T-joint whose side branch of radius `side_radius_m`
+/// meets a main of radius `main_radius_m`: Dubos et al. (1999), eqs. for the shunt and series
+/// masses, with δ = b/a ≤ 1 (a wider side branch is clamped to δ = 1):
+/// t_s = b(0.82 − 0.193δ − 1.09δ² + 1.27δ³ − 0.71δ⁴), t_a = b(−0.37 + 0.087δ)δ².
+pub fn t_joint_lengths(main_radius_m: f64, side_radius_m: f64) -> (f64, f64) {
+    let b = side_radius_m;
+    let d = (side_radius_m / main_radius_m).min(1.0);
+    let t_s = b * (0.82 - 0.193 * d - 1.09 * d * d + 1.27 * d.powi(3) - 0.71 * d.powi(4));
+    let t_a = b * (-0.37 + 0.087 * d) * d * d;
+    (t_s, t_a)
+}
+
 /// The physical model of one scatterer.
 #[derive(Debug, Clone)]
 pub enum Scatter {
@@ -95,6 +144,22 @@ pub enum Scatter {
         shunt_area_m2: f64,
         /// Bulk delay of each port's reflection.
         reflection_delay_s: Vec<f64>,
+    },
+    /// A T-joint of three pipes with the junction's acoustic masses (Dubos et al. 1999): the
+    /// plane-wave junction plus a shunt inertance on the side branch and a (negative) series
+    /// inertance along the main, as end corrections t_s and t_a (docs/physics.md §2). With
+    /// volume flows U into the junction, p_main,i − p_side = jω(m_ii U_1 + m_i≠ U_2), m₁₁ = m_s +
+    /// m_a/4, m₁₂ = m_s − m_a/4, m_s = ρt_s/S_side, m_a = ρt_a/S_main. Lossless and reciprocal;
+    /// at low frequency the plane-wave junction.
+    TJoint {
+        /// Cross-section area of each port's pipe.
+        areas_m2: Vec<f64>,
+        /// The port of the side branch; the other two are the main.
+        side: usize,
+        /// t_s in m.
+        shunt_length_m: f64,
+        /// t_a in m (negative for a T).
+        series_length_m: f64,
     },
     /// A rigid closed end, R = +1.
     ClosedEnd,
@@ -140,7 +205,7 @@ impl Scatter {
     /// Number of ports.
     pub fn ports(&self) -> usize {
         match self {
-            Scatter::Junction { areas_m2, .. } | Scatter::Override { areas_m2, .. } => areas_m2.len(),
+            Scatter::Junction { areas_m2, .. } | Scatter::Override { areas_m2, .. } | Scatter::TJoint { areas_m2, .. } => areas_m2.len(),
             Scatter::ClosedEnd | Scatter::OpenEnd { .. } => 1,
             Scatter::Segment { .. } | Scatter::Inertance { .. } => 2,
         }
@@ -165,6 +230,7 @@ impl Scatter {
                 let s = 2.0 * areas_m2[i] / total - if i == j { 1.0 } else { 0.0 };
                 Complex64::new(s, 0.0)
             }
+            Scatter::TJoint { .. } => self.t_joint_matrix(Complex64::new(k, 0.0))[i][j],
             Scatter::ClosedEnd => Complex64::new(1.0, 0.0),
             Scatter::OpenEnd { radius_m, flanged } => {
                 let ka = k * radius_m;
@@ -212,12 +278,51 @@ impl Scatter {
                 let (r, t) = (z / (z + 2.0), 2.0 / (z + 2.0));
                 out[..4].copy_from_slice(&[r, t, t, r]);
             }
+            Scatter::TJoint { .. } => {
+                for (row, x) in self.t_joint_matrix(k).iter().zip(out.chunks_mut(3)) {
+                    x[..3].copy_from_slice(row);
+                }
+            }
             _ => {
                 for (e, x) in out.iter_mut().enumerate().take(n * n) {
                     *x = self.response(e / n, e % n, frequency_hz, c);
                 }
             }
         }
+    }
+
+    /// S_ij of a [`Scatter::TJoint`] at the (complex) wavenumber k, as `[i][j]`: the pressures
+    /// p at the three ports for a unit wave arriving on each port in turn, from the junction's
+    /// three equations (the two mass relations and the conservation of volume flow, with
+    /// U_i = S_i(2a_i − p_i)/ρc), less the arriving wave. Analytic in k, so the exact solver can
+    /// evaluate it at its damped frequencies.
+    fn t_joint_matrix(&self, k: Complex64) -> [[Complex64; 3]; 3] {
+        let Scatter::TJoint { areas_m2, side, shunt_length_m, series_length_m } = self else {
+            unreachable!("t_joint_matrix is only called on a TJoint")
+        };
+        let (s, [p, q]) = (*side, main_ports(*side));
+        let y = |i: usize| Complex64::new(areas_m2[i], 0.0);
+        let main_area = areas_m2[p].max(areas_m2[q]);
+        let m_s = shunt_length_m / areas_m2[s];
+        let m_a = series_length_m / main_area;
+        let jk = Complex64::new(0.0, 1.0) * k;
+        let (m11, m12) = (jk * (m_s + m_a / 4.0), jk * (m_s - m_a / 4.0));
+        let zero = Complex64::new(0.0, 0.0);
+        let one = Complex64::new(1.0, 0.0);
+        // Rows: the mass relations of the main ports, then flow conservation; columns p, q, s.
+        let mut a = [[one + m11 * y(p), m12 * y(q), -one], [m12 * y(p), one + m11 * y(q), -one], [y(p), y(q), y(s)]];
+        let mut b =
+            [[m11 * y(p) * 2.0, m12 * y(q) * 2.0, zero], [m12 * y(p) * 2.0, m11 * y(q) * 2.0, zero], [y(p) * 2.0, y(q) * 2.0, y(s) * 2.0]];
+        solve3(&mut a, &mut b);
+        // b now holds the port pressures (rows p, q, s) for a unit wave on each column.
+        let order = [p, q, s];
+        let mut out = [[zero; 3]; 3];
+        for (col, &i) in order.iter().enumerate() {
+            for (row, &j) in order.iter().enumerate() {
+                out[i][j] = b[row][col] - if i == j { one } else { zero };
+            }
+        }
+        out
     }
 
     /// Bulk delay in s added to a path for the entry (i, j): the end correction 2δ/c of open
@@ -275,6 +380,45 @@ mod tests {
         assert!((s.constant(0, 1) - 2.0 / 3.0).abs() < 1e-15);
         // Pressure continuity: 1 + S_ii = S_ji.
         assert!((1.0 + s.constant(1, 1) - s.constant(1, 0)).abs() < 1e-15);
+    }
+
+    fn t_joint(main_d: f64, side_d: f64, side: usize) -> (Scatter, Vec<f64>) {
+        let mut areas = vec![area(main_d); 3];
+        areas[side] = area(side_d);
+        let (t_s, t_a) = t_joint_lengths(main_d / 2.0, side_d / 2.0);
+        (Scatter::TJoint { areas_m2: areas.clone(), side, shunt_length_m: t_s, series_length_m: t_a }, areas)
+    }
+
+    /// The T-joint with masses: lossless (energy), reciprocal (S_ij/S_i = S_ji/S_j), the plane-wave
+    /// junction as f → 0, and a reflection whose phase leaves −180° as the frequency grows (the
+    /// shunt mass stiffens the side branch's entry).
+    #[test]
+    fn t_joint_is_lossless_reciprocal_and_plane_wave_at_low_frequency() {
+        for (main_d, side_d, side) in [(0.15, 0.15, 2), (0.3, 0.1, 0), (0.2, 0.15, 1)] {
+            let (s, areas) = t_joint(main_d, side_d, side);
+            let plane = Scatter::Junction { areas_m2: areas.clone(), shunt_area_m2: 0.0, reflection_delay_s: vec![0.0; 3] };
+            for f in [1.0, 300.0, 1000.0, 2500.0] {
+                assert_energy_conserved(&s, &areas, f);
+                for i in 0..3 {
+                    for j in 0..3 {
+                        let (sij, sji) = (s.response(i, j, f, 343.0), s.response(j, i, f, 343.0));
+                        assert!((areas[j] * sij - areas[i] * sji).norm() < 1e-12 * areas[i], "{i}{j} at {f} Hz");
+                    }
+                }
+            }
+            for i in 0..3 {
+                for j in 0..3 {
+                    let (got, want) = (s.response(i, j, 1e-3, 343.0), plane.response(i, j, 1e-3, 343.0));
+                    assert!((got - want).norm() < 1e-5, "{main_d} {side_d} {side}: S{i}{j} = {got} vs {want}");
+                }
+            }
+            let mut matrix = vec![Complex64::new(0.0, 0.0); 9];
+            s.responses(700.0, 0.0, 343.0, &mut matrix);
+            assert!((matrix[side * 3 + side] - s.response(side, side, 700.0, 343.0)).norm() < 1e-15);
+        }
+        let (s, _) = t_joint(0.15, 0.15, 2);
+        let r = s.response(0, 0, 1000.0, 343.0);
+        assert!((r.norm() - 1.0 / 3.0).abs() < 0.02 && r.arg().abs() < 0.99 * std::f64::consts::PI, "{r}");
     }
 
     #[test]

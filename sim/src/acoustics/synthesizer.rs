@@ -16,11 +16,42 @@ use localize::dataset::truth::{Arrival, ArrivalKind};
 pub struct ImpulseResponse {
     /// Position along the route in m.
     pub position_m: f64,
-    /// Samples at the synthesizer's sample rate. The direct sound (a unit pulse at t = 0) is
-    /// not included: a survey adds it as the speaker-to-microphone coupling.
+    /// The echo response at the synthesizer's sample rate, from t = −[`LEAD_SAMPLES`]/fs:
+    /// `samples[LEAD_SAMPLES]` is t = 0. The direct sound (a unit pulse at t = 0) is not
+    /// included: a survey adds it as the speaker-to-microphone coupling. The samples before
+    /// t = 0 hold the pre-ringing of the band-limited echoes that arrive within a few samples
+    /// of the emission (a reflector beside the robot); a recording convolves them too.
     pub samples: Vec<f64>,
     /// Arrivals sorted by delay.
     pub arrivals: Vec<Arrival>,
+}
+
+/// Samples of negative time kept before every impulse response: the renderer's half kernel,
+/// which also holds the exact solver's pre-ringing to below 10⁻⁵ of an echo at t = 0.
+pub const LEAD_SAMPLES: usize = DEFAULT_KERNEL_LEN / 2;
+
+impl ImpulseResponse {
+    /// The response from t = 0 on.
+    pub fn causal(&self) -> &[f64] {
+        &self.samples[LEAD_SAMPLES..]
+    }
+
+    /// The response over one period [0, T) with the pre-ringing of negative time folded
+    /// circularly into its last samples (the DFT convention), plus `direct` times the direct
+    /// sound at t = 0: the form written to `ir.wav`. Its DFT is the transfer function of the
+    /// network at the DFT's frequencies (to the part of the response that outlasts T).
+    pub fn folded(&self, direct: f64) -> Vec<f64> {
+        let mut out = self.causal().to_vec();
+        let n = out.len() as i64;
+        if n == 0 {
+            return out;
+        }
+        for (k, v) in self.samples[..LEAD_SAMPLES].iter().enumerate() {
+            out[(k as i64 - LEAD_SAMPLES as i64).rem_euclid(n) as usize] += v;
+        }
+        out[0] += direct;
+        out
+    }
 }
 
 /// Samples of an impulse response of `settings.duration_s` at its sample rate.
@@ -45,18 +76,18 @@ pub struct Synthesizer<'a> {
 impl<'a> Synthesizer<'a> {
     /// Prepares synthesis along `route` with `settings`.
     pub fn new(net: &'a Network, route: Route, settings: SynthesisSettings) -> Self {
-        let graph = AcousticGraph::new(net);
+        let graph = AcousticGraph::new(net, settings.junction, &route);
         let renderer = Renderer::new(&graph, settings.sample_rate_hz as f64, DEFAULT_KERNEL_LEN, settings.amplitude_floor);
         let on_route = graph.segments.iter().map(|s| route.contains(s.pipe)).collect();
         let limits = SearchLimits {
             max_order: settings.max_order,
             amplitude_floor: settings.amplitude_floor,
-            max_length_m: settings.duration_s * net.speed_of_sound_mps,
+            max_length_m: settings.duration_s * net.medium.speed_of_sound_mps,
             reference_hz: settings.reference_frequency_hz,
             max_paths: net.limits.max_paths,
         };
         let exact = (settings.method == SynthesisMethod::Exact || settings.sensor_radius_ratio > 0.0)
-            .then(|| ExactSolver::new(&graph, settings.sample_rate_hz as f64, samples_of(&settings)));
+            .then(|| ExactSolver::new(&graph, settings.sample_rate_hz as f64, samples_of(&settings), LEAD_SAMPLES));
         let nominal = NominalGains::new(&graph, limits.reference_hz);
         Self { net, route, graph, renderer, exact, on_route, nominal, limits, settings }
     }
@@ -113,8 +144,8 @@ impl<'a> Synthesizer<'a> {
     /// as one kernel), and paths that arrive together through
     /// the same reflectors folded into one (see [`fold`]).
     pub fn arrivals(&self, paths: &[Path]) -> Vec<Arrival> {
-        let c = self.net.speed_of_sound_mps;
-        let k = super::attenuation::loss_per_unit_length(self.settings.reference_frequency_hz, c);
+        let c = self.net.medium.speed_of_sound_mps;
+        let reference_hz = self.settings.reference_frequency_hz;
         let mut echoes = Vec::with_capacity(paths.len());
         for (n, p) in paths.iter().enumerate() {
             let (split, terms) = face_terms(&self.graph, p, self.limits.amplitude_floor, 0.0);
@@ -126,7 +157,7 @@ impl<'a> Synthesizer<'a> {
                 .filter(|(n, _)| !split.contains(n))
                 .map(|(_, &(v, i, j))| self.nominal.gain(v as usize, i as usize, j as usize))
                 .product();
-            let amplitude = p.constant_gain * unsplit * (-p.loss_length * k).exp();
+            let amplitude = p.constant_gain * unsplit * (-self.graph.wall_loss.attenuation_np(p.loss_length, reference_hz)).exp();
             let delay_s = self.renderer.delay_s(p);
             echoes.extend(terms.into_iter().map(|(shift_s, factor)| Echo {
                 delay_s: delay_s + shift_s,
@@ -166,6 +197,19 @@ impl<'a> Synthesizer<'a> {
             .collect()
     }
 
+    /// The echo transfer function H(f) at route position `x_m` and the real frequencies
+    /// `frequencies_hz`, from the exact plane-wave solve (whatever the method), in units of the
+    /// direct sound: the total pressure response is 1 + H.
+    pub fn transfer_function(&self, x_m: f64, frequencies_hz: &[f64]) -> Result<Vec<rustfft::num_complex::Complex64>> {
+        let site = self.site(x_m)?;
+        let fs = self.settings.sample_rate_hz as f64;
+        let solve = |e: &ExactSolver| e.transfer_function(site, frequencies_hz);
+        Ok(match &self.exact {
+            Some(e) => solve(e)?,
+            None => solve(&ExactSolver::new(&self.graph, fs, 64, 0))?,
+        })
+    }
+
     /// The impulse response at route position `x_m`.
     pub fn impulse_response(&self, x_m: f64) -> Result<ImpulseResponse> {
         let site = self.site(x_m)?;
@@ -174,13 +218,13 @@ impl<'a> Synthesizer<'a> {
         let samples = match (&self.exact, self.settings.method) {
             (Some(exact), SynthesisMethod::Exact) => exact.impulse_response(site, ratio)?,
             (Some(exact), SynthesisMethod::Paths) => {
-                let mut h = self.renderer.render(&self.graph, &paths, self.n_samples());
+                let mut h = self.renderer.render(&self.graph, &paths, self.n_samples(), LEAD_SAMPLES);
                 for (v, m) in h.iter_mut().zip(exact.mode_11_response(site, ratio)?) {
                     *v += m;
                 }
                 h
             }
-            (None, _) => self.renderer.render(&self.graph, &paths, self.n_samples()),
+            (None, _) => self.renderer.render(&self.graph, &paths, self.n_samples(), LEAD_SAMPLES),
         };
         Ok(ImpulseResponse { position_m: x_m, samples, arrivals: self.arrivals(&paths) })
     }

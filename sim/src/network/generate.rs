@@ -502,7 +502,7 @@ impl<'a, R: Rng> Builder<'a, R> {
         Layout {
             name,
             description,
-            medium: MediumSpec { speed_of_sound_mps: Some(343.0), temperature_c: None },
+            medium: MediumSpec { speed_of_sound_mps: Some(343.0), ..MediumSpec::default() },
             nodes: self.nodes,
             pipes: self.pipes,
             route: Some(RouteSpec { from: Some("START".into()), to: Some("END".into()), pipes: None }),

@@ -41,10 +41,14 @@ pub struct Layout {
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct MediumSpec {
-    /// Speed of sound in m/s. Takes precedence over `temperature_c`.
+    /// Speed of sound in m/s. Overrides the speed the temperature and humidity give; the other
+    /// properties of the air still follow them.
     pub speed_of_sound_mps: Option<f64>,
-    /// Air temperature in °C, from which c = 331.3·√(1 + T/273.15) m/s.
+    /// Air temperature in °C (default 20), from which every property of the air follows
+    /// (`acoustics::medium`).
     pub temperature_c: Option<f64>,
+    /// Relative humidity of the air, 0–1 (default 0.5).
+    pub relative_humidity: Option<f64>,
 }
 
 /// Kinds of network node.
@@ -190,4 +194,6 @@ pub struct SynthesisSpec {
     pub method: Option<super::SynthesisMethod>,
     /// Radial sensor position r/a, 0 (axis, default) to 1 (wall).
     pub sensor_radius_ratio: Option<f64>,
+    /// `plane_wave` (default) or `t_joint` (see `JunctionModel`).
+    pub junction: Option<super::JunctionModel>,
 }

@@ -10,7 +10,7 @@ pub mod layout;
 pub mod route;
 pub mod shipped;
 
-use crate::acoustics::medium::{DEFAULT_SPEED_OF_SOUND_MPS, speed_of_sound_from_temperature};
+use crate::acoustics::medium::{DEFAULT_RELATIVE_HUMIDITY, DEFAULT_SPEED_OF_SOUND_MPS, DEFAULT_TEMPERATURE_C, Medium};
 use crate::acoustics::reflection_table::ReflectionTable;
 use crate::acoustics::scattering::Reflection;
 use crate::error::{ConfigError, Result, SimError};
@@ -68,6 +68,27 @@ pub struct SynthesisSettings {
     /// radius, 0 on the axis to 1 at the wall (default 0). Off the axis the sensor excites the
     /// (1,1) mode above its cut-on (see `acoustics::sensor_mode`).
     pub sensor_radius_ratio: f64,
+    /// How plain three-way junctions scatter (default PlaneWave: `plane_wave` in a layout).
+    pub junction: JunctionModel,
+}
+
+/// The model of a plain junction of three pipes (a T or Y lateral connection).
+///
+/// * `plane_wave`: pressure continuity and conservation of volume flow, frequency independent
+///   (an equal T reflects −1/3), the paper's model.
+/// * `t_joint`: the same plus the junction's acoustic masses (Dubos et al. 1999), a shunt
+///   inertance on the side branch and a series one along the main, which turn the reflection's
+///   phase with frequency (−152° at 1 kHz for an equal 150 mm T) and move the lateral's
+///   resonances. Derived for a 90° T; applied to a Y as an approximation. Junctions of other
+///   degrees and manholes keep the plane-wave model (docs/physics.md §2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JunctionModel {
+    /// Plane-wave junction (default).
+    #[default]
+    PlaneWave,
+    /// Plane-wave junction with the T-joint's masses.
+    TJoint,
 }
 
 /// How impulse responses are computed.
@@ -100,6 +121,7 @@ impl Default for SynthesisSettings {
             reference_frequency_hz: 800.0,
             method: SynthesisMethod::Paths,
             sensor_radius_ratio: 0.0,
+            junction: JunctionModel::PlaneWave,
         }
     }
 }
@@ -175,8 +197,8 @@ pub struct Network {
     pub description: String,
     /// The file it was read from (`<string>` when parsed from text).
     pub source: String,
-    /// Speed of sound in m/s.
-    pub speed_of_sound_mps: f64,
+    /// The air in the pipes.
+    pub medium: Medium,
     /// The graph.
     pub graph: UnGraph<Node, Pipe>,
     /// Synthesizer settings.
@@ -212,21 +234,8 @@ impl Network {
     /// Validates a parsed layout.
     pub fn from_layout(layout: Layout, source: &str, base_dir: &Path) -> Result<Self> {
         let err = |table: String, field: &str, msg: String| SimError::from(ConfigError::new(source, table, field, msg));
-        let speed = match (layout.medium.speed_of_sound_mps, layout.medium.temperature_c) {
-            (Some(c), _) => {
-                if !(c.is_finite() && c > 0.0) {
-                    return Err(err("medium".into(), "speed_of_sound_mps", format!("must be a positive number of m/s, got {c}")));
-                }
-                c
-            }
-            (None, Some(t)) => {
-                if !(t.is_finite() && t > -273.15) {
-                    return Err(err("medium".into(), "temperature_c", format!("must be a temperature above −273.15 °C, got {t}")));
-                }
-                speed_of_sound_from_temperature(t)
-            }
-            (None, None) => DEFAULT_SPEED_OF_SOUND_MPS,
-        };
+        let medium = check_medium(&layout.medium, source)?;
+        let speed = medium.speed_of_sound_mps;
         let mut warnings = Vec::new();
         let (c_lo, c_hi) = PLAUSIBLE_SPEED_OF_SOUND_MPS;
         if !(c_lo..=c_hi).contains(&speed) {
@@ -414,7 +423,7 @@ impl Network {
             name: layout.name,
             description: layout.description,
             source: source.to_string(),
-            speed_of_sound_mps: speed,
+            medium,
             graph,
             synthesis,
             survey: layout.survey,
@@ -486,6 +495,33 @@ fn positive(v: f64, table: &str, field: &str, source: &str) -> Result<f64> {
     }
 }
 
+/// The air of a `[medium]` table: c from `speed_of_sound_mps` if given, else from the
+/// temperature and humidity, which set every other property (their defaults otherwise).
+fn check_medium(spec: &layout::MediumSpec, source: &str) -> Result<Medium> {
+    let err = |field: &str, msg: String| SimError::from(ConfigError::new(source, "medium".to_string(), field, msg));
+    let t = spec.temperature_c.unwrap_or(DEFAULT_TEMPERATURE_C);
+    if !(t.is_finite() && (-50.0..=100.0).contains(&t)) {
+        return Err(err(
+            "temperature_c",
+            format!("must be an air temperature between −50 and 100 °C (where the air's fits hold), got {t}"),
+        ));
+    }
+    let h = spec.relative_humidity.unwrap_or(DEFAULT_RELATIVE_HUMIDITY);
+    if !(0.0..=1.0).contains(&h) {
+        return Err(err("relative_humidity", format!("must be a fraction between 0 and 1 (not a percentage), got {h}")));
+    }
+    Ok(match (spec.speed_of_sound_mps, spec.temperature_c) {
+        (Some(c), _) => {
+            if !(c.is_finite() && c > 0.0) {
+                return Err(err("speed_of_sound_mps", format!("must be a positive number of m/s, got {c}")));
+            }
+            Medium::with_speed_of_sound(c, t, h)
+        }
+        (None, Some(_)) => Medium::from_temperature(t, h),
+        (None, None) => Medium::with_speed_of_sound(DEFAULT_SPEED_OF_SOUND_MPS, t, h),
+    })
+}
+
 fn check_synthesis(s: &layout::SynthesisSpec, source: &str) -> Result<SynthesisSettings> {
     let d = SynthesisSettings::default();
     let out = SynthesisSettings {
@@ -496,6 +532,7 @@ fn check_synthesis(s: &layout::SynthesisSpec, source: &str) -> Result<SynthesisS
         reference_frequency_hz: s.reference_frequency_hz.unwrap_or(d.reference_frequency_hz),
         method: s.method.unwrap_or(d.method),
         sensor_radius_ratio: s.sensor_radius_ratio.unwrap_or(d.sensor_radius_ratio),
+        junction: s.junction.unwrap_or(d.junction),
     };
     let e = |f: &str, m: String| -> SimError { ConfigError::new(source, "synthesis", f, m).into() };
     if out.max_order == 0 {

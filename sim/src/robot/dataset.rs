@@ -18,7 +18,7 @@ use super::measurements::{MeasurementRun, MeasurementSettings};
 use super::recording::{Convolver, record};
 use super::settings::{Labels, SurveySettings};
 use super::trajectory::{Trajectory, drive};
-use crate::acoustics::synthesizer::Synthesizer;
+use crate::acoustics::synthesizer::{LEAD_SAMPLES, Synthesizer};
 use crate::error::{Result, SimError};
 use crate::network::{Network, Route, SynthesisSettings};
 use localize::dataset::echoes::{Echoes, RecordingEchoes};
@@ -235,14 +235,14 @@ pub fn simulate_survey(
 ) -> Result<SimulatedSurvey> {
     s.check(route.length_m, &net.source, &net.limits)?;
     let traj = drive(s, route.length_m);
-    let manifest = survey_manifest(s, net.speed_of_sound_mps, &route, &traj);
+    let manifest = survey_manifest(s, net.medium.speed_of_sound_mps, &route, &traj);
     let map = route.map(net);
     let mut synthesis = synthesis;
     synthesis.sample_rate_hz = s.sample_rate_hz;
     synthesis.duration_s = s.recording_s - s.chirp.duration_s;
     let synth = Synthesizer::new(net, route.clone(), synthesis);
     let emitted = chirp(&s.chirp, s.sample_rate_hz);
-    let conv = Convolver::new(&emitted, synth.n_samples() + 1);
+    let conv = Convolver::new(&emitted, synth.n_samples() + LEAD_SAMPLES + 1);
     let done = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<_> = traj
         .positions_m
@@ -250,7 +250,7 @@ pub fn simulate_survey(
         .enumerate()
         .map(|(i, &x)| {
             let ir = synth.impulse_response(x)?;
-            let rec = record(&conv, &ir.samples, s, i);
+            let rec = record(&conv, &ir.samples, LEAD_SAMPLES, s, i);
             progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
             Ok((ir, rec))
         })
@@ -260,7 +260,7 @@ pub fn simulate_survey(
     let mean_snr_db =
         results.iter().map(|(_, r)| 10.0 * (r.signal_power / r.noise_power.max(1e-300)).log10()).sum::<f64>() / results.len() as f64;
     let recordings = results.iter().map(|(_, r)| r.samples.iter().map(|&v| (v * gain) as f32).collect()).collect();
-    let impulse_responses = results.iter().map(|(ir, _)| ir.samples.iter().map(|&v| v as f32).collect()).collect();
+    let impulse_responses = results.iter().map(|(ir, _)| ir.folded(0.0).iter().map(|&v| v as f32).collect()).collect();
     let arrivals_full = (s.labels == Labels::Full).then(|| results.iter().map(|(ir, _)| ir.arrivals.clone()).collect());
     let truth = Truth {
         route_length_m: map.route_length_m,

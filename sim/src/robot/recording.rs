@@ -44,17 +44,17 @@ pub struct RawRecording {
     pub noise_power: f64,
 }
 
-/// Synthesizes recording `index` from the impulse response `ir` (without direct sound).
-/// Noise is drawn from the per-recording stream (seed, index), so the result does not depend
-/// on which thread makes it or in which order.
-pub fn record(conv: &Convolver, ir: &[f64], s: &SurveySettings, index: usize) -> RawRecording {
+/// Synthesizes recording `index` from the echo response `ir` (without direct sound), whose
+/// first `lead` samples are negative time (`ImpulseResponse::samples`): the recording starts
+/// at t = 0, with the pre-ringing of the earliest echoes convolved in. Noise is drawn from the
+/// per-recording stream (seed, index), so the result does not depend on which thread makes it
+/// or in which order.
+pub fn record(conv: &Convolver, ir: &[f64], lead: usize, s: &SurveySettings, index: usize) -> RawRecording {
     let n = (s.recording_s * s.sample_rate_hz as f64).round() as usize;
     let mut h = ir.to_vec();
-    if h.is_empty() {
-        h.push(0.0);
-    }
-    h[0] += s.direct_coupling;
-    let clean = conv.convolve(&h, n);
+    h.resize(h.len().max(lead + 1), 0.0);
+    h[lead] += s.direct_coupling;
+    let clean = conv.convolve(&h, n + lead).split_off(lead);
     let signal_power = power(&clean);
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
     rng.set_stream(super::trajectory::RECORDING_STREAM + index as u64);
