@@ -51,6 +51,20 @@ impl std::ops::Add for LossLength {
     }
 }
 
+/// Attenuation in Np per unit of each loss length, at one frequency ([`WallLoss::at`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Attenuation {
+    per_radius: f64,
+    per_radius_sq: f64,
+}
+
+impl Attenuation {
+    /// The attenuation in Np of `loss`.
+    pub fn np(&self, loss: LossLength) -> f64 {
+        self.per_radius * loss.per_radius + self.per_radius_sq * loss.per_radius_sq
+    }
+}
+
 /// The wall-loss model of one medium: Γ − s/c = β₁·√s/a + β₂/a² (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WallLoss {
@@ -85,7 +99,13 @@ impl WallLoss {
 
     /// The attenuation in Np of `loss` at `frequency_hz`.
     pub fn attenuation_np(&self, loss: LossLength, frequency_hz: f64) -> f64 {
-        self.exponent_at(loss, frequency_hz).re
+        self.at(frequency_hz).np(loss)
+    }
+
+    /// The attenuation rates at `frequency_hz`, for loops that weigh many paths at one
+    /// frequency (the path search's pruning) without a square root each.
+    pub fn at(&self, frequency_hz: f64) -> Attenuation {
+        Attenuation { per_radius: self.first * (PI * frequency_hz.abs()).sqrt(), per_radius_sq: self.second }
     }
 
     /// The loss filter e^{−exponent} at `frequency_hz` (the path's delay excluded).

@@ -17,7 +17,7 @@
 //! pipe can raise the pressure amplitude (T up to 2), a pruned path could in principle grow
 //! back above the floor. This is an approximation; the exact solver is the reference for it.
 
-use super::attenuation::{LossLength, WallLoss};
+use super::attenuation::{Attenuation, LossLength};
 use super::graph::{AcousticGraph, RobotSite};
 
 /// Limits of the search.
@@ -70,7 +70,8 @@ struct Walk<'a> {
     on_route: &'a [bool],
     limits: SearchLimits,
     nominal: &'a [Vec<f64>],
-    wall_loss: WallLoss,
+    /// The wall loss at the reference frequency, for pruning.
+    attenuation: Attenuation,
     out: Vec<Path>,
     factors: Vec<(u32, u8, u8)>,
     visited: Vec<u32>,
@@ -138,7 +139,7 @@ pub fn enumerate_with(
         on_route,
         limits,
         nominal: &nominal.0,
-        wall_loss: graph.wall_loss,
+        attenuation: graph.wall_loss.at(limits.reference_hz),
         out: Vec::new(),
         factors: Vec::new(),
         visited: Vec::new(),
@@ -198,8 +199,7 @@ impl Walk<'_> {
             // The wave reaches the robot (if it is on this segment) before the segment's end.
             let to_robot =
                 (s == self.site.segment).then_some(if end == 0 { self.site.from_end0_m } else { seg.length_m - self.site.from_end0_m });
-            let reference_hz = self.limits.reference_hz;
-            let amplitude = |loss: LossLength| (next.nominal_gain * (-self.wall_loss.attenuation_np(loss, reference_hz)).exp()).abs();
+            let amplitude = |loss: LossLength| (next.nominal_gain * (-self.attenuation.np(loss)).exp()).abs();
             let arrival_loss = st.loss_length + seg.loss_per_m.times(to_robot.unwrap_or(0.0));
             if amplitude(arrival_loss) < self.limits.amplitude_floor {
                 continue;

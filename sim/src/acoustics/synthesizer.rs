@@ -145,7 +145,7 @@ impl<'a> Synthesizer<'a> {
     /// the same reflectors folded into one (see [`fold`]).
     pub fn arrivals(&self, paths: &[Path]) -> Vec<Arrival> {
         let c = self.net.medium.speed_of_sound_mps;
-        let reference_hz = self.settings.reference_frequency_hz;
+        let attenuation = self.graph.wall_loss.at(self.settings.reference_frequency_hz);
         let mut echoes = Vec::with_capacity(paths.len());
         for (n, p) in paths.iter().enumerate() {
             let (split, terms) = face_terms(&self.graph, p, self.limits.amplitude_floor, 0.0);
@@ -157,7 +157,7 @@ impl<'a> Synthesizer<'a> {
                 .filter(|(n, _)| !split.contains(n))
                 .map(|(_, &(v, i, j))| self.nominal.gain(v as usize, i as usize, j as usize))
                 .product();
-            let amplitude = p.constant_gain * unsplit * (-self.graph.wall_loss.attenuation_np(p.loss_length, reference_hz)).exp();
+            let amplitude = p.constant_gain * unsplit * (-attenuation.np(p.loss_length)).exp();
             let delay_s = self.renderer.delay_s(p);
             echoes.extend(terms.into_iter().map(|(shift_s, factor)| Echo {
                 delay_s: delay_s + shift_s,
