@@ -19,7 +19,7 @@
 //! Because the two terms scale as 1/a and 1/a², a path through several pipes is summarised by
 //! its [`LossLength`] Λ = (Σ mᵢLᵢ/aᵢ, Σ mᵢLᵢ/aᵢ²), mᵢ the pipe's loss multiplier.
 
-use super::medium::Medium;
+use crate::network::medium::Medium;
 use rustfft::num_complex::Complex64;
 use std::f64::consts::PI;
 

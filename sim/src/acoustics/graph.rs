@@ -6,11 +6,11 @@
 //! waves (its body is not modelled), so paths pass it freely (docs/physics.md §4).
 
 use super::attenuation::{LossLength, WallLoss};
-use super::medium::Medium;
-use super::scattering::{FLANGED_END_CORRECTION, Scatter, main_ports, t_joint_lengths};
+use super::scattering::{BEND_EFFECTIVE_LENGTH_PER_DIAMETER, FLANGED_END_CORRECTION, Scatter, main_ports, t_joint_lengths};
 use crate::error::Result;
 use crate::network::layout::{FeatureKind, NodeKind};
-use crate::network::{BEND_EFFECTIVE_LENGTH_PER_DIAMETER, JunctionModel, Network, Route};
+use crate::network::medium::Medium;
+use crate::network::{JunctionModel, Network, Route};
 use petgraph::graph::EdgeIndex;
 use std::f64::consts::PI;
 

@@ -9,27 +9,11 @@
 //! and an optional *bulk delay* (an end correction) that is added to the path's delay so that
 //! the remaining response is close to real.
 
-use super::reflection_table::ReflectionTable;
+use crate::network::reflection::Reflection;
 use rustfft::num_complex::Complex64;
-use std::sync::Arc;
 
-/// A user override of a reflection coefficient.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Reflection {
-    /// Frequency independent, in [−1, 1].
-    Constant(f64),
-    /// From a table file.
-    Table(Arc<ReflectionTable>),
-}
-
-impl Reflection {
-    fn eval(&self, frequency_hz: f64) -> Complex64 {
-        match self {
-            Reflection::Constant(r) => Complex64::new(*r, 0.0),
-            Reflection::Table(t) => t.eval(frequency_hz),
-        }
-    }
-}
+/// Effective length of a bend's inertance as a share of the pipe diameter.
+pub const BEND_EFFECTIVE_LENGTH_PER_DIAMETER: f64 = 0.05;
 
 /// End correction of an unflanged open pipe end, δ = 0.6133·a (Levine & Schwinger 1948).
 pub const UNFLANGED_END_CORRECTION: f64 = 0.6133;
@@ -216,14 +200,19 @@ impl Scatter {
         matches!(self, Scatter::Junction { .. } | Scatter::ClosedEnd | Scatter::Override { reflection: Reflection::Constant(_), .. })
     }
 
-    /// The value of a frequency-independent entry.
+    /// The value of a frequency-independent entry ([`Scatter::is_constant`]): its value at zero
+    /// frequency, where the wavenumber is zero whatever the medium.
     pub fn constant(&self, i: usize, j: usize) -> f64 {
-        self.response(i, j, 0.0, 1.0).re
+        self.entry(i, j, 0.0, 0.0).re
     }
 
     /// S_ij at `frequency_hz` (bulk delay excluded), for speed of sound `c`.
     pub fn response(&self, i: usize, j: usize, frequency_hz: f64, c: f64) -> Complex64 {
-        let k = 2.0 * std::f64::consts::PI * frequency_hz / c;
+        self.entry(i, j, frequency_hz, 2.0 * std::f64::consts::PI * frequency_hz / c)
+    }
+
+    /// S_ij at `frequency_hz` and wavenumber `k` (tables are given by frequency, the rest by k).
+    fn entry(&self, i: usize, j: usize, frequency_hz: f64, k: f64) -> Complex64 {
         match self {
             Scatter::Junction { areas_m2, shunt_area_m2, .. } => {
                 let total: f64 = areas_m2.iter().sum::<f64>() + shunt_area_m2;

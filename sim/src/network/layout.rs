@@ -45,7 +45,7 @@ pub struct MediumSpec {
     /// properties of the air still follow them.
     pub speed_of_sound_mps: Option<f64>,
     /// Air temperature in °C (default 20), from which every property of the air follows
-    /// (`acoustics::medium`).
+    /// (`network::medium`).
     pub temperature_c: Option<f64>,
     /// Relative humidity of the air, 0–1 (default 0.5).
     pub relative_humidity: Option<f64>,

@@ -7,15 +7,16 @@
 
 pub mod generate;
 pub mod layout;
+pub mod medium;
+pub mod reflection;
 pub mod route;
 pub mod shipped;
 
-use crate::acoustics::medium::{DEFAULT_RELATIVE_HUMIDITY, DEFAULT_SPEED_OF_SOUND_MPS, DEFAULT_TEMPERATURE_C, Medium};
-use crate::acoustics::reflection_table::ReflectionTable;
-use crate::acoustics::scattering::Reflection;
 use crate::error::{ConfigError, Result, SimError};
 use layout::{FeatureKind, Layout, NodeKind, ReflectionSpec};
+use medium::{DEFAULT_RELATIVE_HUMIDITY, DEFAULT_SPEED_OF_SOUND_MPS, DEFAULT_TEMPERATURE_C, Medium};
 use petgraph::graph::{EdgeIndex, NodeIndex, UnGraph};
+use reflection::{Reflection, ReflectionTable};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -46,8 +47,6 @@ pub const DEFAULT_JOINT_LENGTH_M: f64 = 0.02;
 pub const DEFAULT_BLOCKAGE_OPEN_AREA: f64 = 0.5;
 /// Default axial length of a blockage in m.
 pub const DEFAULT_BLOCKAGE_LENGTH_M: f64 = 0.1;
-/// Effective length of a bend's inertance as a share of the pipe diameter.
-pub const BEND_EFFECTIVE_LENGTH_PER_DIAMETER: f64 = 0.05;
 
 /// Synthesizer settings from the `[synthesis]` table, with defaults filled in.
 #[derive(Debug, Clone, PartialEq)]

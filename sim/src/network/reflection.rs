@@ -1,11 +1,31 @@
-//! Measured or computed reflection coefficients as a frequency table.
+//! User overrides of reflection coefficients: a constant, or a measured or computed table.
 //!
-//! File format: CSV with the header `frequency_hz,magnitude,phase_rad`, rows in increasing
-//! frequency, `#` comments allowed. Between rows the magnitude and the phase are interpolated
-//! linearly; outside the table the end rows hold.
+//! Table file format: CSV with the header `frequency_hz,magnitude,phase_rad`, rows in
+//! increasing frequency, `#` comments allowed. Between rows the magnitude and the phase are
+//! interpolated linearly; outside the table the end rows hold.
 
 use crate::error::ConfigError;
 use rustfft::num_complex::Complex64;
+use std::sync::Arc;
+
+/// A user override of a reflection coefficient.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Reflection {
+    /// Frequency independent, in [−1, 1].
+    Constant(f64),
+    /// From a table file.
+    Table(Arc<ReflectionTable>),
+}
+
+impl Reflection {
+    /// R at `frequency_hz`.
+    pub fn eval(&self, frequency_hz: f64) -> Complex64 {
+        match self {
+            Reflection::Constant(r) => Complex64::new(*r, 0.0),
+            Reflection::Table(t) => t.eval(frequency_hz),
+        }
+    }
+}
 
 /// A reflection coefficient R(f) given at a list of frequencies.
 #[derive(Debug, Clone, PartialEq)]
