@@ -14,18 +14,13 @@
 //!
 //! Every setting scores all recordings of one survey.
 
-use localize::dataset::truth::Arrival;
 use localize::files::write_bytes_atomic;
 use localize::scoring::{BLANK_MARGIN_M, Score, ScoreSettings, score};
 use localize::sensing::{FrontEnd, FrontEndSettings, RANGE_MARGIN_M};
 use plotters::prelude::*;
-use rayon::prelude::*;
-use sim::acoustics::synthesizer::{LEAD_SAMPLES, Synthesizer};
 use sim::network::SynthesisSettings;
-use sim::robot::chirp::chirp;
-use sim::robot::recording::{Convolver, record};
+use sim::robot::dataset::PoseRun;
 use sim::robot::settings::SurveySettings;
-use sim::robot::trajectory::drive;
 use std::path::PathBuf;
 
 /// The studies.
@@ -77,44 +72,30 @@ fn score_setting(
     fe_settings: &FrontEndSettings,
 ) -> anyhow::Result<(Score, Trace)> {
     let route = net.default_route()?;
-    s.check(route.length_m, &net.source, &net.limits)?;
-    let traj = drive(s, route.length_m);
-    let mut synthesis = synthesis.clone();
-    synthesis.duration_s = s.recording_s - s.chirp.duration_s;
-    let synth = Synthesizer::new(net, route.clone(), synthesis);
-    let x = chirp(&s.chirp, s.sample_rate_hz);
-    let conv = Convolver::new(&x, synth.n_samples() + LEAD_SAMPLES + 1);
+    let route_length_m = route.length_m;
+    let run = PoseRun::new(net, route, synthesis.clone(), s)?;
     let n = (s.recording_s * s.sample_rate_hz as f64).round() as usize;
-    let fe = FrontEnd::new(fe_settings.clone(), &x, n, s.sample_rate_hz as f64, net.medium.speed_of_sound_mps, route.length_m)?;
-    let middle = traj.positions_m.len() / 2;
+    let fe = FrontEnd::new(fe_settings.clone(), &run.chirp, n, s.sample_rate_hz as f64, net.medium.speed_of_sound_mps, route_length_m)?;
+    let middle = run.trajectory.positions_m.len() / 2;
     // Per pose: detections, true arrivals, and the envelope of the middle pose.
-    type PoseResult = (Vec<f64>, Vec<Arrival>, Option<Vec<f64>>);
-    let per_pose: Vec<anyhow::Result<PoseResult>> = traj
-        .positions_m
-        .par_iter()
-        .enumerate()
-        .map(|(i, &pos)| {
-            let ir = synth.impulse_response(pos)?;
-            let rec = record(&conv, &ir.samples, LEAD_SAMPLES, s, i);
-            let processed = fe.process("r", &rec.samples);
-            Ok((processed.echoes.distances_m, ir.arrivals, (i == middle).then_some(processed.envelope)))
-        })
-        .collect();
+    let per_pose = run.map(|i, ir, rec| {
+        let processed = fe.process("r", &rec.samples);
+        Ok((processed.echoes.distances_m, ir.arrivals, (i == middle).then_some(processed.envelope)))
+    })?;
     let mut total = Score::default();
     let mut trace = Trace {
         envelope: Vec::new(),
         metres_per_sample: net.medium.speed_of_sound_mps / (2.0 * s.sample_rate_hz as f64),
         detections: Vec::new(),
     };
-    for r in per_pose {
-        let (det, arr, env) = r?;
+    for (det, arr, env) in per_pose {
         total.add(score(
             &det,
             &arr,
             &[],
             ScoreSettings::default(),
             fe_settings.blank_m + BLANK_MARGIN_M,
-            route.length_m + RANGE_MARGIN_M,
+            route_length_m + RANGE_MARGIN_M,
             0.0,
         ));
         if let Some(e) = env {

@@ -15,10 +15,10 @@
 
 use super::chirp::chirp;
 use super::measurements::{MeasurementRun, MeasurementSettings};
-use super::recording::{Convolver, record};
+use super::recording::{Convolver, RawRecording, record};
 use super::settings::{Labels, SurveySettings};
 use super::trajectory::{Trajectory, drive};
-use crate::acoustics::synthesizer::{LEAD_SAMPLES, Synthesizer};
+use crate::acoustics::synthesizer::{ImpulseResponse, LEAD_SAMPLES, Synthesizer};
 use crate::error::{Result, SimError};
 use crate::network::{Network, Route, SynthesisSettings};
 use localize::dataset::echoes::{Echoes, RecordingEchoes};
@@ -223,6 +223,56 @@ impl SimulatedSurvey {
     }
 }
 
+/// The poses of one simulated survey, each as the echo response at its position and its
+/// recording: the loop shared by the dataset writer and the studies.
+pub struct PoseRun<'a> {
+    /// The true trajectory.
+    pub trajectory: Trajectory,
+    /// The emitted chirp.
+    pub chirp: Vec<f64>,
+    synth: Synthesizer<'a>,
+    conv: Convolver,
+    settings: &'a SurveySettings,
+}
+
+impl<'a> PoseRun<'a> {
+    /// Checks the survey settings `s` against `route`, drives the trajectory and prepares the
+    /// synthesis of its recordings (impulse responses as long as the recording after the chirp,
+    /// at the survey's sample rate).
+    pub fn new(net: &'a Network, route: Route, synthesis: SynthesisSettings, s: &'a SurveySettings) -> Result<Self> {
+        s.check(route.length_m, &net.source, &net.limits)?;
+        let trajectory = drive(s, route.length_m);
+        let mut synthesis = synthesis;
+        synthesis.sample_rate_hz = s.sample_rate_hz;
+        synthesis.duration_s = s.recording_s - s.chirp.duration_s;
+        let synth = Synthesizer::new(net, route, synthesis);
+        let chirp = chirp(&s.chirp, s.sample_rate_hz);
+        let conv = Convolver::new(&chirp, synth.n_samples() + LEAD_SAMPLES + 1);
+        Ok(Self { trajectory, chirp, synth, conv, settings: s })
+    }
+
+    /// The synthesizer of the survey's impulse responses.
+    pub fn synthesizer(&self) -> &Synthesizer<'a> {
+        &self.synth
+    }
+
+    /// `each(index, impulse response, recording)` for every pose, in parallel, results in pose
+    /// order. Each recording depends only on (seed, index), so the result is the same whatever
+    /// the thread count.
+    pub fn map<T: Send>(&self, each: impl Fn(usize, ImpulseResponse, RawRecording) -> Result<T> + Sync) -> Result<Vec<T>> {
+        self.trajectory
+            .positions_m
+            .par_iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                let ir = self.synth.impulse_response(x)?;
+                let rec = record(&self.conv, &ir.samples, LEAD_SAMPLES, self.settings, i);
+                each(i, ir, rec)
+            })
+            .collect()
+    }
+}
+
 /// Simulates a survey of `route` in memory. `progress(done)` is called as recordings complete
 /// (from worker threads). Each recording depends only on (seed, index), so the result is the
 /// same whatever the thread count.
@@ -233,28 +283,16 @@ pub fn simulate_survey(
     s: &SurveySettings,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<SimulatedSurvey> {
-    s.check(route.length_m, &net.source, &net.limits)?;
-    let traj = drive(s, route.length_m);
-    let manifest = survey_manifest(s, net.medium.speed_of_sound_mps, &route, &traj);
     let map = route.map(net);
-    let mut synthesis = synthesis;
-    synthesis.sample_rate_hz = s.sample_rate_hz;
-    synthesis.duration_s = s.recording_s - s.chirp.duration_s;
-    let synth = Synthesizer::new(net, route.clone(), synthesis);
-    let emitted = chirp(&s.chirp, s.sample_rate_hz);
-    let conv = Convolver::new(&emitted, synth.n_samples() + LEAD_SAMPLES + 1);
+    let run = PoseRun::new(net, route.clone(), synthesis, s)?;
+    let traj = &run.trajectory;
+    let manifest = survey_manifest(s, net.medium.speed_of_sound_mps, &route, traj);
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<_> = traj
-        .positions_m
-        .par_iter()
-        .enumerate()
-        .map(|(i, &x)| {
-            let ir = synth.impulse_response(x)?;
-            let rec = record(&conv, &ir.samples, LEAD_SAMPLES, s, i);
-            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-            Ok((ir, rec))
-        })
-        .collect::<Result<_>>()?;
+    let results = run.map(|_, ir, rec| {
+        progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+        Ok((ir, rec))
+    })?;
+    let emitted = &run.chirp;
     let peak = results.iter().flat_map(|(_, r)| r.samples.iter()).fold(0.0_f64, |m, v| m.max(v.abs()));
     let gain = if peak > 0.0 { 0.9 / peak } else { 1.0 };
     let mean_snr_db =
