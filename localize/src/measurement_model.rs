@@ -10,8 +10,10 @@
 //! Each set is a set: equal values are listed once, in the order the paper lists them
 //! (by (n₁, n₂) ∈ {(0,0), (1,0), (0,1), (1,1)}, then by m₁, then by m₂).
 
-/// A map along a pipe: positions and lateral lengths (0 for manholes), paper eq. 3.
-#[derive(Debug, Clone, PartialEq)]
+/// A map along a pipe: positions and lateral lengths (0 for manholes), paper eq. 3. The one
+/// map type of the project: the measurement model's, the truth file's (`truth.json`'s `map`)
+/// and, through `RouteMap::pipe_map` (sim), the simulator's route map without its ids.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PipeMap {
     /// M_c in m.
     pub positions_m: Vec<f64>,

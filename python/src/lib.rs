@@ -519,7 +519,7 @@ fn sweep(py: Python<'_>, figure: &str, net: &NativeNetwork, trials: Option<u64>,
     }
     let route = net.net.default_route().map_err(sim_error)?;
     let m = route.map(&net.net);
-    let map = localize::measurement_model::PipeMap::new(m.positions_m(), m.lateral_lengths_m());
+    let map = m.pipe_map();
     let rows = py.allow_threads(|| run_sweep(&settings, &map, route.length_m, seed, trials, evaluation::shard::Shard::WHOLE, &|| {}));
     evaluation::table::to_csv(&rows).map_err(value_error)
 }

@@ -161,7 +161,7 @@ fn first_and_second_order_arrivals_agree_with_the_measurement_model() {
     let n = net(&text.replace("kind = \"manhole\"", "kind = \"manhole\"\nreflection = -0.97"));
     let route = n.default_route().unwrap();
     let map = route.map(&n);
-    let model = PipeMap::new(map.positions_m(), map.lateral_lengths_m());
+    let model = map.pipe_map();
     let synth = Synthesizer::new(&n, route, n.synthesis.clone());
     let tol = 1e-9;
     for x in [3.0, 10.0, 12.5, 20.0] {

@@ -2,7 +2,6 @@
 
 use crate::progress;
 use localize::files::SampleFormat;
-use localize::measurement_model::PipeMap;
 use sim::robot::dataset::{WriteOptions, write_dataset, write_measurements};
 use sim::robot::measurements::{MeasurementSettings, simulate};
 use sim::robot::settings::{Labels, SurveySettings};
@@ -152,7 +151,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             net.limits.max_false_echoes
         );
         ms.check(route.length_m, &net.limits)?;
-        let run = simulate(&PipeMap::new(map.positions_m(), map.lateral_lengths_m()), route.length_m, &ms, s.seed, 0);
+        let run = simulate(&map.pipe_map(), route.length_m, &ms, s.seed, 0);
         write_measurements(&run, route.length_m, net.medium.speed_of_sound_mps, &ms, s.seed, &a.out, a.force)?;
         crate::say!("{} poses of echo sets written to {}/echoes.json (seed {})", run.echoes.len(), a.out.display(), s.seed);
         return Ok(());

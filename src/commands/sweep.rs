@@ -5,7 +5,6 @@ use evaluation::shard::{MANIFEST, RunManifest, Shard, claim_output};
 use evaluation::sweep::{FIGURES, Setting, SweepRow, algorithms_of, default_trials, figure_settings, jobs, run_sweep, summary};
 use evaluation::table::{from_csv, to_csv};
 use localize::files::write_bytes_atomic;
-use localize::measurement_model::PipeMap;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `echopipe sweep`.
@@ -97,7 +96,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let net = super::load_network(&a.network)?;
     let route = net.default_route()?;
     let m = route.map(&net);
-    let map = PipeMap::new(m.positions_m(), m.lateral_lengths_m());
+    let map = m.pipe_map();
     claim_output(&a.out, a.force, &OUTPUTS).map_err(anyhow::Error::msg)?;
     let started = std::time::Instant::now();
     let total = jobs(&settings, trials).len();

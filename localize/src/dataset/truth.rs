@@ -5,6 +5,7 @@
 
 use crate::dataset::survey::Survey;
 use crate::error::{LocalizeError, Result};
+use crate::measurement_model::PipeMap;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -117,15 +118,6 @@ fn six_digits<S: serde::Serializer>(v: &f64, s: S) -> std::result::Result<S::Ok,
     rounded(*v, decimals, s)
 }
 
-/// The map of the route (paper eq. 3).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TruthMap {
-    /// M_c: positions along the route in m.
-    pub positions_m: Vec<f64>,
-    /// M_l: lateral lengths in m (0 for manholes).
-    pub lateral_lengths_m: Vec<f64>,
-}
-
 /// One pose of the survey.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TruthPose {
@@ -229,7 +221,7 @@ pub struct Truth {
     /// Route length in m.
     pub route_length_m: f64,
     /// The map.
-    pub map: TruthMap,
+    pub map: PipeMap,
     /// The poses, in recording order.
     pub poses: Vec<TruthPose>,
     /// Seed of the run that made the dataset.

@@ -54,6 +54,11 @@ pub struct RouteMap {
 }
 
 impl RouteMap {
+    /// The map without its ids, as the measurement model and the truth file hold it.
+    pub fn pipe_map(&self) -> localize::measurement_model::PipeMap {
+        localize::measurement_model::PipeMap::new(self.positions_m(), self.lateral_lengths_m())
+    }
+
     /// M_c: feature positions in m.
     pub fn positions_m(&self) -> Vec<f64> {
         self.features.iter().map(|f| f.position_m).collect()

@@ -24,7 +24,7 @@ use crate::network::{Network, Route, SynthesisSettings};
 use localize::dataset::echoes::{Echoes, RecordingEchoes};
 use localize::dataset::folder::DatasetWriter;
 use localize::dataset::survey::{ChirpInfo, RecordingEntry, Survey};
-use localize::dataset::truth::{Arrival, Truth, TruthMap, TruthPose};
+use localize::dataset::truth::{Arrival, Truth, TruthPose};
 use localize::files::{SampleFormat, write_bytes_atomic, write_json_atomic, write_wav, write_wav_f32};
 use rayon::prelude::*;
 use std::path::Path;
@@ -302,7 +302,7 @@ pub fn simulate_survey(
     let arrivals_full = (s.labels == Labels::Full).then(|| results.iter().map(|(ir, _)| ir.arrivals.clone()).collect());
     let truth = Truth {
         route_length_m: map.route_length_m,
-        map: TruthMap { positions_m: map.positions_m(), lateral_lengths_m: map.lateral_lengths_m() },
+        map: map.pipe_map(),
         poses: results
             .into_iter()
             .enumerate()
@@ -389,7 +389,7 @@ pub fn write_measurements(
     };
     let truth = Truth {
         route_length_m,
-        map: TruthMap { positions_m: run.map.positions_m.clone(), lateral_lengths_m: run.map.lateral_lengths_m.clone() },
+        map: run.map.clone(),
         poses: run
             .trajectory
             .positions_m
