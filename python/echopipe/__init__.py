@@ -164,16 +164,18 @@ class Survey:
 
     @staticmethod
     def from_arrays(recordings, chirp, sample_rate_hz: int, odometry_m, route_length_m: float, sigma_u_m: float,
-                    sigma_z_m: float = 0.1, start_position_m: float = 0.0, end_position_m: Optional[float] = None,
-                    speed_of_sound_mps: float = 343.0) -> "Survey":
+                    sigma_z_m: Optional[float] = None, start_position_m: float = 0.0, end_position_m: Optional[float] = None,
+                    speed_of_sound_mps: Optional[float] = None) -> "Survey":
         """A survey of recordings you made: ``recordings`` a float array (poses × samples, full
         scale ±1), ``chirp`` the emitted signal at the same rate, ``odometry_m`` the step before
-        each recording (0 for the first). Integer audio is refused (scale it to ±1 first)."""
+        each recording (0 for the first). Integer audio is refused (scale it to ±1 first).
+        ``sigma_z_m`` and ``speed_of_sound_mps`` default to the library's (0.1 m, 343 m/s)."""
         recordings = _float_samples(recordings, "recordings", 2)
         chirp = _float_samples(chirp, "chirp", 1)
         native = _native.survey_from_arrays(recordings, chirp, int(sample_rate_hz), [float(v) for v in np.asarray(odometry_m).ravel()],
-                                            float(route_length_m), float(sigma_u_m), float(sigma_z_m), float(start_position_m),
-                                            None if end_position_m is None else float(end_position_m), float(speed_of_sound_mps))
+                                            float(route_length_m), float(sigma_u_m), None if sigma_z_m is None else float(sigma_z_m),
+                                            float(start_position_m), None if end_position_m is None else float(end_position_m),
+                                            None if speed_of_sound_mps is None else float(speed_of_sound_mps))
         return Survey(native)
 
 

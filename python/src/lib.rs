@@ -337,7 +337,7 @@ fn load_survey(py: Python<'_>, dir: PathBuf) -> PyResult<NativeSurvey> {
 /// A survey of recordings a user made: `recordings` (poses × samples, full scale ±1), the
 /// emitted `chirp`, and what the robot knows. Checked as survey.toml is.
 #[pyfunction]
-#[pyo3(signature = (recordings, chirp, sample_rate_hz, odometry_m, route_length_m, sigma_u_m, sigma_z_m = 0.1, start_position_m = 0.0, end_position_m = None, speed_of_sound_mps = 343.0))]
+#[pyo3(signature = (recordings, chirp, sample_rate_hz, odometry_m, route_length_m, sigma_u_m, sigma_z_m = None, start_position_m = 0.0, end_position_m = None, speed_of_sound_mps = None))]
 #[allow(clippy::too_many_arguments)]
 fn survey_from_arrays(
     recordings: numpy::PyReadonlyArray2<'_, f64>,
@@ -346,11 +346,14 @@ fn survey_from_arrays(
     odometry_m: Vec<f64>,
     route_length_m: f64,
     sigma_u_m: f64,
-    sigma_z_m: f64,
+    sigma_z_m: Option<f64>,
     start_position_m: f64,
     end_position_m: Option<f64>,
-    speed_of_sound_mps: f64,
+    speed_of_sound_mps: Option<f64>,
 ) -> PyResult<NativeSurvey> {
+    // Unset, the library's defaults: the survey's σz, the paper's speed of sound.
+    let sigma_z_m = sigma_z_m.unwrap_or(sim::robot::settings::SurveySettings::default().sigma_z_m);
+    let speed_of_sound_mps = speed_of_sound_mps.unwrap_or(sim::network::medium::DEFAULT_SPEED_OF_SOUND_MPS);
     let rows = recordings.as_array();
     if odometry_m.len() != rows.nrows() {
         return Err(value_error(format!(

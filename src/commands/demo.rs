@@ -39,7 +39,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             pb.inc(1)
         })?;
     pb.finish_and_clear();
-    let (echoes, processed) = run_front_end(&data, 0.02)?;
+    let (echoes, processed) = run_front_end(&data, localize::sensing::FrontEndSettings::default().threshold)?;
     echoes.write(&data.join("echoes.json"))?;
     let score = score_against_truth(&data, &echoes)?;
     crate::plot::svg_and_png(&a.out.join("network.svg"), |p| crate::plot::layout::draw(&net, &route, p))?;

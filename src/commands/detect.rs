@@ -20,9 +20,9 @@ pub struct Args {
     /// Score the detections against DIR/truth.json and print precision and recall.
     #[arg(long)]
     pub score: bool,
-    /// Peak threshold relative to the strongest peak.
-    #[arg(long, default_value_t = 0.02)]
-    pub threshold: f64,
+    /// Peak threshold relative to the strongest peak (default: the front end's, 0.02).
+    #[arg(long)]
+    pub threshold: Option<f64>,
     /// Write --out even over a file of a dataset (its manifest, recordings or truth).
     #[arg(long)]
     pub force: bool,
@@ -64,7 +64,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let out = a.out.clone().unwrap_or_else(|| a.dir.join("echoes.json"));
     check_output_file(&out, a.force)?;
     check_output_file(&out.with_extension("csv"), a.force)?;
-    let (echoes, _) = run_front_end(&a.dir, a.threshold)?;
+    let (echoes, _) = run_front_end(&a.dir, a.threshold.unwrap_or(FrontEndSettings::default().threshold))?;
     super::ensure_parent(&out)?;
     echoes.write(&out)?;
     let n: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();
