@@ -16,6 +16,7 @@ pub mod dataset;
 pub mod dsp;
 pub mod error;
 pub mod files;
+pub mod limits;
 pub mod measurement_model;
 pub mod pose_graph;
 pub mod scoring;

@@ -131,17 +131,17 @@ impl Survey {
         if self.recordings.is_empty() {
             return Err("field `recordings`: the survey lists no recordings".into());
         }
-        let max_span = crate::slam::MAX_SPAN_M;
+        let max_span = crate::limits::MAX_SPAN_M;
         for (f, v) in [("route_length_m", self.route_length_m), ("sigma_u_m", self.sigma_u_m), ("sigma_z_m", self.sigma_z_m)] {
             if v > max_span {
                 return Err(format!("field `{f}`: {v:.3e} m is more than the {max_span} m a survey may span; are the units metres?"));
             }
         }
-        if self.recordings.len() > crate::slam::MAX_POSES {
+        if self.recordings.len() > crate::limits::MAX_POSES {
             return Err(format!(
                 "field `recordings`: {} recordings, more than the {} one survey may hold",
                 self.recordings.len(),
-                crate::slam::MAX_POSES
+                crate::limits::MAX_POSES
             ));
         }
         for (i, r) in self.recordings.iter().enumerate() {

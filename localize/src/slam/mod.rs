@@ -31,6 +31,7 @@ pub mod simple;
 
 use crate::dataset::echoes::{ECHO_RESOLUTION_M, Echoes};
 use crate::dataset::survey::Survey;
+use crate::limits::{MAX_POSES, MAX_SPAN_M};
 use crate::pose_graph::gnc::GncSettings;
 use crate::pose_graph::{Edge, PoseGraph, Prior};
 use crate::sections::SectionSettings;
@@ -94,13 +95,6 @@ impl Priors {
 /// cost of association and correlation per pose pair whatever the input (a warning says when
 /// it bites).
 pub const MAX_ECHOES_PER_POSE: usize = 256;
-
-/// Largest distance any position, step, σ or range of an input may span, m (1000 km). Beyond
-/// it a value is a unit or file error, not a survey, and would only cost memory.
-pub const MAX_SPAN_M: f64 = 1.0e6;
-
-/// Most poses of one input.
-pub const MAX_POSES: usize = 1_000_000;
 
 /// Echo sets farther than this beyond the farthest echo heard are out of range, m: the
 /// sensing range of a dataset is its farthest echo plus this margin.

@@ -95,7 +95,7 @@ impl MeasurementSettings {
             .into());
         }
         if let Some(r) = self.max_range_m
-            && !(r.is_finite() && r > 0.0 && r <= localize::slam::MAX_SPAN_M)
+            && !(r.is_finite() && r > 0.0 && r <= localize::limits::MAX_SPAN_M)
         {
             return Err(ConfigError::new(WHAT, "measurements", "max_range_m", format!("must be a positive number of m, got {r}")).into());
         }
