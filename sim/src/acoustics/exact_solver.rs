@@ -35,7 +35,7 @@
 //! centre, 3 % weak and strong for 0.3 m.)
 //!
 //! **Band.** The spectrum is band-limited by a Gaussian roll-off, ½·erfc((f − f_c)/(√2σ_f)),
-//! centred at 90 % of Nyquist with [`TAPER_SIGMAS`] standard deviations to 80 % of Nyquist
+//! centred at 90 % of Nyquist with `TAPER_SIGMAS` standard deviations to 80 % of Nyquist
 //! (where it is 1 to 10⁻⁹) and to Nyquist (0 to 10⁻⁹); below that the result is the full
 //! plane-wave response, DC included (the damping makes H(σ) finite). The band limit is zero
 //! phase, so every arrival rings before it; a Gaussian roll-off makes that ringing decay as a

@@ -142,7 +142,7 @@ impl<'a> Synthesizer<'a> {
     /// Labels paths as arrivals: one per echo of the faces of every blockage or joint the path
     /// reflects at (see [`face_terms`]; the renderer draws faces within a sample of each other
     /// as one kernel), and paths that arrive together through
-    /// the same reflectors folded into one (see [`fold`]).
+    /// the same reflectors folded into one (see `fold`).
     pub fn arrivals(&self, paths: &[Path]) -> Vec<Arrival> {
         let c = self.net.medium.speed_of_sound_mps;
         let attenuation = self.graph.wall_loss.at(self.settings.reference_frequency_hz);

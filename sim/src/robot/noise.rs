@@ -52,7 +52,7 @@ fn shape(x: &mut [f64], colour: NoiseColour) -> Vec<f64> {
 
 /// Motor hum: `harmonics` sinusoids at k·f₀ with amplitudes 1/k and random phases. Each
 /// harmonic is a phasor turned by e^{jkω₀/fs} per sample and set exactly from its phase every
-/// [`HUM_RESYNC`] samples, so the rounding of the rotation stays below 1e-13 at a cost of one
+/// `HUM_RESYNC` samples, so the rounding of the rotation stays below 1e-13 at a cost of one
 /// complex multiply per harmonic and sample instead of a sine. Written into `out` (its buffer
 /// reused).
 pub fn hum(out: &mut Vec<f64>, n: usize, fundamental_hz: f64, harmonics: u32, sample_rate_hz: f64, rng: &mut ChaCha8Rng) {
