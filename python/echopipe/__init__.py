@@ -113,8 +113,8 @@ class Network:
         """The exact plane-wave pressure response at ``x_m`` m along the default route, at the
         real ``frequencies_hz`` (complex128), in units of the direct sound: 1 + H with
         ``direct``, the echo part H without. Any frequency resolution, no band limit."""
-        f = np.asarray(frequencies_hz, dtype=float).ravel()
-        return self._native.transfer_function(float(x_m), f.tolist(), junction, bool(direct))
+        f = np.ascontiguousarray(frequencies_hz, dtype=np.float64).ravel()
+        return self._native.transfer_function(float(x_m), f, junction, bool(direct))
 
 
 class Survey:

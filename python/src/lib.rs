@@ -177,10 +177,11 @@ impl NativeNetwork {
         &self,
         py: Python<'py>,
         x_m: f64,
-        frequencies_hz: Vec<f64>,
+        frequencies_hz: numpy::PyReadonlyArray1<'_, f64>,
         junction: Option<&str>,
         direct: bool,
     ) -> PyResult<Bound<'py, PyArray1<numpy::Complex64>>> {
+        let frequencies_hz = frequencies_hz.as_array().to_vec();
         if let Some(f) = frequencies_hz.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
             return Err(value_error(format!("frequencies_hz must be positive numbers of Hz, got {f}")));
         }

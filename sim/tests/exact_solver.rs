@@ -39,11 +39,10 @@ sample_rate_hz = 8000
 duration_s = 0.25
 "#;
 
-/// Networks with a single scatterer have a single path: the path sum is exact.
-#[test]
-fn single_feature_networks_agree_exactly_with_the_path_sum() {
-    let closed_end = format!(
-        r#"{HEADER}
+/// A pipe of `length_m` from a closed end A to an anechoic end B, after `header`.
+fn closed_to_anechoic(header: &str, length_m: f64) -> String {
+    format!(
+        r#"{header}
         [[nodes]]
         id = "A"
         kind = "closed_end"
@@ -55,9 +54,15 @@ fn single_feature_networks_agree_exactly_with_the_path_sum() {
         id = "p"
         from = "A"
         to = "B"
-        length_m = 20.0
+        length_m = {length_m}
         "#
-    );
+    )
+}
+
+/// Networks with a single scatterer have a single path: the path sum is exact.
+#[test]
+fn single_feature_networks_agree_exactly_with_the_path_sum() {
+    let closed_end = closed_to_anechoic(HEADER, 20.0);
     // A blockage (a frequency-dependent two-port) between two anechoic ends.
     let blockage = format!(
         r#"{HEADER}
@@ -377,24 +382,7 @@ fn off_axis_mode_echo_travels_at_the_group_velocity() {
 /// bin below the taper. The causal samples alone, the pre-ringing dropped, miss by far more.
 #[test]
 fn the_response_keeps_its_pre_ringing_so_its_spectrum_is_the_transfer_function() {
-    let text = r#"
-        [synthesis]
-        method = "exact"
-        duration_s = 0.1
-        [[nodes]]
-        id = "A"
-        kind = "closed_end"
-        [[nodes]]
-        id = "B"
-        kind = "open_end"
-        reflection = 0.0
-        [[pipes]]
-        id = "p"
-        from = "A"
-        to = "B"
-        length_m = 2.0
-    "#;
-    let n = net(text);
+    let n = net(&closed_to_anechoic("[synthesis]\nmethod = \"exact\"\nduration_s = 0.1", 2.0));
     let s = Synthesizer::new(&n, n.default_route().unwrap(), n.synthesis.clone());
     let ir = s.impulse_response(0.05).unwrap();
     let fs = 16000.0;

@@ -108,11 +108,6 @@ impl WallLoss {
         Attenuation { per_radius: self.first * (PI * frequency_hz.abs()).sqrt(), per_radius_sq: self.second }
     }
 
-    /// The loss filter e^{−exponent} at `frequency_hz` (the path's delay excluded).
-    pub fn factor(&self, loss: LossLength, frequency_hz: f64) -> Complex64 {
-        (-self.exponent_at(loss, frequency_hz)).exp()
-    }
-
     /// Attenuation α in Np/m of a pipe of internal `diameter_m` at `frequency_hz`.
     pub fn np_per_m(&self, frequency_hz: f64, diameter_m: f64) -> f64 {
         self.attenuation_np(LossLength::per_metre(diameter_m / 2.0, 1.0), frequency_hz)

@@ -219,7 +219,9 @@ impl Scatter {
                 let s = 2.0 * areas_m2[i] / total - if i == j { 1.0 } else { 0.0 };
                 Complex64::new(s, 0.0)
             }
-            Scatter::TJoint { .. } => self.t_joint_matrix(Complex64::new(k, 0.0))[i][j],
+            Scatter::TJoint { areas_m2, side, shunt_length_m, series_length_m } => {
+                Self::t_joint_matrix(areas_m2, *side, *shunt_length_m, *series_length_m, Complex64::new(k, 0.0))[i][j]
+            }
             Scatter::ClosedEnd => Complex64::new(1.0, 0.0),
             Scatter::OpenEnd { radius_m, flanged } => {
                 let ka = k * radius_m;
@@ -267,8 +269,9 @@ impl Scatter {
                 let (r, t) = (z / (z + 2.0), 2.0 / (z + 2.0));
                 out[..4].copy_from_slice(&[r, t, t, r]);
             }
-            Scatter::TJoint { .. } => {
-                for (row, x) in self.t_joint_matrix(k).iter().zip(out.chunks_mut(3)) {
+            Scatter::TJoint { areas_m2, side, shunt_length_m, series_length_m } => {
+                let matrix = Self::t_joint_matrix(areas_m2, *side, *shunt_length_m, *series_length_m, k);
+                for (row, x) in matrix.iter().zip(out.chunks_mut(3)) {
                     x[..3].copy_from_slice(row);
                 }
             }
@@ -285,11 +288,8 @@ impl Scatter {
     /// three equations (the two mass relations and the conservation of volume flow, with
     /// U_i = S_i(2a_i − p_i)/ρc), less the arriving wave. Analytic in k, so the exact solver can
     /// evaluate it at its damped frequencies.
-    fn t_joint_matrix(&self, k: Complex64) -> [[Complex64; 3]; 3] {
-        let Scatter::TJoint { areas_m2, side, shunt_length_m, series_length_m } = self else {
-            unreachable!("t_joint_matrix is only called on a TJoint")
-        };
-        let (s, [p, q]) = (*side, main_ports(*side));
+    fn t_joint_matrix(areas_m2: &[f64], side: usize, shunt_length_m: f64, series_length_m: f64, k: Complex64) -> [[Complex64; 3]; 3] {
+        let (s, [p, q]) = (side, main_ports(side));
         let y = |i: usize| Complex64::new(areas_m2[i], 0.0);
         let main_area = areas_m2[p].max(areas_m2[q]);
         let m_s = shunt_length_m / areas_m2[s];

@@ -251,11 +251,6 @@ impl<'a> PoseRun<'a> {
         Ok(Self { trajectory, chirp, synth, conv, settings: s })
     }
 
-    /// The synthesizer of the survey's impulse responses.
-    pub fn synthesizer(&self) -> &Synthesizer<'a> {
-        &self.synth
-    }
-
     /// `each(index, impulse response, recording)` for every pose, in parallel, results in pose
     /// order. Each recording depends only on (seed, index), so the result is the same whatever
     /// the thread count.
