@@ -18,9 +18,14 @@
 //! ratio. The best `beam` children, at least σz/2 apart, carry on. Competing alignments —
 //! the ghost shift a lateral invites, a periodic run of joints — are thus kept until later
 //! poses decide between them.
+//!
+//! Crossing a reflector changes which points exist: beyond it, the detour copies a lateral
+//! adds vanish, and a lateral's far end jumps to the other side ([`Track::mirror`]). The
+//! points beyond a crossed reflector may therefore retire unheard at no cost, and each that
+//! was heard at the last pose leaves a mirror, which takes its echo at once (see [`mirrors`]).
 
 use super::EchoSlamSettings;
-use super::tracks::{Track, TrackKind};
+use super::tracks::{Origin, Track, TrackKind};
 use crate::slam::Input;
 
 /// One echo assigned to a track.
@@ -71,7 +76,19 @@ struct Live {
 struct Step {
     x: f64,
     assignments: Vec<Assignment>,
+    /// The mirrors the step's crossing creates ([`mirrors`]).
+    mirrors: Vec<MirrorBirth>,
     score: f64,
+}
+
+/// A mirror a step creates: of track `far` in the crossed reflector `near` (indices in the
+/// hypothesis' tracks), heard at once at echo `echo` when its likelihood ratio there beats a
+/// miss.
+#[derive(Debug, Clone, Copy)]
+struct MirrorBirth {
+    far: usize,
+    near: usize,
+    echo: Option<usize>,
 }
 
 /// The pose's echoes and what scoring them needs.
@@ -80,6 +97,8 @@ struct Echoes<'a> {
     a: &'a [f64],
     /// Clutter density, echoes per metre.
     lambda: f64,
+    /// Echo-distance noise σz, m.
+    sigma_z: f64,
 }
 
 /// Per-track quantities of one step at the pose's predicted position.
@@ -109,7 +128,11 @@ const BLANK_M: f64 = 0.4;
 /// track: estimated from a track's own hits, it would reward a hypothesis for retiring the
 /// tracks that miss.
 fn pred(t: &Track, x: f64, s: &EchoSlamSettings, sigma_z: f64) -> Pred {
-    let existence = if t.confirmed() { 1.0 } else { s.tentative_existence };
+    let existence = match (t.confirmed(), t.origin) {
+        (true, _) => 1.0,
+        (false, Origin::Mirror) => s.mirror_existence,
+        (false, _) => s.tentative_existence,
+    };
     let q = existence * s.detection_probability;
     Pred { q, sigma: (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt(), ln_miss: (1.0 - q).ln() }
 }
@@ -285,33 +308,39 @@ fn assign(
     out
 }
 
-/// The reflectors the robot crossed moving from `from` to `to`: the confirmed point tracks
-/// of `live` between the two that it was heard approaching (last heard within a step or two of
-/// them; a track merely lying between two poses was not crossed). Returns their nearest and
-/// farthest positions from `from`, if any.
-fn crossed(live: &Live, from: f64, to: f64, s: &EchoSlamSettings) -> Option<(f64, f64)> {
-    let (lo, hi) = if from <= to { (from, to) } else { (to, from) };
-    let approach = s.crossing_approach_m.max(2.0 * (to - from).abs());
-    let mut out: Option<(f64, f64)> = None;
-    for c in &live.tracks {
-        if c.confirmed() && c.kind == TrackKind::Point && c.value > lo && c.value < hi && c.last_distance_m <= approach {
-            let d = (c.value - from).abs();
-            out = Some(out.map_or((d, d), |(a, b)| (a.min(d), b.max(d))));
-        }
-    }
-    out
+/// The reflector nearest the step's start that the robot crossed.
+#[derive(Debug, Clone, Copy)]
+struct Crossing {
+    /// The robot's direction of motion: +1 or −1.
+    direction: f64,
+    /// Its position, m.
+    at_m: f64,
+    /// Its index in the hypothesis' tracks.
+    track: usize,
 }
 
-/// Whether point track `t` may have vanished because the robot crossed a reflector (`crossed`,
-/// as distances from the step's start `from`, towards `to`) that lies between its start and
-/// `t`. An echo's path that detours through a lateral exists only while its junction lies
-/// between the robot and the far feature, so crossing the junction removes such copies;
-/// nothing else may make a point vanish.
-fn may_vanish(t: &Track, crossed: Option<(f64, f64)>, from: f64, to: f64) -> bool {
-    let Some((nearest, _)) = crossed else { return false };
-    // Beyond the nearest crossed reflector, in the direction of motion (and not that
-    // reflector itself, which lies at exactly `nearest`).
-    t.kind == TrackKind::Point && (t.value - from) * (to - from).signum() > nearest + 1e-9
+/// The reflector the robot crossed first moving from `from` to `to`: of the confirmed point
+/// tracks of `live` between the two that it was heard approaching (last heard within a step
+/// or two of them; a track merely lying between two poses was not crossed), the nearest.
+fn crossed(live: &Live, from: f64, to: f64, s: &EchoSlamSettings) -> Option<Crossing> {
+    let (lo, hi) = if from <= to { (from, to) } else { (to, from) };
+    let approach = s.crossing_approach_m.max(2.0 * (to - from).abs());
+    let (track, c) = live
+        .tracks
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.confirmed() && c.kind == TrackKind::Point && c.value > lo && c.value < hi && c.last_distance_m <= approach)
+        .min_by(|a, b| (a.1.value - from).abs().total_cmp(&(b.1.value - from).abs()))?;
+    Some(Crossing { direction: (to - from).signum(), at_m: c.value, track })
+}
+
+/// Whether point track `t` may have vanished because the robot crossed a reflector: it lies
+/// beyond the reflector, in the direction of motion. An echo's path that detours through a
+/// lateral exists only while its junction lies between the robot and the far feature, so
+/// crossing the junction removes such copies, and the lateral's far end jumps to the other
+/// side (its [`Track::mirror`]); nothing else may make a point vanish.
+fn may_vanish(t: &Track, crossing: Option<Crossing>) -> bool {
+    crossing.is_some_and(|c| t.kind == TrackKind::Point && (t.value - c.at_m) * c.direction > 1e-9)
 }
 
 /// The step's log-likelihood ratio at `x` given an assignment: the odometry prior, the
@@ -335,7 +364,7 @@ fn step_score(
     }
     let cross = crossed(live, live.x, x, s);
     for (k, (t, p)) in live.tracks.iter().zip(preds).enumerate() {
-        if !assigned[k] && in_range(t.predict(x).0, range_m) && !may_vanish(t, cross, live.x, x) {
+        if !assigned[k] && in_range(t.predict(x).0, range_m) && !may_vanish(t, cross) {
             score += p.ln_miss;
         }
     }
@@ -376,7 +405,8 @@ fn refine(
             pairs = assign(live, x, e, preds, range_m, s.gate_sigmas, 0.0, lenient);
         }
     }
-    let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, s);
+    let (mirrors, mirror_gain) = mirrors(live, x, e, &pairs, range_m, s);
+    let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, s) + mirror_gain;
     let assignments = pairs
         .iter()
         .map(|&(k, i, _)| {
@@ -384,7 +414,51 @@ fn refine(
             Assignment { echo: i, track: tr.id, kind: tr.kind, side: tr.predict(x).1 }
         })
         .collect();
-    Step { x, assignments, score }
+    Step { x, assignments, mirrors, score }
+}
+
+/// The mirrors ([`Track::mirror`]) a step to `x` creates, and the log-likelihood ratio their
+/// echoes add: for every point the crossing removes (see [`may_vanish`]) that was heard at
+/// the last pose, unheard now and within `max_lateral_m` of the crossed reflector, its mirror,
+/// which takes the free echo nearest its prediction when that echo's likelihood ratio beats
+/// a miss. The jumped far end appears at the crossing itself; born instead, it would have to
+/// earn its confirmation again while a trajectory shifted by the lateral's length explains it
+/// with a confirmed track.
+fn mirrors(live: &Live, x: f64, e: &Echoes, pairs: &[(usize, usize, f64)], range_m: f64, s: &EchoSlamSettings) -> (Vec<MirrorBirth>, f64) {
+    let Some(c) = crossed(live, live.x, x, s) else { return (Vec::new(), 0.0) };
+    let mut used = vec![false; e.d.len()];
+    for p in pairs {
+        used[p.1] = true;
+    }
+    let (mut out, mut gain) = (Vec::new(), 0.0);
+    for (k, tr) in live.tracks.iter().enumerate() {
+        let eligible = tr.confirmed()
+            && tr.misses_in_row == 0
+            && (tr.value - c.at_m).abs() <= s.max_lateral_m
+            && tr.predict(x).0 <= range_m
+            && may_vanish(tr, Some(c))
+            && !pairs.iter().any(|p| p.0 == k);
+        if !eligible {
+            continue;
+        }
+        let m = Track::mirror(0, 0, 0, tr, &live.tracks[c.track], s.reflector_width_sigma_m);
+        let (mu, _) = m.predict(x);
+        if !in_range(mu, range_m) {
+            continue;
+        }
+        let p = pred(&m, x, s, e.sigma_z);
+        let reach = s.gate_sigmas * p.sigma;
+        let best = within(e.d, mu - reach, mu + reach)
+            .filter(|&i| !used[i])
+            .map(|i| (i, p.ln_peak(p.sigma, e.lambda) - 0.5 * ((e.d[i] - mu) / p.sigma).powi(2) - p.ln_miss))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((i, g)) = best {
+            used[i] = true;
+            gain += g.max(0.0);
+        }
+        out.push(MirrorBirth { far: k, near: c.track, echo: best.map(|b| b.0) });
+    }
+    (out, gain)
 }
 
 /// Candidate positions: the local maxima of S within `mode_drop` of the best, best first.
@@ -411,7 +485,8 @@ struct Ids {
 /// What a step does to a hypothesis' tracks.
 struct Advanced {
     tracks: Vec<Track>,
-    /// Assignments of the echoes born at this step (one per interpretation).
+    /// Assignments made after the step's scoring: the echoes born at this step (one per
+    /// interpretation) and those the new mirrors took.
     births: Vec<Assignment>,
     /// Ids confirmed at this step.
     confirmed: Vec<u32>,
@@ -436,8 +511,7 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
         let tr = &mut tracks[k];
         tr.observe(x, e.d[a.echo], e.a[a.echo], sigma_z, s.reflector_width_sigma_m);
         if let Some(g) = tr.group
-            && tr.hits >= s.confirm_hits
-            && (x - tr.born.1).abs() >= s.confirm_motion_m
+            && tr.ready(x, s.confirm_hits, s.confirm_motion_m)
         {
             tr.group = None;
             confirmed_groups.push(g);
@@ -456,10 +530,14 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
             if !tr.confirmed() {
                 continue;
             }
-            if in_range(tr.predict(x).0, range_m) {
-                if may_vanish(&tr, cross, live.x, x) {
-                    continue;
-                }
+            let mu = tr.predict(x).0;
+            // A point the crossing may have removed goes, even when the robot now lies so close
+            // to it that its echo would be blanked; heard at the last pose, it leaves its
+            // mirror.
+            if mu <= range_m && may_vanish(&tr, cross) {
+                continue;
+            }
+            if in_range(mu, range_m) {
                 tr.miss();
                 if tr.misses_in_row > s.max_misses {
                     continue;
@@ -469,6 +547,20 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
         keep.push(tr);
     }
     let mut births = Vec::new();
+    for mb in &step.mirrors {
+        let mut m = Track::mirror(ids.track, ids.group, t, &live.tracks[mb.far], &live.tracks[mb.near], s.reflector_width_sigma_m);
+        ids.track += 1;
+        ids.group += 1;
+        if let Some(i) = mb.echo {
+            used[i] = true;
+            let side = m.predict(x).1;
+            m.observe(x, e.d[i], e.a[i], sigma_z, s.reflector_width_sigma_m);
+            m.group = None;
+            confirmed.push(m.id);
+            births.push(Assignment { echo: i, track: m.id, kind: TrackKind::Point, side });
+        }
+        keep.push(m);
+    }
     for i in (0..e.d.len()).filter(|&i| !used[i]) {
         let g = ids.group;
         ids.group += 1;
@@ -522,8 +614,12 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
     let range = input.range_m;
     let mut ids = Ids { track: KNOWN_START_ID + 1, group: 0 };
     let mut nodes: Vec<Node> = Vec::new();
-    let echoes_at =
-        |t: usize| Echoes { d: &input.echoes[t], a: &input.amplitudes[t], lambda: (input.echoes[t].len().max(1) as f64 / range).max(1e-3) };
+    let echoes_at = |t: usize| Echoes {
+        d: &input.echoes[t],
+        a: &input.amplitudes[t],
+        lambda: (input.echoes[t].len().max(1) as f64 / range).max(1e-3),
+        sigma_z,
+    };
     // Pose 0 is the known start, beside the reflector the robot entered at when it is known;
     // the start's echoes are assigned to it or born.
     let known: Vec<Track> =

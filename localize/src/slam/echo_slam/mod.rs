@@ -76,6 +76,12 @@ pub struct EchoSlamSettings {
     /// When the strict pass explains less than this share of the echoes, a lenient pass joins
     /// the candidates (1/3; see [`filter::Search::lenient`]).
     pub bootstrap_share: f64,
+    /// Prior probability that the mirror of a vanished point in a crossed reflector exists
+    /// (0.5: the point was a lateral's far end or something the crossing hid; see
+    /// [`tracks::Track::mirror`]).
+    pub mirror_existence: f64,
+    /// Longest lateral whose far end the crossing of its junction explains, m (10).
+    pub max_lateral_m: f64,
     /// Probability that a track predicted in range is heard (0.8).
     pub detection_probability: f64,
     /// A reflector last heard within this distance can be crossed, hiding the copies of
@@ -130,6 +136,8 @@ impl Default for EchoSlamSettings {
             gate_sigmas: 3.0,
             tentative_existence: 0.3,
             bootstrap_share: 1.0 / 3.0,
+            mirror_existence: 0.5,
+            max_lateral_m: 10.0,
             detection_probability: 0.8,
             crossing_approach_m: 3.0,
             confirm_hits: 3,
@@ -168,10 +176,12 @@ impl EchoSlamSettings {
         pos(self.odometry_warning_sigmas, "odometry_warning_sigmas")?;
         pos(self.map_tolerance_m, "map_tolerance_m")?;
         pos(self.crossing_approach_m, "crossing_approach_m")?;
+        pos(self.max_lateral_m, "max_lateral_m")?;
         pos(self.start_reflector_sigma_m, "start_reflector_sigma_m")?;
         pos(self.reflector_width_sigma_m, "reflector_width_sigma_m")?;
         for (v, name) in [
             (self.tentative_existence, "tentative_existence"),
+            (self.mirror_existence, "mirror_existence"),
             (self.detection_probability, "detection_probability"),
             (self.bootstrap_share, "bootstrap_share"),
             (self.ambiguity_warning_probability, "ambiguity_warning_probability"),
@@ -392,6 +402,23 @@ mod tests {
             "{:?}",
             est.features
         );
+    }
+
+    #[test]
+    fn a_lateral_whose_far_end_is_blanked_at_the_crossing_is_followed() {
+        // The pose after the junction lands 0.1 m before the lateral's far end seen from
+        // before it (m + l), so the far end's echo is blanked there: the track of m + l cannot
+        // be followed to its jump, and only its mirror m − l explains the far end from then on.
+        // Odometry steps run 0.3 m short: a trajectory shifted on by l would pay 4σu at one step.
+        for (m, l) in [(11.2, 2.0), (11.3, 3.5), (9.2, 1.8)] {
+            let x: Vec<f64> = (0..14).map(|t| 0.5 + 2.1 * t as f64).collect();
+            let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + [0.2, -0.3, 0.1, -0.2][t % 4]).collect();
+            let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, m, l)).collect();
+            let est = run(&Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], None, 40.0));
+            for (t, (a, b)) in est.x.iter().zip(&x).enumerate() {
+                assert!((a - b).abs() < 0.1, "m {m}, l {l}, pose {t}: {a:.2} vs {b:.2}");
+            }
+        }
     }
 
     #[test]

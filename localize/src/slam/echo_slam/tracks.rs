@@ -20,6 +20,19 @@ pub enum TrackKind {
     Static,
 }
 
+/// Where a track came from, which decides what confirms it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Origin {
+    /// Known in advance (the start reflector): confirmed from the start.
+    Known,
+    /// Born from an unexplained echo as one of three interpretations: confirmed by
+    /// `confirm_hits` echoes over `confirm_motion_m` of motion.
+    Birth,
+    /// The mirror of a point track the robot crossed a reflector in front of (see
+    /// [`Track::mirror`]): confirmed by its first echo.
+    Mirror,
+}
+
 /// A track of one hypothesis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Track {
@@ -49,6 +62,8 @@ pub struct Track {
     pub last_distance_m: f64,
     /// The side (+1 ahead, −1 behind) it was last heard from; 0 before it is heard.
     pub side_heard: f64,
+    /// Where it came from.
+    pub origin: Origin,
 }
 
 impl Track {
@@ -69,6 +84,7 @@ impl Track {
             log_amplitude: 0.0,
             last_distance_m: 0.0,
             side_heard: 0.0,
+            origin: Origin::Known,
         }
     }
 
@@ -95,6 +111,49 @@ impl Track {
             log_amplitude: a.max(1e-6).ln(),
             last_distance_m: d,
             side_heard: if kind == TrackKind::Point { sign } else { 0.0 },
+            origin: Origin::Birth,
+        }
+    }
+
+    /// The mirror of point track `far` in reflector `near`, born when the robot, at pose `t`,
+    /// crosses `near` (position m, seen from the side `far` lay beyond): a tentative point at
+    /// 2m − p of its own `group`.
+    ///
+    /// A point p beyond a junction at m may be the far end of the junction's lateral, of
+    /// length l = |p − m|. Once the robot crosses m, that echo's path runs back to m and into
+    /// the lateral: its virtual point jumps to m − (p − m) = 2m − p, on the other side. Without
+    /// the mirror, the true trajectory would have to explain the jumped echo by a birth, while
+    /// a trajectory shifted on by l explains it (and the junction's own echo) with the tracks
+    /// it already has — the lateral-ghost shift. The mirror has no static sibling (its
+    /// position differs from any static's prediction), so its first echo confirms it.
+    pub fn mirror(id: u32, group: u32, t: usize, far: &Track, near: &Track, width_sigma_m: f64) -> Self {
+        // The mirror doubles the crossed reflector's error; its width hides where the wave
+        // turns into the lateral.
+        let variance = far.info.recip() + 4.0 * near.info.recip() + width_sigma_m * width_sigma_m;
+        Track {
+            id,
+            kind: TrackKind::Point,
+            value: 2.0 * near.value - far.value,
+            info: variance.recip(),
+            n_obs: 0,
+            predicted: 0,
+            hits: 0,
+            misses_in_row: 0,
+            born: (t, near.value),
+            group: Some(group),
+            log_amplitude: far.log_amplitude,
+            last_distance_m: far.last_distance_m,
+            side_heard: 0.0,
+            origin: Origin::Mirror,
+        }
+    }
+
+    /// Whether a tentative track has the evidence that confirms it, at robot position `x`.
+    pub fn ready(&self, x: f64, confirm_hits: u32, confirm_motion_m: f64) -> bool {
+        match self.origin {
+            Origin::Known => true,
+            Origin::Birth => self.hits >= confirm_hits && (x - self.born.1).abs() >= confirm_motion_m,
+            Origin::Mirror => self.hits >= 1,
         }
     }
 
@@ -178,5 +237,24 @@ mod tests {
         let s = Track::tentative(2, 1, TrackKind::Static, 0.0, 0, 2.0, 5.0, 0.5, 0.1);
         assert_eq!(s.predict(30.0), (5.0, 0.0));
         assert_eq!(t.last_distance_m, 3.1);
+    }
+
+    #[test]
+    fn a_mirror_lies_as_far_behind_the_crossed_reflector_as_its_point_lay_beyond() {
+        // A junction at 11 ± 0.05 and a far end at 13 ± 0.1 heard before it: the mirror is
+        // at 9, with the junction's error doubled and the width added.
+        let near = Track::known(1, 11.0, 0.05);
+        let far = Track::known(2, 13.0, 0.1);
+        let m = Track::mirror(3, 7, 4, &far, &near, 0.3);
+        assert!((m.value - 9.0).abs() < 1e-12);
+        assert!((m.sigma().powi(2) - (0.01 + 4.0 * 0.0025 + 0.09)).abs() < 1e-12);
+        assert_eq!((m.predict(12.0), m.group, m.confirmed()), ((3.0, -1.0), Some(7), false));
+        // Its first echo confirms it; a birth needs three and motion.
+        assert!(!m.ready(12.0, 3, 0.3));
+        let mut heard = m.clone();
+        heard.observe(12.0, 3.05, 0.2, 0.05, 0.3);
+        assert!(heard.ready(12.0, 3, 0.3));
+        let born = Track::tentative(4, 8, TrackKind::Point, -1.0, 4, 12.0, 3.0, 0.2, 0.05);
+        assert!(!born.ready(12.0, 3, 0.3));
     }
 }
