@@ -6,9 +6,9 @@ use localize::files::read_json;
 use localize::sensing::{FrontEndSettings, detect, load_survey};
 use localize::slam::metrics::{median, metrics};
 use localize::slam::{Algorithm, Input, Localizer, Priors};
-use sim::network::Network;
 use sim::robot::dataset::{WriteOptions, write_dataset};
 use sim::robot::settings::SurveySettings;
+use sim::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -30,10 +30,11 @@ fn echopipe(args: &[&str], last: &Path, threads: &str) -> Output {
 
 /// Error rates of echo-slam and odometry on one simulated lab survey, from its WAVs.
 fn lab_run(seed: u64) -> (f64, f64, f64) {
-    let net = Network::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/networks/lab.toml")).unwrap();
+    let net = Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/networks/lab.toml")).unwrap();
     let dir = tmp(&format!("lab{seed}"));
-    let s = SurveySettings { seed, ..SurveySettings::from_table(net.survey.as_ref(), "lab.toml").unwrap() };
-    write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, &dir, WriteOptions::default(), &|_| {}).unwrap();
+    let s = SurveySettings { seed, ..net.survey.clone() };
+    write_dataset(&net.network, net.network.default_route().unwrap(), net.synthesis.clone(), &s, &dir, WriteOptions::default(), &|_| {})
+        .unwrap();
     let loaded = load_survey(&dir).unwrap();
     let (echoes, _) = detect(&loaded, FrontEndSettings::default()).unwrap();
     let truth: Truth = read_json(&dir.join("truth.json")).unwrap();

@@ -4,9 +4,9 @@ use localize::dataset::truth::Truth;
 use localize::files::{read_json, write_wav_f32};
 use localize::scoring::{ScoreSettings, score_dataset};
 use localize::sensing::{FrontEndSettings, detect, load_survey};
-use sim::network::Network;
 use sim::robot::dataset::{WriteOptions, write_dataset};
 use sim::robot::settings::SurveySettings;
+use sim::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -21,14 +21,15 @@ fn echopipe(args: &[&str], last: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_echopipe")).current_dir(env!("CARGO_MANIFEST_DIR")).args(args).arg(last).output().unwrap()
 }
 
-fn lab() -> Network {
-    Network::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/networks/lab.toml")).unwrap()
+fn lab() -> Scenario {
+    Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/networks/lab.toml")).unwrap()
 }
 
 fn lab_survey(dir: &PathBuf, seed: u64) {
     let net = lab();
-    let s = SurveySettings { seed, ..SurveySettings::from_table(net.survey.as_ref(), "lab.toml").unwrap() };
-    write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, dir, WriteOptions::default(), &|_| {}).unwrap();
+    let s = SurveySettings { seed, ..net.survey.clone() };
+    write_dataset(&net.network, net.network.default_route().unwrap(), net.synthesis.clone(), &s, dir, WriteOptions::default(), &|_| {})
+        .unwrap();
 }
 
 #[test]
@@ -55,10 +56,10 @@ fn lab_at_20_db_detects_first_and_second_order_echoes_with_precision_and_recall_
 fn lab_surveys_by_the_exact_solver_detect_like_the_path_synthesizer() {
     let net = lab();
     let mut synthesis = net.synthesis.clone();
-    synthesis.method = sim::network::SynthesisMethod::Exact;
+    synthesis.method = sim::acoustics::settings::SynthesisMethod::Exact;
     let dir = tmp("lab_exact");
-    let s = SurveySettings { seed: 1, ..SurveySettings::from_table(net.survey.as_ref(), "lab.toml").unwrap() };
-    write_dataset(&net, net.default_route().unwrap(), synthesis, &s, &dir, WriteOptions::default(), &|_| {}).unwrap();
+    let s = SurveySettings { seed: 1, ..net.survey.clone() };
+    write_dataset(&net.network, net.network.default_route().unwrap(), synthesis, &s, &dir, WriteOptions::default(), &|_| {}).unwrap();
     let loaded = load_survey(&dir).unwrap();
     let (echoes, _) = detect(&loaded, FrontEndSettings::default()).unwrap();
     let mut truth: Truth = read_json(&dir.join("truth.json")).unwrap();
@@ -81,8 +82,17 @@ fn pcm_recordings_detect_like_the_float_ones() {
     let net = lab();
     let detected = |format: localize::files::SampleFormat| {
         let dir = tmp(&format!("{format:?}"));
-        let s = SurveySettings { seed: 3, sample_format: format, ..SurveySettings::from_table(net.survey.as_ref(), "lab.toml").unwrap() };
-        write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, &dir, WriteOptions::default(), &|_| {}).unwrap();
+        let s = SurveySettings { seed: 3, sample_format: format, ..net.survey.clone() };
+        write_dataset(
+            &net.network,
+            net.network.default_route().unwrap(),
+            net.synthesis.clone(),
+            &s,
+            &dir,
+            WriteOptions::default(),
+            &|_| {},
+        )
+        .unwrap();
         let (echoes, _) = detect(&load_survey(&dir).unwrap(), FrontEndSettings::default()).unwrap();
         std::fs::remove_dir_all(dir).unwrap();
         echoes.recordings

@@ -20,18 +20,18 @@ fn bench(c: &mut Criterion) {
             .check()
             .expect("valid settings");
     let layouts = b.layouts();
-    let net = layouts[0].network.as_ref().expect("the lab layout loads");
+    let net = layouts[0].scenario.as_ref().expect("the lab layout loads");
     let mut g = c.benchmark_group("bench_100_lab_surveys");
     g.sample_size(10);
     g.bench_function("end_to_end", |it| it.iter(|| black_box(b.run(&layouts, Shard::WHOLE, false, &|_| {}))));
     g.bench_function("simulate_only", |it| {
         it.iter(|| {
             use rayon::prelude::*;
-            let base = SurveySettings::from_table(net.survey.as_ref(), &net.source).expect("valid survey");
+            let base = net.survey.clone();
             (1..=100u64).into_par_iter().for_each(|seed| {
                 let s = SurveySettings { seed, ..base.clone() };
-                let route = net.default_route().expect("route");
-                black_box(simulate_survey(net, route, net.synthesis.clone(), &s, &|_| {}).expect("simulates"));
+                let route = net.network.default_route().expect("route");
+                black_box(simulate_survey(&net.network, route, net.synthesis.clone(), &s, &|_| {}).expect("simulates"));
             })
         })
     });

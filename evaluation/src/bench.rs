@@ -20,10 +20,10 @@ use localize::slam::metrics::{map_score, metrics, within_sigmas};
 use localize::slam::{Algorithm, Input, Localizer, Priors};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use sim::acoustics::settings::SynthesisMethod;
 use sim::network::generate::{CheckedGenerator, Family};
-use sim::network::{Network, SynthesisMethod};
 use sim::robot::dataset::{SimulatedSurvey, simulate_survey};
-use sim::robot::settings::SurveySettings;
+use sim::scenario::Scenario;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -147,8 +147,8 @@ pub struct BenchLayout {
     pub family: String,
     /// The layout text (generated layouts only; written out for reproduction).
     pub text: Option<String>,
-    /// The validated network, or why it is not valid.
-    pub network: Result<Network, String>,
+    /// The validated layout, or why it is not valid.
+    pub scenario: Result<Scenario, String>,
 }
 
 /// One survey of the run.
@@ -259,7 +259,7 @@ impl CheckedBench {
                 .iter()
                 .map(|p| {
                     let name = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| p.display().to_string());
-                    BenchLayout { family: name.clone(), name, text: None, network: Network::from_file(p).map_err(|e| e.to_string()) }
+                    BenchLayout { family: name.clone(), name, text: None, scenario: Scenario::from_file(p).map_err(|e| e.to_string()) }
                 })
                 .collect(),
             LayoutSource::Generated { generator, count, seed } => (0..*count as u64)
@@ -267,8 +267,8 @@ impl CheckedBench {
                 .map(|i| {
                     let g = generator.generate(*seed, i);
                     let name = g.layout.name.clone();
-                    let network = Network::from_toml(&g.text, &format!("{name}.toml"), std::path::Path::new("."));
-                    BenchLayout { name, family: g.family.name().into(), network: network.map_err(|e| e.to_string()), text: Some(g.text) }
+                    let scenario = Scenario::from_toml(&g.text, &format!("{name}.toml"), std::path::Path::new("."));
+                    BenchLayout { name, family: g.family.name().into(), scenario: scenario.map_err(|e| e.to_string()), text: Some(g.text) }
                 })
                 .collect(),
         }
@@ -359,20 +359,20 @@ impl CheckedBench {
             let timing = rows.iter().map(|r| TimingRow::zero(r)).collect();
             JobOutput { rows, timing, survey: None }
         };
-        let net = match &layout.network {
-            Ok(n) => n,
+        let (net, base) = match &layout.scenario {
+            Ok(sc) => (&sc.network, sc),
             Err(e) => return failed(e.clone()),
         };
         let started = Instant::now();
         let simulated = (|| -> Result<(SimulatedSurvey, f64), String> {
             let route = net.default_route().map_err(|e| e.to_string())?;
-            let mut survey = SurveySettings::from_table(net.survey.as_ref(), &net.source).map_err(|e| e.to_string())?;
+            let mut survey = base.survey.clone();
             survey.seed = job.seed;
             survey.sigma_u_m = job.sigma_u_m;
             if let Some(v) = job.snr_db {
                 survey.snr_db = v;
             }
-            let mut synthesis = net.synthesis.clone();
+            let mut synthesis = base.synthesis.clone();
             if let Some(m) = s.method {
                 synthesis.method = m;
             }
@@ -702,7 +702,7 @@ mod tests {
     fn a_bad_layout_is_a_row_with_its_error_and_the_run_goes_on() {
         let b = small(1);
         let mut layouts = b.layouts();
-        layouts.push(BenchLayout { name: "broken".into(), family: "broken".into(), text: None, network: Err("broken.toml: bad".into()) });
+        layouts.push(BenchLayout { name: "broken".into(), family: "broken".into(), text: None, scenario: Err("broken.toml: bad".into()) });
         let out = b.run(&layouts, Shard::WHOLE, false, &|_| {});
         let rows: Vec<&BenchRow> = out.iter().flat_map(|o| &o.rows).collect();
         assert_eq!(rows.len(), 2 * 2 * 2);

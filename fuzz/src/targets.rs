@@ -13,14 +13,15 @@ use localize::slam::baselines::LoopClosureTruth;
 use localize::slam::{Algorithm, Input, Localizer};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
+use sim::acoustics::settings::SynthesisMethod;
 use sim::acoustics::synthesizer::Synthesizer;
 use sim::limits::Limits;
-use sim::network::{Network, SynthesisMethod};
 use sim::robot::chirp::chirp;
 use sim::robot::measurements::{MeasurementSettings, simulate};
 use sim::robot::recording::{Convolver, record};
 use sim::robot::settings::SurveySettings;
 use sim::robot::trajectory::drive;
+use sim::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
 /// What a target did with an input.
@@ -249,8 +250,8 @@ fn write(path: &Path, bytes: &[u8]) {
 }
 
 fn layout(text: &str, dir: &Path, at: f64, exact: bool) -> Outcome {
-    let mut net = match Network::from_toml(text, "fuzz.toml", dir) {
-        Ok(n) => n,
+    let (mut net, mut s) = match Scenario::from_toml(text, "fuzz.toml", dir) {
+        Ok(sc) => (sc.network, sc.synthesis),
         Err(e) => return refused(e),
     };
     // Keep every input quick: a search of more paths is refused (that refusal is tested too).
@@ -260,7 +261,6 @@ fn layout(text: &str, dir: &Path, at: f64, exact: bool) -> Outcome {
         Err(e) => return refused(e),
     };
     let _ = route.map(&net);
-    let mut s = net.synthesis.clone();
     s.duration_s = s.duration_s.min(0.25);
     let small = net.graph.node_count() + net.graph.edge_references().map(|e| e.weight().features.len()).sum::<usize>() <= 40;
     if !(exact && small) {

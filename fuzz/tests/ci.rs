@@ -16,7 +16,7 @@ fn the_seed_corpus_is_accepted_by_its_readers() {
     let c = Corpus::load(root()).unwrap();
     assert!(c.layouts.len() >= 8 && c.surveys.len() >= 3 && c.wavs.len() >= 3);
     for (text, dir) in &c.layouts {
-        sim::network::Network::from_toml(text, "corpus", dir).unwrap();
+        sim::scenario::Scenario::from_toml(text, "corpus", dir).unwrap();
     }
     let survey: localize::dataset::survey::Survey = toml::from_str(&c.survey_toml).unwrap();
     survey.check().unwrap();

@@ -14,10 +14,11 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use sim::acoustics::settings::{JunctionModel, SynthesisMethod};
 use sim::acoustics::synthesizer::Synthesizer;
-use sim::network::{JunctionModel, Network, SynthesisMethod};
 use sim::robot::dataset::{SimulatedSurvey, WriteOptions, simulate_survey};
 use sim::robot::settings::SurveySettings;
+use sim::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
@@ -57,14 +58,14 @@ fn arrival_columns<'py>(py: Python<'py>, a: &[localize::dataset::truth::Arrival]
 /// A validated pipe network.
 #[pyclass(module = "echopipe._native", frozen)]
 struct NativeNetwork {
-    net: Network,
+    sc: Scenario,
 }
 
 #[pymethods]
 impl NativeNetwork {
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        py.allow_threads(|| Network::from_file(&path)).map(|net| Self { net }).map_err(sim_error)
+        py.allow_threads(|| Scenario::from_file(&path)).map(|sc| Self { sc }).map_err(sim_error)
     }
 
     #[staticmethod]
@@ -72,38 +73,38 @@ impl NativeNetwork {
         let text = sim::network::shipped::text(name).ok_or_else(|| {
             value_error(format!("{name}: no shipped layout of that name (they are: {})", sim::network::shipped::names().join(", ")))
         })?;
-        Network::from_toml(text, &format!("networks/{name}.toml, built in"), Path::new(".")).map(|net| Self { net }).map_err(sim_error)
+        Scenario::from_toml(text, &format!("networks/{name}.toml, built in"), Path::new(".")).map(|sc| Self { sc }).map_err(sim_error)
     }
 
     #[staticmethod]
     #[pyo3(signature = (text, source = "<string>"))]
     fn from_toml(text: &str, source: &str) -> PyResult<Self> {
-        Network::from_toml(text, source, Path::new(".")).map(|net| Self { net }).map_err(sim_error)
+        Scenario::from_toml(text, source, Path::new(".")).map(|sc| Self { sc }).map_err(sim_error)
     }
 
     #[getter]
     fn name(&self) -> &str {
-        &self.net.name
+        &self.sc.network.name
     }
 
     #[getter]
     fn warnings(&self) -> Vec<String> {
-        self.net.warnings.clone()
+        self.sc.network.warnings.clone()
     }
 
     #[getter]
     fn route_length_m(&self) -> PyResult<f64> {
-        Ok(self.net.default_route().map_err(sim_error)?.length_m)
+        Ok(self.sc.network.default_route().map_err(sim_error)?.length_m)
     }
 
     /// The plan of the layout as SVG text, as `echopipe network --svg` draws it.
     fn to_svg(&self, py: Python<'_>) -> PyResult<String> {
         static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-        let route = self.net.default_route().map_err(sim_error)?;
+        let route = self.sc.network.default_route().map_err(sim_error)?;
         let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let path = std::env::temp_dir().join(format!("echopipe-plan-{}-{n}.svg", std::process::id()));
         py.allow_threads(|| {
-            echopipe::plot::layout::draw(&self.net, &route, &path).map_err(|e| PyOSError::new_err(format!("{e:#}")))?;
+            echopipe::plot::layout::draw(&self.sc.network, &route, &path).map_err(|e| PyOSError::new_err(format!("{e:#}")))?;
             let text = std::fs::read_to_string(&path).map_err(|e| PyOSError::new_err(format!("{}: {e}", path.display())));
             let _ = std::fs::remove_file(&path);
             text
@@ -112,15 +113,15 @@ impl NativeNetwork {
 
     /// The default route's map: ids, kinds, positions and lateral lengths.
     fn features<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let route = self.net.default_route().map_err(sim_error)?;
-        let map = route.map(&self.net);
+        let route = self.sc.network.default_route().map_err(sim_error)?;
+        let map = route.map(&self.sc.network);
         let d = PyDict::new(py);
         d.set_item("id", map.features.iter().map(|f| f.id.to_string()).collect::<Vec<_>>())?;
         // A node's kind as a layout names it (a lateral, `NODE>PIPE`, by its junction's); a
         // feature along a pipe (a blockage) is a "feature".
         let kind = |id: &str| {
             let node = id.split('>').next().unwrap_or(id);
-            self.net.node(node).map_or("feature", |n| self.net.graph[n].kind.name())
+            self.sc.network.node(node).map_or("feature", |n| self.sc.network.graph[n].kind.name())
         };
         d.set_item("kind", map.features.iter().map(|f| kind(&f.id)).collect::<Vec<_>>())?;
         d.set_item("position_m", map.positions_m().into_pyarray(py))?;
@@ -142,7 +143,7 @@ impl NativeNetwork {
         junction: Option<&str>,
         direct: bool,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, u32, Bound<'py, PyDict>)> {
-        let mut s = self.net.synthesis.clone();
+        let mut s = self.sc.synthesis.clone();
         if let Some(j) = junction {
             s.junction = junction_model(j)?;
         }
@@ -163,9 +164,9 @@ impl NativeNetwork {
             }
             s.sample_rate_hz = fs;
         }
-        let route = self.net.default_route().map_err(sim_error)?;
+        let route = self.sc.network.default_route().map_err(sim_error)?;
         let fs = s.sample_rate_hz;
-        let ir = py.allow_threads(|| Synthesizer::new(&self.net, route, s).impulse_response(x_m)).map_err(sim_error)?;
+        let ir = py.allow_threads(|| Synthesizer::new(&self.sc.network, route, s).impulse_response(x_m)).map_err(sim_error)?;
         let d = arrival_columns(py, &ir.arrivals)?;
         Ok((ir.folded(if direct { 1.0 } else { 0.0 }).into_pyarray(py), fs, d))
     }
@@ -188,12 +189,13 @@ impl NativeNetwork {
         if frequencies_hz.len() > 10_000_000 {
             return Err(value_error(format!("at most 10 000 000 frequencies at a time, got {}", frequencies_hz.len())));
         }
-        let mut s = self.net.synthesis.clone();
+        let mut s = self.sc.synthesis.clone();
         if let Some(j) = junction {
             s.junction = junction_model(j)?;
         }
-        let route = self.net.default_route().map_err(sim_error)?;
-        let h = py.allow_threads(|| Synthesizer::new(&self.net, route, s).transfer_function(x_m, &frequencies_hz)).map_err(sim_error)?;
+        let route = self.sc.network.default_route().map_err(sim_error)?;
+        let h =
+            py.allow_threads(|| Synthesizer::new(&self.sc.network, route, s).transfer_function(x_m, &frequencies_hz)).map_err(sim_error)?;
         let add = if direct { 1.0 } else { 0.0 };
         Ok(h.into_iter().map(|v| numpy::Complex64::new(v.re + add, v.im)).collect::<Vec<_>>().into_pyarray(py))
     }
@@ -287,8 +289,8 @@ impl NativeSurvey {
 
 /// The layout's `[survey]` table with `overrides` (Python keywords) on top, checked as the CLI
 /// checks a survey file: an unknown key is a `TypeError` naming it.
-fn survey_settings(net: &Network, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<SurveySettings> {
-    let mut table = net.survey.clone().unwrap_or_default();
+fn survey_settings(sc: &Scenario, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<SurveySettings> {
+    let mut table = toml::Table::try_from(&sc.survey).map_err(|e| PyValueError::new_err(format!("the layout's [survey]: {e}")))?;
     if let Some(kw) = overrides {
         for (k, v) in kw.iter() {
             let key: String = k.extract()?;
@@ -316,10 +318,10 @@ fn survey_settings(net: &Network, overrides: Option<&Bound<'_, PyDict>>) -> PyRe
 #[pyfunction]
 #[pyo3(signature = (net, **settings))]
 fn simulate(py: Python<'_>, net: &NativeNetwork, settings: Option<&Bound<'_, PyDict>>) -> PyResult<NativeSurvey> {
-    let s = survey_settings(&net.net, settings)?;
-    let route = net.net.default_route().map_err(sim_error)?;
-    let synthesis = net.net.synthesis.clone();
-    let survey = py.allow_threads(|| simulate_survey(&net.net, route, synthesis, &s, &|_| {})).map_err(sim_error)?;
+    let s = survey_settings(&net.sc, settings)?;
+    let route = net.sc.network.default_route().map_err(sim_error)?;
+    let synthesis = net.sc.synthesis.clone();
+    let survey = py.allow_threads(|| simulate_survey(&net.sc.network, route, synthesis, &s, &|_| {})).map_err(sim_error)?;
     Ok(NativeSurvey { loaded: survey.loaded(), truth: Some(survey.truth.clone()), simulated: Some(survey) })
 }
 
@@ -521,8 +523,8 @@ fn sweep(py: Python<'_>, figure: &str, net: &NativeNetwork, trials: Option<u64>,
     if !(1..=100_000).contains(&trials) {
         return Err(value_error(format!("trials must lie in 1..=100000, got {trials}")));
     }
-    let route = net.net.default_route().map_err(sim_error)?;
-    let m = route.map(&net.net);
+    let route = net.sc.network.default_route().map_err(sim_error)?;
+    let m = route.map(&net.sc.network);
     let map = m.pipe_map();
     let rows = py.allow_threads(|| run_sweep(&settings, &map, route.length_m, seed, trials, evaluation::shard::Shard::WHOLE, &|| {}));
     evaluation::table::to_csv(&rows).map_err(value_error)

@@ -3,23 +3,23 @@
 //! cores, labels included, writing excluded) on the shipped lab and long_pipe layouts.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use sim::acoustics::settings::SynthesisMethod;
 use sim::acoustics::synthesizer::{LEAD_SAMPLES, Synthesizer};
-use sim::network::{Network, SynthesisMethod};
 use sim::robot::chirp::chirp;
 use sim::robot::dataset::simulate_survey;
 use sim::robot::recording::{Convolver, record};
-use sim::robot::settings::SurveySettings;
+use sim::scenario::Scenario;
 use std::hint::black_box;
 
-fn network(name: &str) -> Network {
-    Network::from_file(format!("{}/../networks/{name}.toml", env!("CARGO_MANIFEST_DIR"))).expect("shipped layout")
+fn network(name: &str) -> Scenario {
+    Scenario::from_file(format!("{}/../networks/{name}.toml", env!("CARGO_MANIFEST_DIR"))).expect("shipped layout")
 }
 
 fn impulse_responses(c: &mut Criterion) {
     let net = network("street");
     let mut settings = net.synthesis.clone();
     settings.max_order = 4;
-    let synth = Synthesizer::new(&net, net.default_route().expect("route"), settings);
+    let synth = Synthesizer::new(&net.network, net.network.default_route().expect("route"), settings);
     let mut g = c.benchmark_group("impulse_response");
     g.throughput(Throughput::Elements(1));
     let mut x = 1.0;
@@ -37,30 +37,30 @@ fn impulse_responses(c: &mut Criterion) {
 /// cost does not depend on the order).
 fn methods(c: &mut Criterion) {
     let net = network("street");
-    let route = net.default_route().expect("route");
+    let route = net.network.default_route().expect("route");
     let mut g = c.benchmark_group("method_1s_street_one_core");
     g.sample_size(10);
     for order in [2, 4, 6] {
         let mut settings = net.synthesis.clone();
         settings.duration_s = 1.0;
         settings.max_order = order;
-        let synth = Synthesizer::new(&net, route.clone(), settings);
+        let synth = Synthesizer::new(&net.network, route.clone(), settings);
         g.bench_function(format!("paths_order{order}"), |b| b.iter(|| black_box(synth.impulse_response(17.3).expect("on route"))));
     }
     let mut settings = net.synthesis.clone();
     settings.duration_s = 1.0;
     settings.method = SynthesisMethod::Exact;
-    let synth = Synthesizer::new(&net, route, settings);
+    let synth = Synthesizer::new(&net.network, route, settings);
     g.bench_function("exact", |b| b.iter(|| black_box(synth.impulse_response(17.3).expect("on route"))));
     g.finish();
 }
 
 fn recordings(c: &mut Criterion) {
     let net = network("lab");
-    let s = SurveySettings::from_table(net.survey.as_ref(), "lab").expect("survey");
+    let s = net.survey.clone();
     let mut synthesis = net.synthesis.clone();
     synthesis.duration_s = s.recording_s - s.chirp.duration_s;
-    let synth = Synthesizer::new(&net, net.default_route().expect("route"), synthesis);
+    let synth = Synthesizer::new(&net.network, net.network.default_route().expect("route"), synthesis);
     let conv = Convolver::new(&chirp(&s.chirp, s.sample_rate_hz), synth.n_samples() + LEAD_SAMPLES + 1);
     let positions: Vec<f64> = (0..64).map(|i| 0.5 + i as f64 * 0.41).collect();
     let mut g = c.benchmark_group("recording");
@@ -85,13 +85,13 @@ fn surveys(c: &mut Criterion) {
     g.sample_size(10);
     for name in ["lab", "long_pipe"] {
         let net = network(name);
-        let route = net.default_route().expect("route");
-        let mut s = SurveySettings::from_table(net.survey.as_ref(), name).expect("survey");
+        let route = net.network.default_route().expect("route");
+        let mut s = net.survey.clone();
         s.step_m = 0.1;
-        let n = simulate_survey(&net, route.clone(), net.synthesis.clone(), &s, &|_| {}).expect("survey").summary.recordings;
+        let n = simulate_survey(&net.network, route.clone(), net.synthesis.clone(), &s, &|_| {}).expect("survey").summary.recordings;
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(name, |b| {
-            b.iter(|| black_box(simulate_survey(&net, route.clone(), net.synthesis.clone(), &s, &|_| {}).expect("survey")))
+            b.iter(|| black_box(simulate_survey(&net.network, route.clone(), net.synthesis.clone(), &s, &|_| {}).expect("survey")))
         });
     }
     g.finish();

@@ -9,6 +9,8 @@
 //!   and band-limited rendering of impulse responses, the exact frequency-domain network
 //!   solver, and the (1,1) mode of an off-axis sensor.
 //! * [`robot`]: surveys: trajectories with noisy odometry, chirps, noise, recordings, datasets.
+//! * [`scenario`]: a layout file as a whole: the network, the synthesizer's and the survey's
+//!   settings.
 //!
 //! Dependencies beyond the ones asked for: `faer` for the exact solver's sparse LU (pure Rust,
 //! a symbolic factorisation that is computed once and reused for every frequency bin, complex
@@ -17,7 +19,7 @@
 //! `thiserror` for the error types.
 //!
 //! ```
-//! use sim::network::Network;
+//! use sim::scenario::Scenario;
 //! use sim::acoustics::synthesizer::Synthesizer;
 //! let layout = r#"
 //!     [[nodes]]
@@ -32,9 +34,9 @@
 //!     to = "B"
 //!     length_m = 10.0
 //! "#;
-//! let net = Network::from_toml(layout, "<doc>", std::path::Path::new(".")).unwrap();
-//! let route = net.default_route().unwrap();
-//! let synth = Synthesizer::new(&net, route, net.synthesis.clone());
+//! let sc = Scenario::from_toml(layout, "<doc>", std::path::Path::new(".")).unwrap();
+//! let route = sc.network.default_route().unwrap();
+//! let synth = Synthesizer::new(&sc.network, route, sc.synthesis.clone());
 //! let ir = synth.impulse_response(4.0).unwrap();
 //! // The nearest echo is from A, 4 m away.
 //! assert!((ir.arrivals[0].distance_m - 4.0).abs() < 1e-9);
@@ -48,5 +50,6 @@ pub mod error;
 pub mod limits;
 pub mod network;
 pub mod robot;
+pub mod scenario;
 
 pub use error::{ConfigError, Result, SimError};

@@ -2,7 +2,7 @@
 //! "(default X)" has the value X in `Default::default()`.
 
 use localize::sensing::FrontEndSettings;
-use sim::network::SynthesisSettings;
+use sim::acoustics::settings::SynthesisSettings;
 use sim::robot::measurements::MeasurementSettings;
 use sim::robot::settings::{ChirpSettings, SurveySettings};
 
@@ -74,7 +74,7 @@ fn every_documented_default_is_the_default() {
     let settings = read("src/robot/settings.rs");
     check(&settings, "SurveySettings", format!("{:?}", SurveySettings::default()), 15);
     check(&settings, "ChirpSettings", format!("{:?}", ChirpSettings::default()), 6);
-    check(&read("src/network/mod.rs"), "SynthesisSettings", format!("{:?}", SynthesisSettings::default()), 6);
+    check(&read("src/acoustics/settings.rs"), "SynthesisSettings", format!("{:?}", SynthesisSettings::default()), 6);
     check(&read("src/robot/measurements.rs"), "MeasurementSettings", format!("{:?}", MeasurementSettings::default()), 9);
     check(&read("../localize/src/sensing.rs"), "FrontEndSettings", format!("{:?}", FrontEndSettings::default()), 10);
 }

@@ -6,16 +6,17 @@ use rustfft::num_complex::Complex64;
 use sim::acoustics::exact_solver::ExactSolver;
 use sim::acoustics::paths::{SearchLimits, enumerate};
 use sim::acoustics::sensor_mode::{cut_on_hz, group_velocity_mps};
+use sim::acoustics::settings::SynthesisMethod;
 use sim::acoustics::synthesizer::Synthesizer;
-use sim::network::{Network, SynthesisMethod};
+use sim::scenario::Scenario;
 use std::path::Path;
 
-fn net(text: &str) -> Network {
-    Network::from_toml(text, "<test>", Path::new(".")).unwrap()
+fn net(text: &str) -> Scenario {
+    Scenario::from_toml(text, "<test>", Path::new(".")).unwrap()
 }
 
-fn synthesizer(n: &Network) -> Synthesizer<'_> {
-    Synthesizer::new(n, n.default_route().unwrap(), n.synthesis.clone())
+fn synthesizer(n: &Scenario) -> Synthesizer<'_> {
+    Synthesizer::new(&n.network, n.network.default_route().unwrap(), n.synthesis.clone())
 }
 
 /// max |a − b| / max |b| over the bins.
@@ -252,7 +253,7 @@ fn closed_closed_pipe_resonates_at_multiples_of_c_over_2l() {
 /// (below 1e-4 of the direct pulse's), and doubling the FFT length changes nothing.
 #[test]
 fn exact_response_is_causal_and_independent_of_the_fft_length() {
-    let n = Network::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks/lab.toml"))).unwrap();
+    let n = Scenario::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks/lab.toml"))).unwrap();
     let s = synthesizer(&n);
     let x = 12.0;
     let site = s.site(x).unwrap();
@@ -280,12 +281,12 @@ fn exact_response_is_causal_and_independent_of_the_fft_length() {
 /// better and better as the order grows.
 #[test]
 fn rendered_paths_converge_to_the_exact_response_on_the_lab_network() {
-    let mut n = Network::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks/lab.toml"))).unwrap();
+    let mut n = Scenario::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks/lab.toml"))).unwrap();
     n.synthesis.duration_s = 0.25;
     let x = 9.0;
     let mut exact_settings = n.synthesis.clone();
     exact_settings.method = SynthesisMethod::Exact;
-    let exact = Synthesizer::new(&n, n.default_route().unwrap(), exact_settings).impulse_response(x).unwrap().samples;
+    let exact = Synthesizer::new(&n.network, n.network.default_route().unwrap(), exact_settings).impulse_response(x).unwrap().samples;
     let window_error = |h: &[f64], r: std::ops::Range<usize>| {
         let num: f64 = exact[r.clone()].iter().zip(&h[r.clone()]).map(|(a, b)| (a - b).powi(2)).sum();
         let den: f64 = exact[r].iter().map(|a| a * a).sum();
@@ -383,7 +384,7 @@ fn off_axis_mode_echo_travels_at_the_group_velocity() {
 #[test]
 fn the_response_keeps_its_pre_ringing_so_its_spectrum_is_the_transfer_function() {
     let n = net(&closed_to_anechoic("[synthesis]\nmethod = \"exact\"\nduration_s = 0.1", 2.0));
-    let s = Synthesizer::new(&n, n.default_route().unwrap(), n.synthesis.clone());
+    let s = Synthesizer::new(&n.network, n.network.default_route().unwrap(), n.synthesis.clone());
     let ir = s.impulse_response(0.05).unwrap();
     let fs = 16000.0;
     let spectrum = |h: &[f64]| {

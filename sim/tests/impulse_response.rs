@@ -2,16 +2,16 @@
 //! solver (docs/physics.md).
 
 use localize::dataset::truth::ArrivalKind;
-use localize::measurement_model::PipeMap;
 use realfft::RealFftPlanner;
 use rustfft::num_complex::Complex64;
 use sim::acoustics::attenuation::WallLoss;
+use sim::acoustics::settings::SynthesisMethod;
 use sim::acoustics::synthesizer::Synthesizer;
-use sim::network::{Network, SynthesisMethod};
+use sim::scenario::Scenario;
 use std::path::Path;
 
-fn net(text: &str) -> Network {
-    Network::from_toml(text, "<test>", Path::new(".")).unwrap()
+fn net(text: &str) -> Scenario {
+    Scenario::from_toml(text, "<test>", Path::new(".")).unwrap()
 }
 
 /// |H(f)| of a sampled response by a direct DFT at one frequency.
@@ -48,14 +48,14 @@ fn closed_end_pipe(loss: f64, extra: &str) -> String {
 #[test]
 fn closed_end_gives_one_echo_at_2l_over_c_with_amplitude_exp_minus_2_alpha_l() {
     let n = net(&closed_end_pipe(1.0, ""));
-    let synth = Synthesizer::new(&n, n.default_route().unwrap(), n.synthesis.clone());
+    let synth = Synthesizer::new(&n.network, n.network.default_route().unwrap(), n.synthesis.clone());
     let l = 10.0;
     let ir = synth.impulse_response(l).unwrap();
     assert_eq!(ir.arrivals.len(), 1, "{:?}", ir.arrivals);
     let a = &ir.arrivals[0];
     assert!((a.delay_s - 2.0 * l / 343.0).abs() < 1e-12);
     assert!((a.distance_m - l).abs() < 1e-9);
-    let wall = WallLoss::new(&n.medium);
+    let wall = WallLoss::new(&n.network.medium);
     let expected = (-2.0 * wall.np_per_m(1000.0, 0.15) * l).exp();
     assert!((a.amplitude - expected).abs() < 1e-12, "{} vs {expected}", a.amplitude);
     assert_eq!(a.kind, ArrivalKind::FirstOrder);
@@ -111,7 +111,7 @@ fn equal_area_tee_echoes_minus_one_third_and_four_ninths() {
         to = "B"
     "#;
     let n = net(text);
-    let synth = Synthesizer::new(&n, n.default_route().unwrap(), n.synthesis.clone());
+    let synth = Synthesizer::new(&n.network, n.network.default_route().unwrap(), n.synthesis.clone());
     let ir = synth.impulse_response(20.0).unwrap();
     let find = |d: f64| ir.arrivals.iter().filter(|a| (a.distance_m - d).abs() < 1e-9).map(|a| a.amplitude).sum::<f64>();
     assert!((find(10.0) + 1.0 / 3.0).abs() < 1e-12);
@@ -131,7 +131,7 @@ fn equal_area_tee_echoes_minus_one_third_and_four_ninths() {
 #[test]
 fn fractional_delays_are_band_limited_not_rounded() {
     let n = net(&closed_end_pipe(0.0, ""));
-    let synth = Synthesizer::new(&n, n.default_route().unwrap(), n.synthesis.clone());
+    let synth = Synthesizer::new(&n.network, n.network.default_route().unwrap(), n.synthesis.clone());
     for x in [3.0123, 5.37, 7.777] {
         let ir = synth.impulse_response(x).unwrap();
         let true_delay = ir.arrivals[0].delay_s * 16000.0;
@@ -159,10 +159,10 @@ fn first_and_second_order_arrivals_agree_with_the_measurement_model() {
     // replaced by a plain coefficient, so that distances are exactly the map's.
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks/paper_example.toml")).unwrap();
     let n = net(&text.replace("kind = \"manhole\"", "kind = \"manhole\"\nreflection = -0.97"));
-    let route = n.default_route().unwrap();
-    let map = route.map(&n);
+    let route = n.network.default_route().unwrap();
+    let map = route.map(&n.network);
     let model = map.pipe_map();
-    let synth = Synthesizer::new(&n, route, n.synthesis.clone());
+    let synth = Synthesizer::new(&n.network, route, n.synthesis.clone());
     let tol = 1e-9;
     for x in [3.0, 10.0, 12.5, 20.0] {
         let ir = synth.impulse_response(x).unwrap();
@@ -221,7 +221,7 @@ fn isolated_echoes_match_their_closed_forms_in_band_in_both_methods() {
         let e = Complex64::from_polar(1.0, -4.0 * std::f64::consts::PI * f * l_face / c);
         (r * (1.0 - e) / (1.0 - r * r * e)).norm()
     };
-    let loss = WallLoss::new(&net(&closed_end_pipe(1.0, "")).medium);
+    let loss = WallLoss::new(&net(&closed_end_pipe(1.0, "")).network.medium);
     let wall = |f: f64| (-2.0 * loss.np_per_m(f, 0.15) * 10.0).exp();
     let cases: [(String, f64, &dyn Fn(f64) -> f64); 2] =
         [(closed_end_pipe(1.0, "duration_s = 0.25"), 10.0, &wall), (blockage.to_string(), x, &blockage_closed_form)];
@@ -230,7 +230,7 @@ fn isolated_echoes_match_their_closed_forms_in_band_in_both_methods() {
             let n = net(&text);
             let mut settings = n.synthesis.clone();
             settings.method = method;
-            let ir = Synthesizer::new(&n, n.default_route().unwrap(), settings).impulse_response(at).unwrap();
+            let ir = Synthesizer::new(&n.network, n.network.default_route().unwrap(), settings).impulse_response(at).unwrap();
             for f in [400.0, 800.0, 1500.0, 2200.0, 3000.0] {
                 let (got, want) = (dft_at(ir.causal(), f, 16000.0).norm(), closed_form(f));
                 assert!((got - want).abs() < 0.01 * want, "{method:?} at {at} m, {f} Hz: |H| = {got}, closed form {want}");

@@ -2,8 +2,9 @@
 //! rendered impulse response has its peaks, in both synthesis methods.
 
 use localize::dataset::truth::{Arrival, ArrivalKind};
+use sim::acoustics::settings::SynthesisMethod;
 use sim::acoustics::synthesizer::{ImpulseResponse, Synthesizer};
-use sim::network::{Network, SynthesisMethod};
+use sim::scenario::Scenario;
 use std::path::Path;
 
 /// A 40 m main from a manhole to a closed end with a 0.3 m blockage (half the area open) at
@@ -55,11 +56,11 @@ const LAYOUT: &str = r#"
 "#;
 
 fn response(method: SynthesisMethod, x_m: f64) -> (ImpulseResponse, f64) {
-    let net = Network::from_toml(LAYOUT, "<test>", Path::new(".")).unwrap();
+    let net = Scenario::from_toml(LAYOUT, "<test>", Path::new(".")).unwrap();
     let mut s = net.synthesis.clone();
     s.method = method;
     let fs = f64::from(s.sample_rate_hz);
-    let synth = Synthesizer::new(&net, net.default_route().unwrap(), s);
+    let synth = Synthesizer::new(&net.network, net.network.default_route().unwrap(), s);
     (synth.impulse_response(x_m).unwrap(), fs)
 }
 

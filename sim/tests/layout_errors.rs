@@ -1,7 +1,7 @@
 //! Bad layouts: every error names the file, the table and the field, and nothing panics.
 
 use sim::acoustics::synthesizer::Synthesizer;
-use sim::network::Network;
+use sim::scenario::Scenario;
 use std::path::Path;
 
 const BASE: &str = r#"
@@ -19,7 +19,7 @@ length_m = 10.0
 "#;
 
 fn error_of(text: &str) -> String {
-    Network::from_toml(text, "bad.toml", Path::new(".")).expect_err("the layout should be rejected").to_string()
+    Scenario::from_toml(text, "bad.toml", Path::new(".")).expect_err("the layout should be rejected").to_string()
 }
 
 fn assert_names(msg: &str, parts: &[&str]) {
@@ -31,8 +31,8 @@ fn assert_names(msg: &str, parts: &[&str]) {
 
 #[test]
 fn the_base_layout_is_valid() {
-    let n = Network::from_toml(BASE, "bad.toml", Path::new(".")).unwrap();
-    assert_eq!(n.default_route().unwrap().length_m, 10.0);
+    let n = Scenario::from_toml(BASE, "bad.toml", Path::new(".")).unwrap();
+    assert_eq!(n.network.default_route().unwrap().length_m, 10.0);
 }
 
 #[test]
@@ -99,8 +99,8 @@ fn wrong_degree_and_dangling_nodes() {
 
 #[test]
 fn position_off_the_route() {
-    let n = Network::from_toml(BASE, "bad.toml", Path::new(".")).unwrap();
-    let synth = Synthesizer::new(&n, n.default_route().unwrap(), n.synthesis.clone());
+    let n = Scenario::from_toml(BASE, "bad.toml", Path::new(".")).unwrap();
+    let synth = Synthesizer::new(&n.network, n.network.default_route().unwrap(), n.synthesis.clone());
     for x in [-1.0, 10.5, f64::NAN] {
         let e = synth.impulse_response(x).unwrap_err().to_string();
         assert!(e.contains("off the route") && e.contains("0 to 10"), "{e}");
@@ -109,7 +109,7 @@ fn position_off_the_route() {
 
 #[test]
 fn missing_layout_file_and_table() {
-    let e = Network::from_file("no/such/layout.toml").unwrap_err().to_string();
+    let e = Scenario::from_file("no/such/layout.toml").unwrap_err().to_string();
     assert!(e.contains("no/such/layout.toml"), "{e}");
     let text = BASE.replacen("kind = \"manhole\"", "kind = \"manhole\"\nreflection = \"missing.csv\"", 1);
     assert_names(&error_of(&text), &["nodes.\"A\"", "`reflection`", "missing.csv"]);
@@ -118,23 +118,23 @@ fn missing_layout_file_and_table() {
 #[test]
 fn shipped_layouts_are_valid_and_give_the_documented_maps() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../networks");
-    let lab = Network::from_file(format!("{dir}/lab.toml")).unwrap();
-    let m = lab.default_route().unwrap().map(&lab);
+    let lab = Scenario::from_file(format!("{dir}/lab.toml")).unwrap();
+    let m = lab.network.default_route().unwrap().map(&lab.network);
     assert_eq!(m.positions_m(), vec![0.0, 21.6, 27.6]);
     assert_eq!(m.lateral_lengths_m(), vec![0.0, 2.2, 0.0]);
-    let ex = Network::from_file(format!("{dir}/paper_example.toml")).unwrap();
-    let m = ex.default_route().unwrap().map(&ex);
+    let ex = Scenario::from_file(format!("{dir}/paper_example.toml")).unwrap();
+    let m = ex.network.default_route().unwrap().map(&ex.network);
     assert_eq!(m.positions_m(), vec![0.0, 7.0, 15.0, 25.0]);
     assert_eq!(m.lateral_lengths_m(), vec![0.0, 2.0, 2.0, 0.0]);
-    let long = Network::from_file(format!("{dir}/long_pipe.toml")).unwrap();
-    let m = long.default_route().unwrap().map(&long);
+    let long = Scenario::from_file(format!("{dir}/long_pipe.toml")).unwrap();
+    let m = long.network.default_route().unwrap().map(&long.network);
     assert_eq!(m.route_length_m, 75.0);
     let mut lats: Vec<f64> = m.lateral_lengths_m().into_iter().filter(|&l| l > 0.0).collect();
     assert!(lats.len() >= 4);
     lats.dedup();
     assert!(lats.len() >= 4, "laterals of different lengths");
-    let street = Network::from_file(format!("{dir}/street.toml")).unwrap();
-    assert!(street.graph.node_weights().filter(|n| n.kind == sim::network::layout::NodeKind::Manhole).count() >= 3);
+    let street = Scenario::from_file(format!("{dir}/street.toml")).unwrap();
+    assert!(street.network.graph.node_weights().filter(|n| n.kind == sim::network::layout::NodeKind::Manhole).count() >= 3);
 }
 
 #[test]
@@ -143,8 +143,8 @@ fn shipped_reflection_table_loads_as_an_override() {
         .replacen("kind = \"manhole\"", "kind = \"manhole\"\nreflection = \"../assets/reflection/flanged_open_end_150mm.csv\"", 1)
         .replace("length_m = 10.0", "length_m = 10.0\nloss_multiplier = 0.0");
     let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks"));
-    let n = Network::from_toml(&text, "t.toml", dir).unwrap();
-    let synth = Synthesizer::new(&n, n.default_route().unwrap(), n.synthesis.clone());
+    let n = Scenario::from_toml(&text, "t.toml", dir).unwrap();
+    let synth = Synthesizer::new(&n.network, n.network.default_route().unwrap(), n.synthesis.clone());
     let ir = synth.impulse_response(4.0).unwrap();
     // The table's R at 800 Hz is −0.94 (|R| = e^{−(ka)²}, phase ≈ π − 2k·0.8216a).
     let a = ir.arrivals.iter().find(|a| a.path.len() == 1 && &*a.path[0] == "A").unwrap();
@@ -153,9 +153,10 @@ fn shipped_reflection_table_loads_as_an_override() {
 
 #[test]
 fn synthesis_method_and_sensor_position_are_checked() {
-    let ok = Network::from_toml(&format!("[synthesis]\nmethod = \"exact\"\nsensor_radius_ratio = 0.5\n{BASE}"), "bad.toml", Path::new("."))
-        .unwrap();
-    assert_eq!(ok.synthesis.method, sim::network::SynthesisMethod::Exact);
+    let ok =
+        Scenario::from_toml(&format!("[synthesis]\nmethod = \"exact\"\nsensor_radius_ratio = 0.5\n{BASE}"), "bad.toml", Path::new("."))
+            .unwrap();
+    assert_eq!(ok.synthesis.method, sim::acoustics::settings::SynthesisMethod::Exact);
     assert_eq!(ok.synthesis.sensor_radius_ratio, 0.5);
     let e = error_of(&format!("[synthesis]\nsensor_radius_ratio = 1.2\n{BASE}"));
     assert_names(&e, &["[synthesis]", "`sensor_radius_ratio`", "must lie in [0, 1]"]);
@@ -167,7 +168,7 @@ fn synthesis_method_and_sensor_position_are_checked() {
 /// and the field; plausible values give none.
 #[test]
 fn implausible_units_are_warned_about() {
-    let warnings = |text: &str| Network::from_toml(text, "odd.toml", Path::new(".")).unwrap().warnings;
+    let warnings = |text: &str| Scenario::from_toml(text, "odd.toml", Path::new(".")).unwrap().network.warnings;
     assert!(warnings(BASE).is_empty(), "{:?}", warnings(BASE));
     let wide = warnings(&BASE.replace("length_m = 10.0", "length_m = 10.0\ndiameter_m = 5.0"));
     assert!(
@@ -178,10 +179,10 @@ fn implausible_units_are_warned_about() {
     assert!(short.len() == 1 && short[0].contains("length_m") && short[0].contains("0.005"), "{short:?}");
     let fast = warnings(&format!("[medium]\nspeed_of_sound_mps = 1480.0\n{BASE}"));
     assert!(fast.len() == 1 && fast[0].contains("[medium] speed_of_sound_mps") && fast[0].contains("1480"), "{fast:?}");
-    let hot = Network::from_toml(&format!("[medium]\ntemperature_c = 400.0\n{BASE}"), "odd.toml", Path::new(".")).unwrap_err().to_string();
+    let hot = Scenario::from_toml(&format!("[medium]\ntemperature_c = 400.0\n{BASE}"), "odd.toml", Path::new(".")).unwrap_err().to_string();
     assert!(hot.contains("odd.toml") && hot.contains("temperature_c") && hot.contains("100 °C") && hot.contains("400"), "{hot}");
     let wet =
-        Network::from_toml(&format!("[medium]\nrelative_humidity = 80.0\n{BASE}"), "odd.toml", Path::new(".")).unwrap_err().to_string();
+        Scenario::from_toml(&format!("[medium]\nrelative_humidity = 80.0\n{BASE}"), "odd.toml", Path::new(".")).unwrap_err().to_string();
     assert!(wet.contains("relative_humidity") && wet.contains("not a percentage"), "{wet}");
     // Without two manholes the default route runs between pipe ends, and says so.
     let ends = warnings(&BASE.replace("kind = \"manhole\"", "kind = \"closed_end\""));

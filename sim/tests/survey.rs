@@ -3,16 +3,16 @@
 use localize::dataset::survey::Survey;
 use localize::dataset::truth::Truth;
 use sim::acoustics::synthesizer::{LEAD_SAMPLES, Synthesizer};
-use sim::network::Network;
 use sim::robot::chirp::chirp;
 use sim::robot::dataset::{WriteOptions, write_dataset};
 use sim::robot::noise::power;
 use sim::robot::recording::{Convolver, record};
 use sim::robot::settings::SurveySettings;
+use sim::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
-fn lab() -> Network {
-    Network::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks/lab.toml")).unwrap()
+fn lab() -> Scenario {
+    Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks/lab.toml")).unwrap()
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -37,7 +37,7 @@ fn recording_equals_naive_time_domain_convolution() {
     };
     let mut synthesis = net.synthesis.clone();
     synthesis.duration_s = 0.2;
-    let synth = Synthesizer::new(&net, net.default_route().unwrap(), synthesis);
+    let synth = Synthesizer::new(&net.network, net.network.default_route().unwrap(), synthesis);
     let ir = synth.impulse_response(5.0).unwrap();
     let x = chirp(&s.chirp, 16000);
     let conv = Convolver::new(&x, ir.samples.len() + 1);
@@ -54,7 +54,7 @@ fn recording_equals_naive_time_domain_convolution() {
 #[test]
 fn noise_meets_the_requested_snr() {
     let net = lab();
-    let synth = Synthesizer::new(&net, net.default_route().unwrap(), net.synthesis.clone());
+    let synth = Synthesizer::new(&net.network, net.network.default_route().unwrap(), net.synthesis.clone());
     let ir = synth.impulse_response(8.0).unwrap();
     for (snr, colour) in [(20.0, "white"), (0.0, "pink"), (-12.0, "brown")] {
         let mut s = SurveySettings { snr_db: snr, hum_harmonics: 0, ..SurveySettings::default() };
@@ -85,7 +85,15 @@ fn same_seed_gives_identical_bytes_whatever_the_thread_count() {
     let run = |dir: &Path, threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
-            write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, dir, WriteOptions::default(), &|_| {})
+            write_dataset(
+                &net.network,
+                net.network.default_route().unwrap(),
+                net.synthesis.clone(),
+                &s,
+                dir,
+                WriteOptions::default(),
+                &|_| {},
+            )
         })
         .unwrap();
     };
@@ -106,8 +114,8 @@ fn same_seed_gives_identical_bytes_whatever_the_thread_count() {
     // A different seed changes the recordings.
     let d = tmp("t4");
     write_dataset(
-        &net,
-        net.default_route().unwrap(),
+        &net.network,
+        net.network.default_route().unwrap(),
         net.synthesis.clone(),
         &SurveySettings { seed: 2, ..s.clone() },
         &d,
@@ -117,13 +125,14 @@ fn same_seed_gives_identical_bytes_whatever_the_thread_count() {
     .unwrap();
     assert_ne!(bytes_of(&a), bytes_of(&d));
     // A rerun into the same folder refuses to mix datasets, unless forced.
-    let e = write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, &a, WriteOptions::default(), &|_| {})
-        .unwrap_err()
-        .to_string();
+    let e =
+        write_dataset(&net.network, net.network.default_route().unwrap(), net.synthesis.clone(), &s, &a, WriteOptions::default(), &|_| {})
+            .unwrap_err()
+            .to_string();
     assert!(e.contains("refusing to mix datasets"), "{e}");
     write_dataset(
-        &net,
-        net.default_route().unwrap(),
+        &net.network,
+        net.network.default_route().unwrap(),
         net.synthesis.clone(),
         &s,
         &a,
@@ -142,14 +151,14 @@ fn exact_off_axis_surveys_give_identical_bytes_whatever_the_thread_count() {
     let net = lab();
     let s = SurveySettings { step_m: 6.0, ..SurveySettings::default() };
     let mut synthesis = net.synthesis.clone();
-    synthesis.method = sim::network::SynthesisMethod::Exact;
+    synthesis.method = sim::acoustics::settings::SynthesisMethod::Exact;
     synthesis.sensor_radius_ratio = 0.7;
     let run = |dir: &Path, threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             write_dataset(
-                &net,
-                net.default_route().unwrap(),
+                &net.network,
+                net.network.default_route().unwrap(),
                 synthesis.clone(),
                 &s,
                 dir,
@@ -174,7 +183,8 @@ fn recordings_stay_within_full_scale() {
     let net = lab();
     let dir = tmp("scale");
     let s = SurveySettings { step_m: 6.0, snr_db: -5.0, ..SurveySettings::default() };
-    write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, &dir, WriteOptions::default(), &|_| {}).unwrap();
+    write_dataset(&net.network, net.network.default_route().unwrap(), net.synthesis.clone(), &s, &dir, WriteOptions::default(), &|_| {})
+        .unwrap();
     let w = localize::files::read_wav(&dir.join("rec_0000.wav")).unwrap();
     assert!(w.samples.iter().all(|v| v.abs() <= 0.9 + 1e-6));
     assert_eq!(w.samples.len(), 24000);
@@ -205,9 +215,17 @@ fn bad_survey_settings_name_the_field() {
     let f = std::env::temp_dir().join(format!("echopipe-a-file-{}", std::process::id()));
     std::fs::write(&f, b"x").unwrap();
     let net = lab();
-    let e = write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &d(), &f, WriteOptions::default(), &|_| {})
-        .unwrap_err()
-        .to_string();
+    let e = write_dataset(
+        &net.network,
+        net.network.default_route().unwrap(),
+        net.synthesis.clone(),
+        &d(),
+        &f,
+        WriteOptions::default(),
+        &|_| {},
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("is a file"), "{e}");
     assert_eq!(std::fs::read(&f).unwrap(), b"x", "nothing already written is lost");
     std::fs::remove_file(f).unwrap();
@@ -233,12 +251,21 @@ fn labels_are_compact_and_complete_for_what_is_scored() {
     layouts.sort();
     assert!(layouts.len() >= 4);
     for path in layouts {
-        let net = Network::from_file(&path).unwrap();
+        let net = Scenario::from_file(&path).unwrap();
         let name = path.file_stem().unwrap().to_string_lossy().to_string();
         let dir = tmp(&format!("labels-{name}"));
-        let s = SurveySettings::from_table(net.survey.as_ref(), &net.source).unwrap();
+        let s = net.survey.clone();
         let full = SurveySettings { labels: sim::robot::settings::Labels::Full, ..s.clone() };
-        write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &full, &dir, WriteOptions::default(), &|_| {}).unwrap();
+        write_dataset(
+            &net.network,
+            net.network.default_route().unwrap(),
+            net.synthesis.clone(),
+            &full,
+            &dir,
+            WriteOptions::default(),
+            &|_| {},
+        )
+        .unwrap();
         let wav = bytes(&dir, |n| n.ends_with(".wav"));
         let truth_bytes = bytes(&dir, |n| n == "truth.json");
         assert!(truth_bytes * 4 <= wav, "{name}: truth.json {truth_bytes} bytes, WAVs {wav}");
@@ -262,8 +289,8 @@ fn labels_are_compact_and_complete_for_what_is_scored() {
         assert_eq!(kept, listed, "{name}");
         // Without `full`, no arrivals.csv: a compact rerun removes the old one.
         write_dataset(
-            &net,
-            net.default_route().unwrap(),
+            &net.network,
+            net.network.default_route().unwrap(),
             net.synthesis.clone(),
             &s,
             &dir,
@@ -282,9 +309,17 @@ fn labels_beyond_the_limit_are_refused_before_writing() {
     let net = lab();
     let dir = tmp("label-limit");
     let s = SurveySettings { max_label_bytes: Some(10_000), ..SurveySettings::default() };
-    let e = write_dataset(&net, net.default_route().unwrap(), net.synthesis.clone(), &s, &dir, WriteOptions::default(), &|_| {})
-        .unwrap_err()
-        .to_string();
+    let e = write_dataset(
+        &net.network,
+        net.network.default_route().unwrap(),
+        net.synthesis.clone(),
+        &s,
+        &dir,
+        WriteOptions::default(),
+        &|_| {},
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("max_label_bytes = 10000") && e.contains("truth.json"), "{e}");
     let left: Vec<String> = std::fs::read_dir(&dir)
         .map(|d| d.flatten().map(|e| e.file_name().to_string_lossy().to_string()).filter(|n| !n.starts_with('.')).collect())

@@ -127,7 +127,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let mut method = None;
     let mut ratio = None;
     if a.acoustics.method.is_some() || a.acoustics.sensor_radius_ratio.is_some() {
-        let mut s = sim::network::SynthesisSettings::default();
+        let mut s = sim::acoustics::settings::SynthesisSettings::default();
         a.acoustics.apply(&mut s)?;
         method = a.acoustics.method.map(|_| s.method);
         ratio = a.acoustics.sensor_radius_ratio.map(|_| s.sensor_radius_ratio);
@@ -154,7 +154,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let layouts: Vec<BenchLayout> = bench.layouts();
     for l in &layouts {
-        if let Err(e) = &l.network {
+        if let Err(e) = &l.scenario {
             eprintln!("warning: layout {} does not load; its rows carry the error: {e}", l.name);
         }
         if let Some(text) = &l.text {

@@ -28,25 +28,24 @@ pub struct Args {
 /// Runs the demo.
 pub fn run(a: Args) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
-    let net = super::load_network(&a.network)?;
+    let sc = super::load_scenario(&a.network)?;
+    let net = &sc.network;
     let route = net.default_route()?;
     super::ensure_dir(&a.out)?;
     let data = a.out.join("survey");
-    let s = SurveySettings { seed: a.seed, ..SurveySettings::from_table(net.survey.as_ref(), &net.source)? };
+    let s = SurveySettings { seed: a.seed, ..sc.survey.clone() };
     let pb = crate::progress::bar(((route.length_m / s.step_m).ceil() + 2.0) as u64, "simulating");
     let summary =
-        write_dataset(&net, route.clone(), net.synthesis.clone(), &s, &data, WriteOptions { write_ir: false, force: true }, &|_| {
-            pb.inc(1)
-        })?;
+        write_dataset(net, route.clone(), sc.synthesis.clone(), &s, &data, WriteOptions { write_ir: false, force: true }, &|_| pb.inc(1))?;
     pb.finish_and_clear();
     let (echoes, processed) = run_front_end(&data, localize::sensing::FrontEndSettings::default().threshold)?;
     echoes.write(&data.join("echoes.json"))?;
     let score = score_against_truth(&data, &echoes)?;
     crate::plot::svg_and_png(&a.out.join("network.svg"), |p| crate::plot::layout::draw(&net, &route, p))?;
     let mid = route.length_m / 3.0;
-    let ir = Synthesizer::new(&net, route.clone(), net.synthesis.clone()).impulse_response(mid)?;
+    let ir = Synthesizer::new(net, route.clone(), sc.synthesis.clone()).impulse_response(mid)?;
     crate::plot::svg_and_png(&a.out.join("ir.svg"), |p| {
-        crate::plot::ir::draw_single(ir.causal(), net.synthesis.sample_rate_hz, net.medium.speed_of_sound_mps, &ir.arrivals, p)
+        crate::plot::ir::draw_single(ir.causal(), sc.synthesis.sample_rate_hz, net.medium.speed_of_sound_mps, &ir.arrivals, p)
     })?;
     draw_survey_stack(&data, &processed, &a.out.join("ir_stack"))?;
     let mut table = Vec::new();

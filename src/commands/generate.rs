@@ -2,8 +2,8 @@
 //! a documented TOML file that loads like a hand-written one.
 
 use localize::files::write_bytes_atomic;
-use sim::network::Network;
 use sim::network::generate::{CheckedGenerator, Family, GeneratorSettings, LateralEnds, Span};
+use sim::scenario::Scenario;
 use std::path::PathBuf;
 
 /// The generator's options, shared by `generate` and `bench`.
@@ -124,7 +124,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let layout = g.generate(a.seed, a.index);
     // What is written must load: check it as the loader will see it.
-    let net = Network::from_toml(&layout.text, &a.out.display().to_string(), std::path::Path::new("."))?;
+    let sc = Scenario::from_toml(&layout.text, &a.out.display().to_string(), std::path::Path::new("."))?;
+    let net = &sc.network;
     write_bytes_atomic(&a.out, layout.text.as_bytes())?;
     let route = net.default_route()?;
     crate::say!("{} ({}): {}", a.out.display(), layout.family.name(), net.description);

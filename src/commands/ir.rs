@@ -70,9 +70,10 @@ fn refuse_on_a_node(net: &sim::network::Network, route: &sim::network::Route, x_
 
 /// Runs the command.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let net = super::load_network(&a.network)?;
+    let sc = super::load_scenario(&a.network)?;
+    let net = &sc.network;
     let route = super::pick_route(&net, a.route.as_deref())?;
-    let mut settings = net.synthesis.clone();
+    let mut settings = sc.synthesis.clone();
     if let Some(k) = a.max_order {
         anyhow::ensure!(k >= 1, "--max-order must be at least 1");
         settings.max_order = k;
@@ -101,7 +102,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "{} arrivals at x = {} m ({} method); wrote {}/ir.wav, arrivals.json, ir.svg/.png",
         ir.arrivals.len(),
         a.at,
-        if settings.method == sim::network::SynthesisMethod::Exact { "exact" } else { "paths" },
+        if settings.method == sim::acoustics::settings::SynthesisMethod::Exact { "exact" } else { "paths" },
         a.out.display()
     );
     for arr in ir.arrivals.iter().filter(|x| x.amplitude.abs() > 0.02).take(12) {

@@ -13,11 +13,13 @@ pub mod study;
 pub mod sweep;
 
 use anyhow::Context;
+use sim::acoustics::settings::{JunctionModel, SynthesisMethod, SynthesisSettings};
 use sim::network::layout::RouteSpec;
-use sim::network::{JunctionModel, Network, Route, SynthesisMethod, SynthesisSettings};
+use sim::network::{Network, Route};
+use sim::scenario::Scenario;
 use std::path::Path;
 
-/// How impulse responses are computed (see `sim::network::SynthesisMethod`).
+/// How impulse responses are computed (see `sim::acoustics::settings::SynthesisMethod`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Method {
     /// Enumerated paths up to the maximum order: fast, labelled, truncated.
@@ -77,24 +79,24 @@ impl AcousticsArgs {
 /// Reads a layout: a file, or a shipped layout by name (`lab`, `street`, …; see
 /// `echopipe network --list`), built in so that it works from any directory. A path that
 /// exists is always the file.
-pub fn load_network(path: &Path) -> anyhow::Result<Network> {
+pub fn load_scenario(path: &Path) -> anyhow::Result<Scenario> {
     let name = path.to_str().unwrap_or_default();
-    let net = if !path.exists()
+    let sc = if !path.exists()
         && let Some(text) = sim::network::shipped::text(name)
     {
-        Network::from_toml(text, &format!("networks/{name}.toml, built in"), Path::new("."))?
+        Scenario::from_toml(text, &format!("networks/{name}.toml, built in"), Path::new("."))?
     } else if !path.exists() && !name.contains('/') && !name.ends_with(".toml") {
         anyhow::bail!(
             "{name}: no such layout file, and no shipped layout of that name (they are: {})",
             sim::network::shipped::names().join(", ")
         );
     } else {
-        Network::from_file(path)?
+        Scenario::from_file(path)?
     };
-    for w in &net.warnings {
+    for w in &sc.network.warnings {
         eprintln!("warning: {w}");
     }
-    Ok(net)
+    Ok(sc)
 }
 
 /// The route given as `FROM..TO`, or the layout's default.

@@ -28,13 +28,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let Some(path) = &a.network else {
         for (name, text) in sim::network::shipped::SHIPPED {
-            let description =
-                sim::network::Network::from_toml(text, name, std::path::Path::new(".")).map(|n| n.description).unwrap_or_default();
+            let description = sim::scenario::Scenario::from_toml(text, name, std::path::Path::new("."))
+                .map(|sc| sc.network.description)
+                .unwrap_or_default();
             crate::say!("{name:14} {description}");
         }
         return Ok(());
     };
-    let net = super::load_network(path)?;
+    let sc = super::load_scenario(path)?;
+    let net = &sc.network;
     let g = &net.graph;
     crate::say!("{} — {}", net.name, net.description);
     crate::say!("speed of sound {:.1} m/s; {} nodes, {} pipes", net.medium.speed_of_sound_mps, g.node_count(), g.edge_count());

@@ -89,7 +89,7 @@ pub enum LabelsArg {
 
 /// Runs the command.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let mut net = super::load_network(&a.network)?;
+    let super::Scenario { network: mut net, synthesis: layout_synthesis, survey: layout_survey } = super::load_scenario(&a.network)?;
     if let Some(n) = a.max_recordings {
         anyhow::ensure!(n >= 1, "--max-recordings must be at least 1");
         net.limits.max_recordings = n;
@@ -98,7 +98,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     // Errors name the file the settings came from: the survey file, else the layout.
     let (mut s, source) = match &a.survey {
         Some(p) => (SurveySettings::from_file(p)?, p.display().to_string()),
-        None => (SurveySettings::from_table(net.survey.as_ref(), &net.source)?, net.source.clone()),
+        None => (layout_survey, net.source.clone()),
     };
     if let Some(v) = a.seed {
         s.seed = v;
@@ -156,7 +156,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         crate::say!("{} poses of echo sets written to {}/echoes.json (seed {})", run.echoes.len(), a.out.display(), s.seed);
         return Ok(());
     }
-    let mut synthesis = net.synthesis.clone();
+    let mut synthesis = layout_synthesis;
     a.acoustics.apply(&mut synthesis)?;
     let n_est = ((route.length_m - s.start_offset_m - s.end_offset_m) / s.step_m).ceil() as u64 + 1;
     let pb = progress::bar(n_est, "simulating");

@@ -18,7 +18,7 @@ use localize::files::write_bytes_atomic;
 use localize::scoring::{BLANK_MARGIN_M, Score, ScoreSettings, score};
 use localize::sensing::{FrontEnd, FrontEndSettings, RANGE_MARGIN_M};
 use plotters::prelude::*;
-use sim::network::SynthesisSettings;
+use sim::acoustics::settings::SynthesisSettings;
 use sim::robot::dataset::PoseRun;
 use sim::robot::settings::SurveySettings;
 use std::path::PathBuf;
@@ -109,20 +109,20 @@ fn score_setting(
 /// Runs the study.
 pub fn run(a: Args) -> anyhow::Result<()> {
     anyhow::ensure!(a.snr_db.is_finite(), "--snr-db must be a number of dB");
-    let net = super::load_network(&a.network)?;
+    let sc = super::load_scenario(&a.network)?;
     localize::dataset::folder::check_output_folder(&a.out, false)?;
     super::ensure_dir(&a.out)?;
-    let base = SurveySettings { seed: a.seed, ..SurveySettings::from_table(net.survey.as_ref(), &net.source)? };
+    let base = SurveySettings { seed: a.seed, ..sc.survey.clone() };
     match a.which {
-        Which::Sensing => sensing(&a, &net, &base),
-        Which::SensorPosition => sensor_position(&a, &net, &base),
+        Which::Sensing => sensing(&a, &sc, &base),
+        Which::SensorPosition => sensor_position(&a, &sc, &base),
     }
 }
 
 /// Radial positions r/a of the sensor-position study.
 const RADIAL_POSITIONS: [f64; 7] = [0.0, 0.15, 0.35, 0.5, 0.65, 0.8, 0.95];
 
-fn sensor_position(a: &Args, net: &sim::network::Network, base: &SurveySettings) -> anyhow::Result<()> {
+fn sensor_position(a: &Args, sc: &sim::scenario::Scenario, base: &SurveySettings) -> anyhow::Result<()> {
     let low_pass = FrontEndSettings { band_order: 8, ..FrontEndSettings::default() };
     let wide =
         FrontEndSettings { band_hz: (low_pass.band_hz.0, base.chirp.end_hz.min(0.45 * base.sample_rate_hz as f64)), ..low_pass.clone() };
@@ -130,10 +130,10 @@ fn sensor_position(a: &Args, net: &sim::network::Network, base: &SurveySettings)
     let mut rows: Vec<(f64, Score, Score)> = Vec::new();
     let mut traces: Vec<(f64, Trace, Trace)> = Vec::new();
     for &rho in &RADIAL_POSITIONS {
-        let synthesis = SynthesisSettings { sensor_radius_ratio: rho, ..net.synthesis.clone() };
-        let (with_high, wide_trace) = score_setting(net, base, &synthesis, &wide)?;
+        let synthesis = SynthesisSettings { sensor_radius_ratio: rho, ..sc.synthesis.clone() };
+        let (with_high, wide_trace) = score_setting(&sc.network, base, &synthesis, &wide)?;
         pb.inc(1);
-        let (filtered, low_trace) = score_setting(net, base, &synthesis, &low_pass)?;
+        let (filtered, low_trace) = score_setting(&sc.network, base, &synthesis, &low_pass)?;
         pb.inc(1);
         rows.push((rho, with_high, filtered));
         traces.push((rho, wide_trace, low_trace));
@@ -243,7 +243,7 @@ fn draw_traces(traces: &[(f64, Trace, Trace)], tops: (f64, f64), path: &std::pat
     Ok(())
 }
 
-fn sensing(a: &Args, net: &sim::network::Network, base: &SurveySettings) -> anyhow::Result<()> {
+fn sensing(a: &Args, sc: &sim::scenario::Scenario, base: &SurveySettings) -> anyhow::Result<()> {
     let fe = FrontEndSettings::default();
     let echo_s: f64 = 0.5;
     let durations: [f64; 10] = [0.01, 0.03, 0.1, 0.3, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0];
@@ -259,12 +259,12 @@ fn sensing(a: &Args, net: &sim::network::Network, base: &SurveySettings) -> anyh
             chirp: sim::robot::settings::ChirpSettings { duration_s: d, fade_s: (0.01f64).min(d / 4.0), ..base.chirp.clone() },
             ..base.clone()
         };
-        rows.push(("duration_s", d, snr, score_setting(net, &s, &net.synthesis, &fe)?.0));
+        rows.push(("duration_s", d, snr, score_setting(&sc.network, &s, &sc.synthesis, &fe)?.0));
         pb.inc(1);
     }
     for &snr in &snrs {
         let s = SurveySettings { snr_db: snr, ..base.clone() };
-        rows.push(("snr_db", snr, snr, score_setting(net, &s, &net.synthesis, &fe)?.0));
+        rows.push(("snr_db", snr, snr, score_setting(&sc.network, &s, &sc.synthesis, &fe)?.0));
         pb.inc(1);
     }
     pb.finish_and_clear();

@@ -93,7 +93,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let trials = a.trials.unwrap_or_else(|| default_trials(&a.figure));
     anyhow::ensure!((1..=100_000).contains(&trials), "--trials must lie in 1..=100000, got {trials}");
     let shard = a.shard.unwrap_or(Shard::WHOLE);
-    let net = super::load_network(&a.network)?;
+    let sc = super::load_scenario(&a.network)?;
+    let net = &sc.network;
     let route = net.default_route()?;
     let m = route.map(&net);
     let map = m.pipe_map();

@@ -7,10 +7,11 @@
 
 use super::attenuation::{LossLength, WallLoss};
 use super::scattering::{BEND_EFFECTIVE_LENGTH_PER_DIAMETER, FLANGED_END_CORRECTION, Scatter, main_ports, t_joint_lengths};
+use super::settings::JunctionModel;
 use crate::error::Result;
 use crate::network::layout::{FeatureKind, NodeKind};
 use crate::network::medium::Medium;
-use crate::network::{JunctionModel, Network, Route};
+use crate::network::{Network, Route};
 use petgraph::graph::EdgeIndex;
 use std::f64::consts::PI;
 

@@ -7,4 +7,5 @@ pub mod impulse_response;
 pub mod paths;
 pub mod scattering;
 pub mod sensor_mode;
+pub mod settings;
 pub mod synthesizer;

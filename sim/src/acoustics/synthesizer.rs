@@ -7,8 +7,9 @@ use super::exact_solver::ExactSolver;
 use super::graph::{AcousticGraph, RobotSite};
 use super::impulse_response::{DEFAULT_KERNEL_LEN, Renderer, face_terms};
 use super::paths::{NominalGains, Path, SearchLimits, enumerate_with};
+use super::settings::{SynthesisMethod, SynthesisSettings};
 use crate::error::Result;
-use crate::network::{Network, Route, SynthesisMethod, SynthesisSettings};
+use crate::network::{Network, Route};
 use localize::dataset::truth::{Arrival, ArrivalKind};
 
 /// A rendered impulse response with its labelled arrivals.

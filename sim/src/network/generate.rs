@@ -11,7 +11,7 @@
 //! * [`Family::Mixed`]: each layout drawn from one of the three above.
 //!
 //! The result is a [`Layout`] (the TOML format's own structs) and its text with a comment header
-//! saying how it was made; it loads through [`super::Network::from_toml`] like any hand-written
+//! saying how it was made; it loads through `scenario::Scenario::from_toml` like any hand-written
 //! layout. Plan coordinates are filled in so that `echopipe network --svg` draws it.
 
 use super::layout::{FeatureKind, FeatureSpec, Layout, MediumSpec, NodeKind, NodeSpec, PipeSpec, RouteSpec};
@@ -553,7 +553,8 @@ mod tests {
     use std::path::Path;
 
     fn load(g: &Generated) -> Network {
-        Network::from_toml(&g.text, &g.layout.name, Path::new(".")).unwrap_or_else(|e| panic!("{}: {e}\n{}", g.layout.name, g.text))
+        let layout: Layout = toml::from_str(&g.text).unwrap_or_else(|e| panic!("{}: {e}\n{}", g.layout.name, g.text));
+        Network::from_layout(layout, &g.layout.name, Path::new(".")).unwrap_or_else(|e| panic!("{}: {e}\n{}", g.layout.name, g.text))
     }
 
     /// Every family, over many seeds, loads through the layout checks and gives a route between

@@ -27,10 +27,10 @@ pub struct Layout {
     pub pipes: Vec<PipeSpec>,
     /// The route the robot drives (default: the longest manhole-to-manhole route).
     pub route: Option<RouteSpec>,
-    /// Settings of the path synthesizer.
-    #[serde(default)]
-    pub synthesis: SynthesisSpec,
-    /// Survey settings, read by `echopipe simulate` (see `sim::robot::survey`).
+    /// Settings of the synthesizer, read by [`crate::acoustics::settings`] (the network does
+    /// not look inside).
+    pub synthesis: Option<toml::Table>,
+    /// Survey settings, read by [`crate::robot::settings`].
     pub survey: Option<toml::Table>,
     /// Limits on the work the layout may ask for (default [`crate::limits::Limits::default`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -174,26 +174,4 @@ pub struct RouteSpec {
     pub to: Option<String>,
     /// Pipe ids in driving order (alternative to from/to).
     pub pipes: Option<Vec<String>>,
-}
-
-/// The `[synthesis]` table.
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct SynthesisSpec {
-    /// Most reflections on one path (default 4).
-    pub max_order: Option<u32>,
-    /// Paths whose amplitude falls below this share of the direct sound are dropped (default 1e-3).
-    pub amplitude_floor: Option<f64>,
-    /// Sample rate of rendered impulse responses in Hz (default 16000).
-    pub sample_rate_hz: Option<u32>,
-    /// Impulse-response length in s (default 0.5).
-    pub duration_s: Option<f64>,
-    /// Frequency at which arrival amplitudes are labelled, in Hz (default 800, mid-band).
-    pub reference_frequency_hz: Option<f64>,
-    /// `paths` (default) or `exact` (see `SynthesisMethod`).
-    pub method: Option<super::SynthesisMethod>,
-    /// Radial sensor position r/a, 0 (axis, default) to 1 (wall).
-    pub sensor_radius_ratio: Option<f64>,
-    /// `plane_wave` (default) or `t_joint` (see `JunctionModel`).
-    pub junction: Option<super::JunctionModel>,
 }

@@ -48,83 +48,6 @@ pub const DEFAULT_BLOCKAGE_OPEN_AREA: f64 = 0.5;
 /// Default axial length of a blockage in m.
 pub const DEFAULT_BLOCKAGE_LENGTH_M: f64 = 0.1;
 
-/// Synthesizer settings from the `[synthesis]` table, with defaults filled in.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SynthesisSettings {
-    /// Most reflections on one path (default 4).
-    pub max_order: u32,
-    /// Relative amplitude below which a path is dropped (default 1e-3, −60 dB).
-    pub amplitude_floor: f64,
-    /// Sample rate in Hz (default 16000).
-    pub sample_rate_hz: u32,
-    /// Impulse-response length in s (default 0.5).
-    pub duration_s: f64,
-    /// Frequency in Hz at which arrival amplitudes are labelled (default 800).
-    pub reference_frequency_hz: f64,
-    /// How impulse responses are computed (default paths).
-    pub method: SynthesisMethod,
-    /// Radial position of the robot's loudspeaker and microphone as a share of its pipe's
-    /// radius, 0 on the axis to 1 at the wall (default 0). Off the axis the sensor excites the
-    /// (1,1) mode above its cut-on (see `acoustics::sensor_mode`).
-    pub sensor_radius_ratio: f64,
-    /// How plain three-way junctions scatter (default PlaneWave: `plane_wave` in a layout).
-    pub junction: JunctionModel,
-}
-
-/// The model of a plain junction of three pipes (a T or Y lateral connection).
-///
-/// * `plane_wave`: pressure continuity and conservation of volume flow, frequency independent
-///   (an equal T reflects −1/3), the paper's model.
-/// * `t_joint`: the same plus the junction's acoustic masses (Dubos et al. 1999), a shunt
-///   inertance on the side branch and a series one along the main, which turn the reflection's
-///   phase with frequency (−152° at 1 kHz for an equal 150 mm T) and move the lateral's
-///   resonances. Derived for a 90° T; applied to a Y as an approximation. Junctions of other
-///   degrees and manholes keep the plane-wave model (docs/physics.md §2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum JunctionModel {
-    /// Plane-wave junction (default).
-    #[default]
-    PlaneWave,
-    /// Plane-wave junction with the T-joint's masses.
-    TJoint,
-}
-
-/// How impulse responses are computed.
-///
-/// * `paths`: the path synthesizer. Every arrival is a windowed FIR at its exact delay; the
-///   search stops at `max_order` reflections and below `amplitude_floor`. Its cost grows with
-///   the number of paths (exponentially with the order in a network with loops or many
-///   features) and not with the response length.
-/// * `exact`: the frequency-domain network solver, the exact plane-wave answer with every
-///   order of reflection. Its cost grows with the number of frequency bins times the
-///   network's size, and not with the order. Arrival labels (truth.json) still come from the
-///   path search, which is the only place they can come from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SynthesisMethod {
-    /// Enumerated paths (default).
-    #[default]
-    Paths,
-    /// The exact frequency-domain solver.
-    Exact,
-}
-
-impl Default for SynthesisSettings {
-    fn default() -> Self {
-        Self {
-            max_order: 4,
-            amplitude_floor: 1e-3,
-            sample_rate_hz: 16_000,
-            duration_s: 0.5,
-            reference_frequency_hz: 800.0,
-            method: SynthesisMethod::Paths,
-            sensor_radius_ratio: 0.0,
-            junction: JunctionModel::PlaneWave,
-        }
-    }
-}
-
 /// A network node.
 #[derive(Debug, Clone)]
 pub struct Node {
@@ -200,10 +123,6 @@ pub struct Network {
     pub medium: Medium,
     /// The graph.
     pub graph: UnGraph<Node, Pipe>,
-    /// Synthesizer settings.
-    pub synthesis: SynthesisSettings,
-    /// The layout's `[survey]` table, if any (read by `robot::survey`).
-    pub survey: Option<toml::Table>,
     /// Limits on the work the layout may ask for.
     pub limits: crate::limits::Limits,
     /// Values accepted but outside their plausible range (a likely unit error), each naming
@@ -215,22 +134,8 @@ pub struct Network {
 }
 
 impl Network {
-    /// Reads and validates a layout file.
-    pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
-        let text = localize::files::read_text(path)?;
-        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Self::from_toml(&text, &path.display().to_string(), &base)
-    }
-
-    /// Parses and validates layout text; `source` names it in errors and `base_dir` resolves
-    /// table files.
-    pub fn from_toml(text: &str, source: &str, base_dir: &Path) -> Result<Self> {
-        let layout: Layout = toml::from_str(text).map_err(|e| SimError::Parse { file: source.to_string(), message: e.to_string() })?;
-        Self::from_layout(layout, source, base_dir)
-    }
-
-    /// Validates a parsed layout.
+    /// Validates a parsed layout's topology, geometry and air (its `[synthesis]` and
+    /// `[survey]` tables belong to [`crate::scenario::Scenario`]).
     pub fn from_layout(layout: Layout, source: &str, base_dir: &Path) -> Result<Self> {
         let err = |table: String, field: &str, msg: String| SimError::from(ConfigError::new(source, table, field, msg));
         let medium = check_medium(&layout.medium, source)?;
@@ -243,7 +148,6 @@ impl Network {
                 "{source}: [medium] {field}: a speed of sound of {speed:.1} m/s is outside {c_lo}–{c_hi} m/s (air in a pipe); is the unit right?"
             ));
         }
-        let synthesis = check_synthesis(&layout.synthesis, source)?;
         let limits = layout.limits.unwrap_or_default();
         limits.check(source)?;
         let mut graph = UnGraph::<Node, Pipe>::new_undirected();
@@ -424,8 +328,6 @@ impl Network {
             source: source.to_string(),
             medium,
             graph,
-            synthesis,
-            survey: layout.survey,
             limits,
             warnings,
             route_spec: layout.route,
@@ -519,44 +421,6 @@ fn check_medium(spec: &layout::MediumSpec, source: &str) -> Result<Medium> {
         (None, Some(_)) => Medium::from_temperature(t, h),
         (None, None) => Medium::with_speed_of_sound(DEFAULT_SPEED_OF_SOUND_MPS, t, h),
     })
-}
-
-fn check_synthesis(s: &layout::SynthesisSpec, source: &str) -> Result<SynthesisSettings> {
-    let d = SynthesisSettings::default();
-    let out = SynthesisSettings {
-        max_order: s.max_order.unwrap_or(d.max_order),
-        amplitude_floor: s.amplitude_floor.unwrap_or(d.amplitude_floor),
-        sample_rate_hz: s.sample_rate_hz.unwrap_or(d.sample_rate_hz),
-        duration_s: s.duration_s.unwrap_or(d.duration_s),
-        reference_frequency_hz: s.reference_frequency_hz.unwrap_or(d.reference_frequency_hz),
-        method: s.method.unwrap_or(d.method),
-        sensor_radius_ratio: s.sensor_radius_ratio.unwrap_or(d.sensor_radius_ratio),
-        junction: s.junction.unwrap_or(d.junction),
-    };
-    let e = |f: &str, m: String| -> SimError { ConfigError::new(source, "synthesis", f, m).into() };
-    if out.max_order == 0 {
-        return Err(e("max_order", "must be at least 1".into()));
-    }
-    if !(out.amplitude_floor.is_finite() && out.amplitude_floor > 0.0 && out.amplitude_floor < 1.0) {
-        return Err(e("amplitude_floor", format!("must lie in (0, 1), got {}", out.amplitude_floor)));
-    }
-    if !(1000..=384_000).contains(&out.sample_rate_hz) {
-        return Err(e("sample_rate_hz", format!("must lie in 1000..=384000 Hz, got {}", out.sample_rate_hz)));
-    }
-    if !(out.duration_s.is_finite() && out.duration_s > 0.0 && out.duration_s <= 60.0) {
-        return Err(e("duration_s", format!("must lie in (0, 60] s, got {}", out.duration_s)));
-    }
-    let nyquist = out.sample_rate_hz as f64 / 2.0;
-    if !(out.reference_frequency_hz > 0.0 && out.reference_frequency_hz < nyquist) {
-        return Err(e("reference_frequency_hz", format!("must lie in (0, {nyquist}) Hz, got {}", out.reference_frequency_hz)));
-    }
-    if !(0.0..=1.0).contains(&out.sensor_radius_ratio) {
-        return Err(e(
-            "sensor_radius_ratio",
-            format!("must lie in [0, 1] (0 on the axis, 1 at the wall), got {}", out.sensor_radius_ratio),
-        ));
-    }
-    Ok(out)
 }
 
 fn reflection(r: &ReflectionSpec, table: &str, source: &str, base_dir: &Path) -> Result<Reflection> {

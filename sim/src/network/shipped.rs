@@ -36,7 +36,8 @@ mod tests {
         assert_eq!(on_disk, names());
         for (name, t) in SHIPPED {
             assert_eq!(std::fs::read_to_string(format!("{dir}/{name}.toml")).unwrap(), t);
-            crate::network::Network::from_toml(t, name, std::path::Path::new(dir)).unwrap();
+            let layout: crate::network::layout::Layout = toml::from_str(t).unwrap();
+            crate::network::Network::from_layout(layout, name, std::path::Path::new(dir)).unwrap();
         }
     }
 }

@@ -5,7 +5,7 @@
 use crate::error::{ConfigError, Result, SimError};
 use crate::limits::{Limits, num};
 use localize::files::SampleFormat;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// Largest level in dB a setting may take (`snr_db`, `hum_db`): 10^30 in power, far beyond
 /// any recorder, and well inside the range of a double.
@@ -19,7 +19,7 @@ pub const MAX_HUM_HARMONICS: u32 = 100;
 pub const MAX_DIRECT_COUPLING: f64 = 1000.0;
 
 /// Chirp sweep law.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SweepKind {
     /// Linear frequency sweep (flat spectrum, plain matched filter).
@@ -29,7 +29,7 @@ pub enum SweepKind {
 }
 
 /// Background noise colour.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum NoiseColour {
     /// Flat spectrum.
@@ -41,7 +41,7 @@ pub enum NoiseColour {
 }
 
 /// The chirp.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ChirpSettings {
     /// Sweep law (default linear).
@@ -65,7 +65,7 @@ impl Default for ChirpSettings {
 }
 
 /// How much of the impulse responses' labelling a dataset keeps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Labels {
     /// `truth.json` with the arrivals that matter (see [`SurveySettings::label_floor`]).
@@ -76,7 +76,7 @@ pub enum Labels {
 }
 
 /// All survey settings.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SurveySettings {
     /// Nominal distance between recordings in m (default 2.0, the paper's lab survey).
