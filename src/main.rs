@@ -11,7 +11,7 @@ mod commands;
 mod output;
 mod progress;
 
-use echopipe::{draw_to, plot};
+use echopipe::plot;
 
 use clap::{Parser, Subcommand};
 

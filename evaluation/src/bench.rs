@@ -356,7 +356,7 @@ impl CheckedBench {
                 .flat_map(|&p| s.algorithms.iter().map(move |&a| (p, a)))
                 .map(|(p, a)| BenchRow { error: e.clone(), ..row(p, a) })
                 .collect();
-            let timing = rows.iter().map(|r| TimingRow::zero(r)).collect();
+            let timing = rows.iter().map(TimingRow::zero).collect();
             JobOutput { rows, timing, survey: None }
         };
         let (net, base) = match &layout.scenario {

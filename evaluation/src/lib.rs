@@ -8,6 +8,8 @@
 //! * [`bench`]: the end-to-end benchmark: generated or given layouts are surveyed with real
 //!   acoustics, the front end detects echoes in the recordings, and every algorithm localizes
 //!   from them — the figures a user who tests the whole stack cares about;
+//! * [`study`]: the detection studies (precision and recall of the front end against sensing
+//!   duration, SNR and the sensor's radial position, the trends of the paper's Fig. 4);
 //! * [`shard`]: deterministic shares of either for a batch scheduler, and the checks that let
 //!   their outputs be merged into exactly what one unsharded run writes;
 //! * [`table`]: the CSV tables both write (one row per trial and algorithm) and the statistics
@@ -20,5 +22,6 @@
 
 pub mod bench;
 pub mod shard;
+pub mod study;
 pub mod sweep;
 pub mod table;

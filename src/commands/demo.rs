@@ -41,7 +41,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let (echoes, processed) = run_front_end(&data, localize::sensing::FrontEndSettings::default().threshold)?;
     echoes.write(&data.join("echoes.json"))?;
     let score = score_against_truth(&data, &echoes)?;
-    crate::plot::svg_and_png(&a.out.join("network.svg"), |p| crate::plot::layout::draw(&net, &route, p))?;
+    crate::plot::svg_and_png(&a.out.join("network.svg"), |p| crate::plot::layout::draw(net, &route, p))?;
     let mid = route.length_m / 3.0;
     let ir = Synthesizer::new(net, route.clone(), sc.synthesis.clone()).impulse_response(mid)?;
     crate::plot::svg_and_png(&a.out.join("ir.svg"), |p| {
@@ -55,7 +55,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         table.push((alg, run.metrics.ok_or_else(|| anyhow::anyhow!("{}: the demo survey has no truth.json", data.display()))?));
     }
     let detected: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();
-    crate::say!("EchoPipe demo on {} ({}), route {} of {:.1} m", net.name, net.source, route.label(&net), route.length_m);
+    crate::say!("EchoPipe demo on {} ({}), route {} of {:.1} m", net.name, net.source, route.label(net), route.length_m);
     crate::say!();
     crate::say!("| stage | result |");
     crate::say!("|---|---|");

@@ -129,6 +129,6 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     write_bytes_atomic(&a.out, layout.text.as_bytes())?;
     let route = net.default_route()?;
     crate::say!("{} ({}): {}", a.out.display(), layout.family.name(), net.description);
-    crate::say!("route {} of {:.1} m, {} features on its map", route.label(&net), route.length_m, route.map(&net).features.len());
+    crate::say!("route {} of {:.1} m, {} features on its map", route.label(net), route.length_m, route.map(net).features.len());
     Ok(())
 }

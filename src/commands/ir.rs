@@ -72,7 +72,7 @@ fn refuse_on_a_node(net: &sim::network::Network, route: &sim::network::Route, x_
 pub fn run(a: Args) -> anyhow::Result<()> {
     let sc = super::load_scenario(&a.network)?;
     let net = &sc.network;
-    let route = super::pick_route(&net, a.route.as_deref())?;
+    let route = super::pick_route(net, a.route.as_deref())?;
     let mut settings = sc.synthesis.clone();
     if let Some(k) = a.max_order {
         anyhow::ensure!(k >= 1, "--max-order must be at least 1");
@@ -81,8 +81,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     a.acoustics.apply(&mut settings)?;
     localize::dataset::folder::check_output_folder(&a.out, a.force)?;
     let route_length_m = route.length_m;
-    refuse_on_a_node(&net, &route, a.at)?;
-    let synth = Synthesizer::new(&net, route, settings.clone());
+    refuse_on_a_node(net, &route, a.at)?;
+    let synth = Synthesizer::new(net, route, settings.clone());
     let ir = synth.impulse_response(a.at)?;
     super::ensure_dir(&a.out)?;
     let samples: Vec<f32> = ir.folded(if a.direct { 1.0 } else { 0.0 }).iter().map(|&v| v as f32).collect();

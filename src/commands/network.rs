@@ -58,13 +58,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
     }
     let route = net.default_route()?;
-    crate::say!("route {} ({:.2} m); map along it:", route.label(&net), route.length_m);
-    for f in route.map(&net).features {
+    crate::say!("route {} ({:.2} m); map along it:", route.label(net), route.length_m);
+    for f in route.map(net).features {
         crate::say!("  x = {:>7.2} m  l = {:>5.2} m  {}", f.position_m, f.lateral_length_m, f.id);
     }
     if let Some(svg) = a.svg {
         super::ensure_parent(&svg)?;
-        plot::svg_and_png(&svg, |p| plot::layout::draw(&net, &route, p))?;
+        plot::svg_and_png(&svg, |p| plot::layout::draw(net, &route, p))?;
         crate::say!("drew {} and {}", svg.with_extension("svg").display(), svg.with_extension("png").display());
     }
     Ok(())

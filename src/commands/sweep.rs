@@ -96,7 +96,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let sc = super::load_scenario(&a.network)?;
     let net = &sc.network;
     let route = net.default_route()?;
-    let m = route.map(&net);
+    let m = route.map(net);
     let map = m.pipe_map();
     claim_output(&a.out, a.force, &OUTPUTS).map_err(anyhow::Error::msg)?;
     let started = std::time::Instant::now();

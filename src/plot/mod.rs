@@ -7,6 +7,7 @@
 pub mod boxes;
 pub mod ir;
 pub mod layout;
+pub mod study;
 pub mod trajectory;
 
 use std::path::{Path, PathBuf};
