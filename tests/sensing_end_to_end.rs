@@ -55,8 +55,12 @@ fn lab_at_20_db_detects_first_and_second_order_echoes_with_precision_and_recall_
 #[test]
 fn lab_surveys_by_the_exact_solver_detect_like_the_path_synthesizer() {
     let net = lab();
-    let mut synthesis = net.synthesis.clone();
-    synthesis.method = sim::acoustics::settings::SynthesisMethod::Exact;
+    let synthesis = sim::acoustics::settings::SynthesisSettings {
+        method: sim::acoustics::settings::SynthesisMethod::Exact,
+        ..net.synthesis.clone().into_inner()
+    }
+    .check("lab.toml")
+    .unwrap();
     let dir = tmp("lab_exact");
     let s = SurveySettings { seed: 1, ..net.survey.clone() };
     write_dataset(&net.network, net.network.default_route().unwrap(), synthesis, &s, &dir, WriteOptions::default(), &|_| {}).unwrap();

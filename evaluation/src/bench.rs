@@ -372,13 +372,14 @@ impl CheckedBench {
             if let Some(v) = job.snr_db {
                 survey.snr_db = v;
             }
-            let mut synthesis = base.synthesis.clone();
+            let mut synthesis = base.synthesis.clone().into_inner();
             if let Some(m) = s.method {
                 synthesis.method = m;
             }
             if let Some(r) = s.sensor_radius_ratio {
                 synthesis.sensor_radius_ratio = r;
             }
+            let synthesis = synthesis.check(&net.source).map_err(|e| e.to_string())?;
             let sim = simulate_survey(net, route, synthesis, &survey, &|_| {}).map_err(|e| e.to_string())?;
             Ok((sim, survey.snr_db))
         })();

@@ -17,7 +17,7 @@
 
 use localize::scoring::{BLANK_MARGIN_M, Score, ScoreSettings, score};
 use localize::sensing::{FrontEnd, FrontEndSettings, RANGE_MARGIN_M};
-use sim::acoustics::settings::SynthesisSettings;
+use sim::acoustics::settings::{CheckedSynthesis, SynthesisSettings};
 use sim::network::Network;
 use sim::robot::dataset::PoseRun;
 use sim::robot::settings::{ChirpSettings, SurveySettings};
@@ -39,7 +39,7 @@ pub struct Trace {
 pub fn score_setting(
     net: &Network,
     s: &SurveySettings,
-    synthesis: &SynthesisSettings,
+    synthesis: &CheckedSynthesis,
     front_end: &FrontEndSettings,
 ) -> Result<(Score, Trace), String> {
     let route = net.default_route().map_err(|e| e.to_string())?;
@@ -125,7 +125,9 @@ pub fn sensor_position(sc: &Scenario, base: &SurveySettings, progress: &dyn Fn()
         FrontEndSettings { band_hz: (low_pass.band_hz.0, base.chirp.end_hz.min(0.45 * base.sample_rate_hz as f64)), ..low_pass.clone() };
     let mut rows = Vec::new();
     for &rho in &RADIAL_POSITIONS {
-        let synthesis = SynthesisSettings { sensor_radius_ratio: rho, ..sc.synthesis.clone() };
+        let synthesis = SynthesisSettings { sensor_radius_ratio: rho, ..sc.synthesis.clone().into_inner() }
+            .check(&sc.network.source)
+            .map_err(|e| e.to_string())?;
         let (w, wide_trace) = score_setting(&sc.network, base, &synthesis, &wide)?;
         progress();
         let (f, low_passed_trace) = score_setting(&sc.network, base, &synthesis, &low_pass)?;

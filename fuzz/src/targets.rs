@@ -251,7 +251,7 @@ fn write(path: &Path, bytes: &[u8]) {
 
 fn layout(text: &str, dir: &Path, at: f64, exact: bool) -> Outcome {
     let (mut net, mut s) = match Scenario::from_toml(text, "fuzz.toml", dir) {
-        Ok(sc) => (sc.network, sc.synthesis),
+        Ok(sc) => (sc.network, sc.synthesis.into_inner()),
         Err(e) => return refused(e),
     };
     // Keep every input quick: a search of more paths is refused (that refusal is tested too).
@@ -268,6 +268,10 @@ fn layout(text: &str, dir: &Path, at: f64, exact: bool) -> Outcome {
         s.sensor_radius_ratio = 0.0;
     }
     let x = at * route.length_m;
+    let s = match s.check("fuzz.toml") {
+        Ok(s) => s,
+        Err(e) => return refused(e),
+    };
     let synth = Synthesizer::new(&net, route, s);
     synth.impulse_response(x).map_or_else(refused, |_| Outcome::Accepted)
 }

@@ -143,7 +143,7 @@ impl NativeNetwork {
         junction: Option<&str>,
         direct: bool,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, u32, Bound<'py, PyDict>)> {
-        let mut s = self.sc.synthesis.clone();
+        let mut s = self.sc.synthesis.clone().into_inner();
         if let Some(j) = junction {
             s.junction = junction_model(j)?;
         }
@@ -152,18 +152,9 @@ impl NativeNetwork {
             "exact" => SynthesisMethod::Exact,
             other => return Err(value_error(format!("method must be \"paths\" or \"exact\", got {other:?}"))),
         };
-        if let Some(k) = max_order {
-            if k == 0 {
-                return Err(value_error("max_order must be at least 1"));
-            }
-            s.max_order = k;
-        }
-        if let Some(fs) = sample_rate_hz {
-            if !(1000..=384_000).contains(&fs) {
-                return Err(value_error(format!("sample_rate_hz must lie in 1000–384000, got {fs}")));
-            }
-            s.sample_rate_hz = fs;
-        }
+        s.max_order = max_order.unwrap_or(s.max_order);
+        s.sample_rate_hz = sample_rate_hz.unwrap_or(s.sample_rate_hz);
+        let s = s.check("impulse_response()").map_err(sim_error)?;
         let route = self.sc.network.default_route().map_err(sim_error)?;
         let fs = s.sample_rate_hz;
         let ir = py.allow_threads(|| Synthesizer::new(&self.sc.network, route, s).impulse_response(x_m)).map_err(sim_error)?;
@@ -189,10 +180,11 @@ impl NativeNetwork {
         if frequencies_hz.len() > 10_000_000 {
             return Err(value_error(format!("at most 10 000 000 frequencies at a time, got {}", frequencies_hz.len())));
         }
-        let mut s = self.sc.synthesis.clone();
+        let mut s = self.sc.synthesis.clone().into_inner();
         if let Some(j) = junction {
             s.junction = junction_model(j)?;
         }
+        let s = s.check("transfer_function()").map_err(sim_error)?;
         let route = self.sc.network.default_route().map_err(sim_error)?;
         let h =
             py.allow_threads(|| Synthesizer::new(&self.sc.network, route, s).transfer_function(x_m, &frequencies_hz)).map_err(sim_error)?;

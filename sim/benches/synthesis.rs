@@ -17,9 +17,9 @@ fn network(name: &str) -> Scenario {
 
 fn impulse_responses(c: &mut Criterion) {
     let net = network("street");
-    let mut settings = net.synthesis.clone();
+    let mut settings = net.synthesis.clone().into_inner();
     settings.max_order = 4;
-    let synth = Synthesizer::new(&net.network, net.network.default_route().expect("route"), settings);
+    let synth = Synthesizer::new(&net.network, net.network.default_route().expect("route"), settings.check("bench").expect("valid"));
     let mut g = c.benchmark_group("impulse_response");
     g.throughput(Throughput::Elements(1));
     let mut x = 1.0;
@@ -41,16 +41,16 @@ fn methods(c: &mut Criterion) {
     let mut g = c.benchmark_group("method_1s_street_one_core");
     g.sample_size(10);
     for order in [2, 4, 6] {
-        let mut settings = net.synthesis.clone();
+        let mut settings = net.synthesis.clone().into_inner();
         settings.duration_s = 1.0;
         settings.max_order = order;
-        let synth = Synthesizer::new(&net.network, route.clone(), settings);
+        let synth = Synthesizer::new(&net.network, route.clone(), settings.check("bench").expect("valid"));
         g.bench_function(format!("paths_order{order}"), |b| b.iter(|| black_box(synth.impulse_response(17.3).expect("on route"))));
     }
-    let mut settings = net.synthesis.clone();
+    let mut settings = net.synthesis.clone().into_inner();
     settings.duration_s = 1.0;
     settings.method = SynthesisMethod::Exact;
-    let synth = Synthesizer::new(&net.network, route, settings);
+    let synth = Synthesizer::new(&net.network, route, settings.check("bench").expect("valid"));
     g.bench_function("exact", |b| b.iter(|| black_box(synth.impulse_response(17.3).expect("on route"))));
     g.finish();
 }
@@ -58,9 +58,9 @@ fn methods(c: &mut Criterion) {
 fn recordings(c: &mut Criterion) {
     let net = network("lab");
     let s = net.survey.clone();
-    let mut synthesis = net.synthesis.clone();
+    let mut synthesis = net.synthesis.clone().into_inner();
     synthesis.duration_s = s.recording_s - s.chirp.duration_s;
-    let synth = Synthesizer::new(&net.network, net.network.default_route().expect("route"), synthesis);
+    let synth = Synthesizer::new(&net.network, net.network.default_route().expect("route"), synthesis.check("bench").expect("valid"));
     let conv = Convolver::new(&chirp(&s.chirp, s.sample_rate_hz), synth.n_samples() + LEAD_SAMPLES + 1);
     let positions: Vec<f64> = (0..64).map(|i| 0.5 + i as f64 * 0.41).collect();
     let mut g = c.benchmark_group("recording");

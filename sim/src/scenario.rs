@@ -2,7 +2,7 @@
 //! read it — the synthesizer's `[synthesis]` and the survey's `[survey]` — each checked by its
 //! owner.
 
-use crate::acoustics::settings::SynthesisSettings;
+use crate::acoustics::settings::{CheckedSynthesis, SynthesisSettings};
 use crate::error::{Result, SimError};
 use crate::network::Network;
 use crate::network::layout::Layout;
@@ -15,7 +15,7 @@ pub struct Scenario {
     /// The pipes, their features, the air and the route.
     pub network: Network,
     /// How impulse responses are computed.
-    pub synthesis: SynthesisSettings,
+    pub synthesis: CheckedSynthesis,
     /// The survey's defaults (command-line options and survey files override them).
     pub survey: SurveySettings,
 }

@@ -6,7 +6,7 @@ use rustfft::num_complex::Complex64;
 use sim::acoustics::exact_solver::ExactSolver;
 use sim::acoustics::paths::{SearchLimits, enumerate};
 use sim::acoustics::sensor_mode::{cut_on_hz, group_velocity_mps};
-use sim::acoustics::settings::SynthesisMethod;
+use sim::acoustics::settings::{SynthesisMethod, SynthesisSettings};
 use sim::acoustics::synthesizer::Synthesizer;
 use sim::scenario::Scenario;
 use std::path::Path;
@@ -282,11 +282,14 @@ fn exact_response_is_causal_and_independent_of_the_fft_length() {
 #[test]
 fn rendered_paths_converge_to_the_exact_response_on_the_lab_network() {
     let mut n = Scenario::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks/lab.toml"))).unwrap();
-    n.synthesis.duration_s = 0.25;
+    n.synthesis = SynthesisSettings { duration_s: 0.25, ..n.synthesis.clone().into_inner() }.check("lab.toml").unwrap();
     let x = 9.0;
-    let mut exact_settings = n.synthesis.clone();
+    let mut exact_settings = n.synthesis.clone().into_inner();
     exact_settings.method = SynthesisMethod::Exact;
-    let exact = Synthesizer::new(&n.network, n.network.default_route().unwrap(), exact_settings).impulse_response(x).unwrap().samples;
+    let exact = Synthesizer::new(&n.network, n.network.default_route().unwrap(), exact_settings.check("<test>").unwrap())
+        .impulse_response(x)
+        .unwrap()
+        .samples;
     let window_error = |h: &[f64], r: std::ops::Range<usize>| {
         let num: f64 = exact[r.clone()].iter().zip(&h[r.clone()]).map(|(a, b)| (a - b).powi(2)).sum();
         let den: f64 = exact[r].iter().map(|a| a * a).sum();
@@ -294,8 +297,8 @@ fn rendered_paths_converge_to_the_exact_response_on_the_lab_network() {
     };
     let mut late = Vec::new();
     for (order, floor) in [(4, 1e-3), (6, 1e-5), (8, 1e-6)] {
-        n.synthesis.max_order = order;
-        n.synthesis.amplitude_floor = floor;
+        n.synthesis =
+            SynthesisSettings { max_order: order, amplitude_floor: floor, ..n.synthesis.clone().into_inner() }.check("lab.toml").unwrap();
         let s = synthesizer(&n);
         let rendered = s.impulse_response(x).unwrap().samples;
         // Taper the rendered response as the solver does.

@@ -228,9 +228,11 @@ fn isolated_echoes_match_their_closed_forms_in_band_in_both_methods() {
     for (text, at, closed_form) in cases {
         for method in [SynthesisMethod::Paths, SynthesisMethod::Exact] {
             let n = net(&text);
-            let mut settings = n.synthesis.clone();
+            let mut settings = n.synthesis.clone().into_inner();
             settings.method = method;
-            let ir = Synthesizer::new(&n.network, n.network.default_route().unwrap(), settings).impulse_response(at).unwrap();
+            let ir = Synthesizer::new(&n.network, n.network.default_route().unwrap(), settings.check("<test>").unwrap())
+                .impulse_response(at)
+                .unwrap();
             for f in [400.0, 800.0, 1500.0, 2200.0, 3000.0] {
                 let (got, want) = (dft_at(ir.causal(), f, 16000.0).norm(), closed_form(f));
                 assert!((got - want).abs() < 0.01 * want, "{method:?} at {at} m, {f} Hz: |H| = {got}, closed form {want}");

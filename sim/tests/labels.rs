@@ -57,10 +57,10 @@ const LAYOUT: &str = r#"
 
 fn response(method: SynthesisMethod, x_m: f64) -> (ImpulseResponse, f64) {
     let net = Scenario::from_toml(LAYOUT, "<test>", Path::new(".")).unwrap();
-    let mut s = net.synthesis.clone();
+    let mut s = net.synthesis.clone().into_inner();
     s.method = method;
     let fs = f64::from(s.sample_rate_hz);
-    let synth = Synthesizer::new(&net.network, net.network.default_route().unwrap(), s);
+    let synth = Synthesizer::new(&net.network, net.network.default_route().unwrap(), s.check("<test>").unwrap());
     (synth.impulse_response(x_m).unwrap(), fs)
 }
 

@@ -35,9 +35,9 @@ fn recording_equals_naive_time_domain_convolution() {
         chirp: sim::robot::settings::ChirpSettings { duration_s: 0.1, ..Default::default() },
         ..SurveySettings::default()
     };
-    let mut synthesis = net.synthesis.clone();
+    let mut synthesis = net.synthesis.clone().into_inner();
     synthesis.duration_s = 0.2;
-    let synth = Synthesizer::new(&net.network, net.network.default_route().unwrap(), synthesis);
+    let synth = Synthesizer::new(&net.network, net.network.default_route().unwrap(), synthesis.check("<test>").unwrap());
     let ir = synth.impulse_response(5.0).unwrap();
     let x = chirp(&s.chirp, 16000);
     let conv = Convolver::new(&x, ir.samples.len() + 1);
@@ -150,7 +150,7 @@ fn same_seed_gives_identical_bytes_whatever_the_thread_count() {
 fn exact_off_axis_surveys_give_identical_bytes_whatever_the_thread_count() {
     let net = lab();
     let s = SurveySettings { step_m: 6.0, ..SurveySettings::default() };
-    let mut synthesis = net.synthesis.clone();
+    let mut synthesis = net.synthesis.clone().into_inner();
     synthesis.method = sim::acoustics::settings::SynthesisMethod::Exact;
     synthesis.sensor_radius_ratio = 0.7;
     let run = |dir: &Path, threads: usize| {
@@ -159,7 +159,7 @@ fn exact_off_axis_surveys_give_identical_bytes_whatever_the_thread_count() {
             write_dataset(
                 &net.network,
                 net.network.default_route().unwrap(),
-                synthesis.clone(),
+                synthesis.clone().check("lab.toml").unwrap(),
                 &s,
                 dir,
                 WriteOptions { write_ir: true, force: false },

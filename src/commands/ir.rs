@@ -73,12 +73,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let sc = super::load_scenario(&a.network)?;
     let net = &sc.network;
     let route = super::pick_route(net, a.route.as_deref())?;
-    let mut settings = sc.synthesis.clone();
+    let mut settings = sc.synthesis.clone().into_inner();
     if let Some(k) = a.max_order {
         anyhow::ensure!(k >= 1, "--max-order must be at least 1");
         settings.max_order = k;
     }
     a.acoustics.apply(&mut settings)?;
+    let settings = settings.check(&net.source)?;
     localize::dataset::folder::check_output_folder(&a.out, a.force)?;
     let route_length_m = route.length_m;
     refuse_on_a_node(net, &route, a.at)?;

@@ -156,8 +156,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         crate::say!("{} poses of echo sets written to {}/echoes.json (seed {})", run.echoes.len(), a.out.display(), s.seed);
         return Ok(());
     }
-    let mut synthesis = layout_synthesis;
+    let mut synthesis = layout_synthesis.into_inner();
     a.acoustics.apply(&mut synthesis)?;
+    let synthesis = synthesis.check(&net.source)?;
     let n_est = ((route.length_m - s.start_offset_m - s.end_offset_m) / s.step_m).ceil() as u64 + 1;
     let pb = progress::bar(n_est, "simulating");
     let summary = write_dataset(&net, route, synthesis, &s, &a.out, WriteOptions { write_ir: a.write_ir, force: a.force }, &|_| pb.inc(1))?;

@@ -104,7 +104,7 @@ struct SynthesisSpec {
 impl SynthesisSettings {
     /// Reads a layout's `[synthesis]` table (`None` when it has none), filling in the
     /// defaults and checking every field; `source` names the file in errors.
-    pub fn from_table(table: Option<&toml::Table>, source: &str) -> Result<Self> {
+    pub fn from_table(table: Option<&toml::Table>, source: &str) -> Result<CheckedSynthesis> {
         let s: SynthesisSpec = match table {
             None => SynthesisSpec::default(),
             Some(t) => t
@@ -123,6 +123,13 @@ impl SynthesisSettings {
             sensor_radius_ratio: s.sensor_radius_ratio.unwrap_or(d.sensor_radius_ratio),
             junction: s.junction.unwrap_or(d.junction),
         };
+        out.check(source)
+    }
+
+    /// Checks every field (the errors name `source` and the `[synthesis]` field): the only way
+    /// to the [`CheckedSynthesis`] the synthesizer takes.
+    pub fn check(self, source: &str) -> Result<CheckedSynthesis> {
+        let out = self;
         let e = |f: &str, m: String| -> SimError { ConfigError::new(source, "synthesis", f, m).into() };
         if out.max_order == 0 {
             return Err(e("max_order", "must be at least 1".into()));
@@ -146,6 +153,39 @@ impl SynthesisSettings {
                 format!("must lie in [0, 1] (0 on the axis, 1 at the wall), got {}", out.sensor_radius_ratio),
             ));
         }
-        Ok(out)
+        Ok(CheckedSynthesis(out))
+    }
+}
+
+/// Synthesis settings that passed [`SynthesisSettings::check`]: what the synthesizer takes, so
+/// that it never checks them again (linfa's `ParamGuard` pattern). Read its fields through
+/// `Deref`; to change one, take [`CheckedSynthesis::into_inner`] and check again.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedSynthesis(SynthesisSettings);
+
+impl CheckedSynthesis {
+    /// The settings, to change and check again.
+    pub fn into_inner(self) -> SynthesisSettings {
+        self.0
+    }
+
+    /// The same settings rendering at a survey's sample rate and for its listening time. The
+    /// survey's own check bounds both (`robot::settings::SurveySettings::check`), so the errors
+    /// name the survey's fields, not these.
+    pub(crate) fn for_survey(self, sample_rate_hz: u32, duration_s: f64) -> Self {
+        CheckedSynthesis(SynthesisSettings { sample_rate_hz, duration_s, ..self.0 })
+    }
+}
+
+impl Default for CheckedSynthesis {
+    fn default() -> Self {
+        CheckedSynthesis(SynthesisSettings::default())
+    }
+}
+
+impl std::ops::Deref for CheckedSynthesis {
+    type Target = SynthesisSettings;
+    fn deref(&self) -> &SynthesisSettings {
+        &self.0
     }
 }

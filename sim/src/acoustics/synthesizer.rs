@@ -7,7 +7,7 @@ use super::exact_solver::ExactSolver;
 use super::graph::{AcousticGraph, RobotSite};
 use super::impulse_response::{DEFAULT_KERNEL_LEN, Renderer, face_terms};
 use super::paths::{NominalGains, Path, SearchLimits, enumerate_with};
-use super::settings::{SynthesisMethod, SynthesisSettings};
+use super::settings::{CheckedSynthesis, SynthesisMethod, SynthesisSettings};
 use crate::error::Result;
 use crate::network::{Network, Route};
 use localize::dataset::truth::{Arrival, ArrivalKind};
@@ -71,12 +71,12 @@ pub struct Synthesizer<'a> {
     on_route: Vec<bool>,
     nominal: NominalGains,
     limits: SearchLimits,
-    settings: SynthesisSettings,
+    settings: CheckedSynthesis,
 }
 
 impl<'a> Synthesizer<'a> {
     /// Prepares synthesis along `route` with `settings`.
-    pub fn new(net: &'a Network, route: Route, settings: SynthesisSettings) -> Self {
+    pub fn new(net: &'a Network, route: Route, settings: CheckedSynthesis) -> Self {
         let graph = AcousticGraph::new(net, settings.junction, &route);
         let renderer = Renderer::new(&graph, settings.sample_rate_hz as f64, DEFAULT_KERNEL_LEN, settings.amplitude_floor);
         let on_route = graph.segments.iter().map(|s| route.contains(s.pipe)).collect();

@@ -18,7 +18,7 @@ use super::measurements::{MeasurementRun, MeasurementSettings};
 use super::recording::{Convolver, RawRecording, record};
 use super::settings::{Labels, SurveySettings};
 use super::trajectory::{Trajectory, drive};
-use crate::acoustics::settings::SynthesisSettings;
+use crate::acoustics::settings::CheckedSynthesis;
 use crate::acoustics::synthesizer::{ImpulseResponse, LEAD_SAMPLES, Synthesizer};
 use crate::error::{Result, SimError};
 use crate::network::{Network, Route};
@@ -240,12 +240,10 @@ impl<'a> PoseRun<'a> {
     /// Checks the survey settings `s` against `route`, drives the trajectory and prepares the
     /// synthesis of its recordings (impulse responses as long as the recording after the chirp,
     /// at the survey's sample rate).
-    pub fn new(net: &'a Network, route: Route, synthesis: SynthesisSettings, s: &'a SurveySettings) -> Result<Self> {
+    pub fn new(net: &'a Network, route: Route, synthesis: CheckedSynthesis, s: &'a SurveySettings) -> Result<Self> {
         s.check(route.length_m, &net.source, &net.limits)?;
         let trajectory = drive(s, route.length_m);
-        let mut synthesis = synthesis;
-        synthesis.sample_rate_hz = s.sample_rate_hz;
-        synthesis.duration_s = s.recording_s - s.chirp.duration_s;
+        let synthesis = synthesis.for_survey(s.sample_rate_hz, s.recording_s - s.chirp.duration_s);
         let synth = Synthesizer::new(net, route, synthesis);
         let chirp = chirp(&s.chirp, s.sample_rate_hz);
         let conv = Convolver::new(&chirp, synth.n_samples() + LEAD_SAMPLES + 1);
@@ -275,7 +273,7 @@ impl<'a> PoseRun<'a> {
 pub fn simulate_survey(
     net: &Network,
     route: Route,
-    synthesis: SynthesisSettings,
+    synthesis: CheckedSynthesis,
     s: &SurveySettings,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<SimulatedSurvey> {
@@ -337,7 +335,7 @@ pub fn simulate_survey(
 pub fn write_dataset(
     net: &Network,
     route: Route,
-    synthesis: SynthesisSettings,
+    synthesis: CheckedSynthesis,
     s: &SurveySettings,
     dir: &Path,
     opts: WriteOptions,
