@@ -3,7 +3,7 @@
 
 use localize::dataset::truth::Truth;
 use localize::files::read_json;
-use localize::sensing::{FrontEndSettings, detect, load_survey};
+use localize::sensing::{CheckedFrontEnd, detect, load_survey};
 use localize::slam::metrics::{median, metrics};
 use localize::slam::{Algorithm, Input, Localizer, Priors};
 use sim::robot::dataset::{WriteOptions, write_dataset};
@@ -36,7 +36,7 @@ fn lab_run(seed: u64) -> (f64, f64, f64) {
     write_dataset(&net.network, net.network.default_route().unwrap(), net.synthesis.clone(), &s, &dir, WriteOptions::default(), &|_| {})
         .unwrap();
     let loaded = load_survey(&dir).unwrap();
-    let (echoes, _) = detect(&loaded, FrontEndSettings::default()).unwrap();
+    let (echoes, _) = detect(&loaded, CheckedFrontEnd::default()).unwrap();
     let truth: Truth = read_json(&dir.join("truth.json")).unwrap();
     let x: Vec<f64> = truth.poses.iter().map(|p| p.x_m).collect();
     let input = Input::from_dataset(&loaded.survey, &echoes, Priors::StartAndEnd).unwrap();

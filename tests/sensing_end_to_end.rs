@@ -3,7 +3,7 @@
 use localize::dataset::truth::Truth;
 use localize::files::{read_json, write_wav_f32};
 use localize::scoring::{ScoreSettings, score_dataset};
-use localize::sensing::{FrontEndSettings, detect, load_survey};
+use localize::sensing::{CheckedFrontEnd, detect, load_survey};
 use sim::robot::dataset::{WriteOptions, write_dataset};
 use sim::robot::settings::SurveySettings;
 use sim::scenario::Scenario;
@@ -38,9 +38,9 @@ fn lab_at_20_db_detects_first_and_second_order_echoes_with_precision_and_recall_
         let dir = tmp(&format!("lab{seed}"));
         lab_survey(&dir, seed);
         let loaded = load_survey(&dir).unwrap();
-        let (echoes, _) = detect(&loaded, FrontEndSettings::default()).unwrap();
+        let (echoes, _) = detect(&loaded, CheckedFrontEnd::default()).unwrap();
         let truth: Truth = read_json(&dir.join("truth.json")).unwrap();
-        let s = score_dataset(&truth, &echoes, ScoreSettings::default(), &FrontEndSettings::default()).unwrap();
+        let s = score_dataset(&truth, &echoes, ScoreSettings::default(), &CheckedFrontEnd::default()).unwrap();
         assert!(s.precision() >= 0.95, "seed {seed}: precision {} ({s:?})", s.precision());
         assert!(s.recall() >= 0.95, "seed {seed}: recall {} ({s:?})", s.recall());
         std::fs::remove_dir_all(dir).unwrap();
@@ -65,16 +65,16 @@ fn lab_surveys_by_the_exact_solver_detect_like_the_path_synthesizer() {
     let s = SurveySettings { seed: 1, ..net.survey.clone() };
     write_dataset(&net.network, net.network.default_route().unwrap(), synthesis, &s, &dir, WriteOptions::default(), &|_| {}).unwrap();
     let loaded = load_survey(&dir).unwrap();
-    let (echoes, _) = detect(&loaded, FrontEndSettings::default()).unwrap();
+    let (echoes, _) = detect(&loaded, CheckedFrontEnd::default()).unwrap();
     let mut truth: Truth = read_json(&dir.join("truth.json")).unwrap();
-    let all = score_dataset(&truth, &echoes, ScoreSettings::default(), &FrontEndSettings::default()).unwrap();
+    let all = score_dataset(&truth, &echoes, ScoreSettings::default(), &CheckedFrontEnd::default()).unwrap();
     assert!(all.recall() >= 0.95, "{all:?}");
     let near = truth.poses.iter().take_while(|p| p.x_m < 18.0).count();
     assert!(near >= 8);
     truth.poses.truncate(near);
     let mut echoes = echoes;
     echoes.recordings.truncate(near);
-    let first = score_dataset(&truth, &echoes, ScoreSettings::default(), &FrontEndSettings::default()).unwrap();
+    let first = score_dataset(&truth, &echoes, ScoreSettings::default(), &CheckedFrontEnd::default()).unwrap();
     assert!(first.precision() >= 0.9 && first.recall() >= 0.9, "{first:?}");
     std::fs::remove_dir_all(dir).unwrap();
 }
@@ -97,7 +97,7 @@ fn pcm_recordings_detect_like_the_float_ones() {
             &|_| {},
         )
         .unwrap();
-        let (echoes, _) = detect(&load_survey(&dir).unwrap(), FrontEndSettings::default()).unwrap();
+        let (echoes, _) = detect(&load_survey(&dir).unwrap(), CheckedFrontEnd::default()).unwrap();
         std::fs::remove_dir_all(dir).unwrap();
         echoes.recordings
     };
@@ -136,7 +136,7 @@ fn bad_recordings_are_named_in_the_error() {
     write_wav_f32(&dir.join("rec_0002.wav"), &vec![0.0; 24000], 16000).unwrap();
     write_wav_f32(&dir.join("chirp.wav"), &vec![0.1; 30000], 16000).unwrap();
     let loaded = load_survey(&dir).unwrap();
-    let e = detect(&loaded, FrontEndSettings::default()).unwrap_err().to_string();
+    let e = detect(&loaded, CheckedFrontEnd::default()).unwrap_err().to_string();
     assert!(e.contains("longer than the recordings"), "{e}");
     std::fs::remove_dir_all(dir).unwrap();
 }

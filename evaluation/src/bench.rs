@@ -14,7 +14,7 @@ use crate::shard::Shard;
 use crate::table::{cell, mean, median};
 use localize::dataset::truth::Truth;
 use localize::scoring::{ScoreSettings, score_dataset};
-use localize::sensing::{FrontEndSettings, detect};
+use localize::sensing::{CheckedFrontEnd, detect};
 use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
 use localize::slam::metrics::{map_score, metrics, within_sigmas};
 use localize::slam::{Algorithm, Input, Localizer, Priors};
@@ -389,7 +389,7 @@ impl CheckedBench {
         };
         let simulate_s = started.elapsed().as_secs_f64();
         let started = Instant::now();
-        let front = FrontEndSettings::default();
+        let front = CheckedFrontEnd::default();
         let detected = detect(&sim.loaded(), front.clone()).map_err(|e| e.to_string());
         let detect_s = started.elapsed().as_secs_f64();
         let (echoes, _) = match detected {

@@ -16,7 +16,7 @@
 //! Every setting scores all recordings of one survey.
 
 use localize::scoring::{BLANK_MARGIN_M, Score, ScoreSettings, score};
-use localize::sensing::{FrontEnd, FrontEndSettings, RANGE_MARGIN_M};
+use localize::sensing::{CheckedFrontEnd, FrontEnd, FrontEndSettings, RANGE_MARGIN_M};
 use sim::acoustics::settings::{CheckedSynthesis, SynthesisSettings};
 use sim::network::Network;
 use sim::robot::dataset::PoseRun;
@@ -40,7 +40,7 @@ pub fn score_setting(
     net: &Network,
     s: &SurveySettings,
     synthesis: &CheckedSynthesis,
-    front_end: &FrontEndSettings,
+    front_end: &CheckedFrontEnd,
 ) -> Result<(Score, Trace), String> {
     let route = net.default_route().map_err(|e| e.to_string())?;
     let route_length_m = route.length_m;
@@ -121,8 +121,9 @@ impl SensorPosition {
 /// each of the 2 × [`RADIAL_POSITIONS`] scorings.
 pub fn sensor_position(sc: &Scenario, base: &SurveySettings, progress: &dyn Fn()) -> Result<SensorPosition, String> {
     let low_pass = FrontEndSettings { band_order: 8, ..FrontEndSettings::default() };
-    let wide =
-        FrontEndSettings { band_hz: (low_pass.band_hz.0, base.chirp.end_hz.min(0.45 * base.sample_rate_hz as f64)), ..low_pass.clone() };
+    let top_hz = base.chirp.end_hz.min(0.45 * base.sample_rate_hz as f64);
+    let wide = FrontEndSettings { band_hz: (low_pass.band_hz.0, top_hz), ..low_pass.clone() }.check().map_err(|e| e.to_string())?;
+    let low_pass = low_pass.check().map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
     for &rho in &RADIAL_POSITIONS {
         let synthesis = SynthesisSettings { sensor_radius_ratio: rho, ..sc.synthesis.clone().into_inner() }
@@ -191,7 +192,7 @@ pub fn sensing(sc: &Scenario, base: &SurveySettings, reference_snr_db: f64, prog
     if !reference_snr_db.is_finite() {
         return Err("the reference SNR must be a number of dB".into());
     }
-    let fe = FrontEndSettings::default();
+    let fe = CheckedFrontEnd::default();
     let mut rows = Vec::new();
     for &d in &DURATIONS_S {
         let share = (d / (d + ECHO_S)) / (1.0 / (1.0 + ECHO_S));

@@ -8,7 +8,7 @@ use localize::dataset::survey::Survey;
 use localize::dataset::truth::Truth;
 use localize::files::read_wav;
 use localize::measurement_model::PipeMap;
-use localize::sensing::{FrontEnd, FrontEndSettings};
+use localize::sensing::{CheckedFrontEnd, FrontEnd};
 use localize::slam::baselines::LoopClosureTruth;
 use localize::slam::{Algorithm, Input, Localizer};
 use rand::RngExt;
@@ -315,7 +315,7 @@ fn wav(path: &Path, bytes: &[u8]) -> Outcome {
         &sim::robot::settings::ChirpSettings { duration_s: 0.05, end_hz: (fs as f64 / 2.0 * 0.9).min(2000.0), ..Default::default() },
         fs,
     );
-    let fe = match FrontEnd::new(FrontEndSettings::default(), &x, w.samples.len().max(x.len()), fs as f64, 343.0, 27.6) {
+    let fe = match FrontEnd::new(CheckedFrontEnd::default(), &x, w.samples.len().max(x.len()), fs as f64, 343.0, 27.6) {
         Ok(f) => f,
         Err(e) => return refused(e),
     };

@@ -5,7 +5,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use localize::dsp::deconvolution::fast_len;
-use localize::sensing::{FrontEnd, FrontEndSettings};
+use localize::sensing::{CheckedFrontEnd, FrontEnd};
 use rayon::prelude::*;
 use realfft::RealFftPlanner;
 use std::hint::black_box;
@@ -34,7 +34,7 @@ fn detect(c: &mut Criterion) {
     g.throughput(Throughput::Elements(recordings.len() as u64));
     // The lab's 27.6 m route and long_pipe's 75 m: the range searched grows with the route.
     for (name, route_m) in [("lab", 27.6), ("long_pipe", 75.0)] {
-        let fe = FrontEnd::new(FrontEndSettings::default(), &chirp, 24000, fs, 343.0, route_m).expect("valid settings");
+        let fe = FrontEnd::new(CheckedFrontEnd::default(), &chirp, 24000, fs, 343.0, route_m).expect("valid settings");
         g.bench_function(format!("{name}_64_recordings_all_cores"), |b| {
             b.iter(|| black_box(recordings.par_iter().map(|r| fe.process("r", r)).collect::<Vec<_>>()))
         });

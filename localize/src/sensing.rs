@@ -78,6 +78,71 @@ impl Default for FrontEndSettings {
     }
 }
 
+impl FrontEndSettings {
+    /// Checks every field (the message names it): the only way to the [`CheckedFrontEnd`] the
+    /// front end takes (linfa's `ParamGuard` pattern). The band's upper edge is checked against
+    /// the recordings' Nyquist frequency where they are known, by [`FrontEnd::new`].
+    pub fn check(self) -> Result<CheckedFrontEnd> {
+        let bad = |field: &str, what: String| Err(LocalizeError::Input(format!("front end: {field} {what}")));
+        let (lo, hi) = self.band_hz;
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
+            return bad("band_hz", format!("must satisfy 0 < low < high, got {lo}–{hi} Hz"));
+        }
+        if !(1..=16).contains(&self.band_order) {
+            return bad("band_order", format!("must lie in 1..=16, got {}", self.band_order));
+        }
+        if !(self.lambda.is_finite() && self.lambda > 0.0) {
+            return bad("lambda", format!("must be a positive number, got {}", self.lambda));
+        }
+        if !(1..=100_000).contains(&self.envelope_len_16k) {
+            return bad("envelope_len_16k", format!("must lie in 1..=100000 samples, got {}", self.envelope_len_16k));
+        }
+        if !(self.threshold.is_finite() && self.threshold > 0.0 && self.threshold < 1.0) {
+            return bad("threshold", format!("must lie in (0, 1), got {}", self.threshold));
+        }
+        if !(self.prominence.is_finite() && (0.0..=1.0).contains(&self.prominence)) {
+            return bad("prominence", format!("must lie in [0, 1], got {}", self.prominence));
+        }
+        for (field, v) in [("min_separation_m", self.min_separation_m), ("noise_factor", self.noise_factor), ("blank_m", self.blank_m)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(field, format!("must be a number ≥ 0, got {v}"));
+            }
+        }
+        if let Some(r) = self.max_range_m
+            && !(r.is_finite() && r > self.blank_m)
+        {
+            return bad("max_range_m", format!("must be a number of m beyond blank_m ({}), got {r}", self.blank_m));
+        }
+        Ok(CheckedFrontEnd(self))
+    }
+}
+
+/// Front-end settings that passed [`FrontEndSettings::check`]: what the front end takes. Read
+/// its fields through `Deref`; to change one, take [`CheckedFrontEnd::into_inner`] and check
+/// again.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedFrontEnd(FrontEndSettings);
+
+impl CheckedFrontEnd {
+    /// The settings, to change and check again.
+    pub fn into_inner(self) -> FrontEndSettings {
+        self.0
+    }
+}
+
+impl Default for CheckedFrontEnd {
+    fn default() -> Self {
+        CheckedFrontEnd(FrontEndSettings::default())
+    }
+}
+
+impl std::ops::Deref for CheckedFrontEnd {
+    type Target = FrontEndSettings;
+    fn deref(&self) -> &FrontEndSettings {
+        &self.0
+    }
+}
+
 /// One processed recording.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Processed {
@@ -92,7 +157,7 @@ pub struct Processed {
 /// A planned front-end for one survey.
 #[derive(Debug)]
 pub struct FrontEnd {
-    settings: FrontEndSettings,
+    settings: CheckedFrontEnd,
     deconv: Deconvolver,
     sample_rate_hz: f64,
     c: f64,
@@ -103,7 +168,7 @@ pub struct FrontEnd {
 impl FrontEnd {
     /// Plans for `chirp`, recordings of `recording_len` samples, `sample_rate_hz`, speed `c`.
     pub fn new(
-        settings: FrontEndSettings,
+        settings: CheckedFrontEnd,
         chirp: &[f64],
         recording_len: usize,
         sample_rate_hz: f64,
@@ -216,7 +281,7 @@ pub fn load_survey(dir: &Path) -> Result<LoadedSurvey> {
 }
 
 /// Runs the front-end over a loaded survey, in parallel (results in survey order).
-pub fn detect(loaded: &LoadedSurvey, settings: FrontEndSettings) -> Result<(Echoes, Vec<Processed>)> {
+pub fn detect(loaded: &LoadedSurvey, settings: CheckedFrontEnd) -> Result<(Echoes, Vec<Processed>)> {
     let s = &loaded.survey;
     let len = loaded.recordings.iter().map(|r| r.1.len()).max().unwrap_or(0);
     if loaded.chirp.len() > len {
@@ -264,7 +329,7 @@ mod tests {
         // Direct sound, and echoes at 3.2, 7.9 and 15.4 m (whole-sample delays).
         let taps = [(0, 1.0), (299, -0.5), (737, 0.3), (1437, 0.2)];
         let rec = convolve(&x, &taps, 24000);
-        let fe = FrontEnd::new(FrontEndSettings::default(), &x, rec.len(), fs, c, 20.0).unwrap();
+        let fe = FrontEnd::new(CheckedFrontEnd::default(), &x, rec.len(), fs, c, 20.0).unwrap();
         let p = fe.process("synthetic", &rec);
         assert!(p.warnings.is_empty(), "{:?}", p.warnings);
         let truth: Vec<f64> = taps[1..].iter().map(|&(d, _)| c * d as f64 / fs / 2.0).collect();
@@ -280,7 +345,7 @@ mod tests {
     #[test]
     fn silence_gives_no_echoes_and_a_warning_clipping_a_warning() {
         let x = chirp(16000.0);
-        let fe = FrontEnd::new(FrontEndSettings::default(), &x, 24000, 16000.0, 343.0, 20.0).unwrap();
+        let fe = FrontEnd::new(CheckedFrontEnd::default(), &x, 24000, 16000.0, 343.0, 20.0).unwrap();
         let p = fe.process("quiet.wav", &vec![0.0; 24000]);
         assert!(p.echoes.distances_m.is_empty());
         assert!(p.warnings.iter().any(|w| w.contains("quiet.wav") && w.contains("silent")), "{:?}", p.warnings);
@@ -290,9 +355,30 @@ mod tests {
     }
 
     #[test]
+    fn every_bad_front_end_setting_is_refused_by_name() {
+        assert!(FrontEndSettings::default().check().is_ok());
+        let d = FrontEndSettings::default;
+        for (s, field) in [
+            (FrontEndSettings { band_hz: (1200.0, 400.0), ..d() }, "band_hz"),
+            (FrontEndSettings { band_order: 0, ..d() }, "band_order"),
+            (FrontEndSettings { lambda: -1.0, ..d() }, "lambda"),
+            (FrontEndSettings { envelope_len_16k: 0, ..d() }, "envelope_len_16k"),
+            (FrontEndSettings { threshold: 1.5, ..d() }, "threshold"),
+            (FrontEndSettings { prominence: f64::NAN, ..d() }, "prominence"),
+            (FrontEndSettings { min_separation_m: -0.1, ..d() }, "min_separation_m"),
+            (FrontEndSettings { noise_factor: f64::INFINITY, ..d() }, "noise_factor"),
+            (FrontEndSettings { blank_m: -1.0, ..d() }, "blank_m"),
+            (FrontEndSettings { max_range_m: Some(0.1), ..d() }, "max_range_m"),
+        ] {
+            let e = s.check().unwrap_err().to_string();
+            assert!(e.contains(&format!("front end: {field} ")), "{field}: {e}");
+        }
+    }
+
+    #[test]
     fn a_chirp_longer_than_the_recording_is_an_error() {
         let x = chirp(16000.0);
-        let e = FrontEnd::new(FrontEndSettings::default(), &x, 8000, 16000.0, 343.0, 20.0).unwrap_err().to_string();
+        let e = FrontEnd::new(CheckedFrontEnd::default(), &x, 8000, 16000.0, 343.0, 20.0).unwrap_err().to_string();
         assert!(e.contains("longer than the recordings"), "{e}");
     }
 }

@@ -428,6 +428,7 @@ fn front_end_settings(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<FrontEn
 #[pyo3(signature = (survey, **settings))]
 fn detect<'py>(py: Python<'py>, survey: &NativeSurvey, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Bound<'py, PyList>> {
     let settings = front_end_settings(settings)?;
+    let settings = settings.check().map_err(localize_error)?;
     let (echoes, _) = py.allow_threads(|| localize::sensing::detect(&survey.loaded, settings)).map_err(localize_error)?;
     let out = PyList::empty(py);
     for r in echoes.recordings {

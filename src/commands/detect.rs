@@ -43,9 +43,9 @@ pub struct PlotArgs {
 
 /// Runs the front-end, returning echoes and the processed recordings.
 pub fn run_front_end(dir: &Path, threshold: f64) -> anyhow::Result<(Echoes, Vec<Processed>)> {
-    anyhow::ensure!(threshold.is_finite() && threshold > 0.0 && threshold < 1.0, "--threshold must lie in (0, 1), got {threshold}");
+    let settings = FrontEndSettings { threshold, ..FrontEndSettings::default() }.check()?;
     let loaded = load_survey(dir)?;
-    let (echoes, processed) = detect(&loaded, FrontEndSettings { threshold, ..FrontEndSettings::default() })?;
+    let (echoes, processed) = detect(&loaded, settings)?;
     for w in processed.iter().flat_map(|p| &p.warnings) {
         eprintln!("warning: {w}");
     }
