@@ -118,8 +118,11 @@ mod tests {
         assert!((coupling(1.0) - 2.0 / (1.0 - 1.0 / (j * j))).abs() < 1e-12);
     }
 
+    /// f_c = j′₁₁·c/(π·D), j′₁₁ = 1.8412 (the first zero of J₁′): 1340 Hz in a 150 mm pipe,
+    /// half that in a pipe twice as wide (Kinsler, Frey, Coppens and Sanders, *Fundamentals of
+    /// Acoustics*, 4th ed., §9; docs/physics.md §1).
     #[test]
-    fn cut_on_matches_the_physics_brief() {
+    fn the_cut_on_of_a_150_mm_pipe_is_1340_hz_and_halves_with_twice_the_bore() {
         assert!((cut_on_hz(0.15, 343.0) - 1340.0).abs() < 1.0);
         assert!((cut_on_hz(0.3, 343.0) - 670.0).abs() < 1.0);
     }
