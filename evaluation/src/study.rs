@@ -44,6 +44,7 @@ pub fn score_setting(
 ) -> Result<(Score, Trace), String> {
     let route = net.default_route().map_err(|e| e.to_string())?;
     let route_length_m = route.length_m;
+    let s = &s.check(route_length_m, &net.source, &net.limits).map_err(|e| e.to_string())?;
     let run = PoseRun::new(net, route, synthesis.clone(), s).map_err(|e| e.to_string())?;
     let n = (s.recording_s * s.sample_rate_hz as f64).round() as usize;
     let c = net.medium.speed_of_sound_mps;

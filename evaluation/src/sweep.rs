@@ -13,7 +13,8 @@ use localize::slam::metrics::metrics;
 use localize::slam::{Algorithm, Input, Localizer};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use sim::robot::measurements::{MeasurementSettings, simulate};
+use sim::limits::Limits;
+use sim::robot::measurements::{CheckedMeasurements, MeasurementSettings, simulate};
 use std::fmt::Write as _;
 
 /// One setting of a sweep.
@@ -168,9 +169,11 @@ pub fn figure_settings(figure: &str) -> Option<Vec<Setting>> {
     })
 }
 
-/// Runs `trial` of `setting` with every algorithm of the setting on `map`.
-pub fn run_trial(setting: &Setting, map: &PipeMap, route_length_m: f64, seed: u64, trial: u64) -> Vec<SweepRow> {
-    let run = simulate(map, route_length_m, &setting.measurement, seed, trial);
+/// Runs `trial` of `setting`, whose measurement settings `measurement` were checked for the
+/// route `map` lies along, with every algorithm of the setting.
+pub fn run_trial(setting: &Setting, measurement: &CheckedMeasurements, map: &PipeMap, seed: u64, trial: u64) -> Vec<SweepRow> {
+    let route_length_m = measurement.route_length_m();
+    let run = simulate(map, measurement, seed, trial);
     let truth = &run.trajectory.positions_m;
     let input = Input::without_amplitudes(
         run.echoes.clone(),
@@ -218,24 +221,30 @@ pub fn jobs(settings: &[Setting], trials: u64) -> Vec<(usize, u64)> {
 }
 
 /// Runs this shard's trials in parallel; rows come back in (setting, trial, algorithm) order
-/// whatever the thread count.
+/// whatever the thread count. Every setting's measurement settings are checked first, for a
+/// route of `route_length_m` within `limits`; the first that fails is the error.
+#[allow(clippy::too_many_arguments)]
 pub fn run_sweep(
     settings: &[Setting],
     map: &PipeMap,
     route_length_m: f64,
+    limits: &Limits,
     seed: u64,
     trials: u64,
     shard: Shard,
     progress: &(dyn Fn() + Sync),
-) -> Vec<SweepRow> {
+) -> sim::Result<Vec<SweepRow>> {
+    let checked: Vec<CheckedMeasurements> =
+        settings.iter().map(|s| s.measurement.check(route_length_m, limits)).collect::<sim::Result<_>>()?;
     let mine: Vec<(usize, u64)> = jobs(settings, trials).into_iter().enumerate().filter(|(j, _)| shard.owns(*j)).map(|(_, x)| x).collect();
-    mine.par_iter()
+    Ok(mine
+        .par_iter()
         .flat_map_iter(|&(s, t)| {
-            let rows = run_trial(&settings[s], map, route_length_m, seed, t);
+            let rows = run_trial(&settings[s], &checked[s], map, seed, t);
             progress();
             rows
         })
-        .collect()
+        .collect())
 }
 
 /// Sorts rows (for instance, those of several shards) into the order an unsharded run
@@ -301,9 +310,10 @@ mod tests {
     #[test]
     fn shards_of_a_sweep_sort_back_into_the_whole() {
         let settings = figure_settings("7a").unwrap()[..2].to_vec();
-        let whole = run_sweep(&settings, &long_map(), 75.0, 3, 2, Shard::WHOLE, &|| {});
-        let mut parts: Vec<SweepRow> =
-            (1..=3).flat_map(|k| run_sweep(&settings, &long_map(), 75.0, 3, 2, Shard { k, n: 3 }, &|| {})).collect();
+        let whole = run_sweep(&settings, &long_map(), 75.0, &Limits::default(), 3, 2, Shard::WHOLE, &|| {}).unwrap();
+        let mut parts: Vec<SweepRow> = (1..=3)
+            .flat_map(|k| run_sweep(&settings, &long_map(), 75.0, &Limits::default(), 3, 2, Shard { k, n: 3 }, &|| {}).unwrap())
+            .collect();
         assert_ne!(parts, whole, "the shards' rows come in another order");
         sort_rows(&settings, &mut parts);
         assert_eq!(parts, whole);
@@ -314,7 +324,7 @@ mod tests {
     fn failures_are_rows_with_their_error() {
         let mut s = figure_settings("8d").unwrap().remove(2);
         s.algorithms = vec![Algorithm::LoopClosure];
-        let rows = run_trial(&s, &long_map(), 75.0, 1, 0);
+        let rows = run_trial(&s, &s.measurement.check(75.0, &Limits::default()).unwrap(), &long_map(), 1, 0);
         assert!(rows[0].error.is_empty(), "the sweep gives the loop closure its truth");
         let text = summary(&[s.clone()], &rows, 1);
         assert!(!text.contains("failed"));

@@ -357,10 +357,11 @@ fn measurements(ms: &MeasurementSettings, map: &PipeMap, route: f64, seed: u64, 
     // Keep every input quick: a survey of more recordings is refused (that refusal is tested
     // too); the time per pose is what the localizer's bound is about.
     let limits = Limits { max_recordings: 40, ..Limits::default() };
-    if let Err(e) = ms.check(route, &limits) {
-        return refused(e);
-    }
-    let run = simulate(map, route, ms, seed, 0);
+    let checked = match ms.check(route, &limits) {
+        Ok(c) => c,
+        Err(e) => return refused(e),
+    };
+    let run = simulate(map, &checked, seed, 0);
     let input = Input::without_amplitudes(
         run.echoes,
         run.trajectory.odometry_m,

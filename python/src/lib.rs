@@ -519,7 +519,11 @@ fn sweep(py: Python<'_>, figure: &str, net: &NativeNetwork, trials: Option<u64>,
     let route = net.sc.network.default_route().map_err(sim_error)?;
     let m = route.map(&net.sc.network);
     let map = m.pipe_map();
-    let rows = py.allow_threads(|| run_sweep(&settings, &map, route.length_m, seed, trials, evaluation::shard::Shard::WHOLE, &|| {}));
+    let rows = py
+        .allow_threads(|| {
+            run_sweep(&settings, &map, route.length_m, &net.sc.network.limits, seed, trials, evaluation::shard::Shard::WHOLE, &|| {})
+        })
+        .map_err(sim_error)?;
     evaluation::table::to_csv(&rows).map_err(value_error)
 }
 

@@ -125,7 +125,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             SampleFormatArg::Pcm24 => SampleFormat::Pcm24,
         };
     }
-    s.check(route.length_m, &source, &net.limits)?;
+    let s = s.check(route.length_m, &source, &net.limits)?;
     if a.measurements_only {
         let map = route.map(&net);
         // Every default from the library's: σz and σu from the survey, θ from the model's.
@@ -150,8 +150,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             "--theta-fp {theta_fp} false echoes per pose is more than the limit of {} (raise it with [limits] max_false_echoes in the layout)",
             net.limits.max_false_echoes
         );
-        ms.check(route.length_m, &net.limits)?;
-        let run = simulate(&map.pipe_map(), route.length_m, &ms, s.seed, 0);
+        let ms = ms.check(route.length_m, &net.limits)?;
+        let run = simulate(&map.pipe_map(), &ms, s.seed, 0);
         write_measurements(&run, route.length_m, net.medium.speed_of_sound_mps, &ms, s.seed, &a.out, a.force)?;
         crate::say!("{} poses of echo sets written to {}/echoes.json (seed {})", run.echoes.len(), a.out.display(), s.seed);
         return Ok(());

@@ -103,7 +103,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let total = jobs(&settings, trials).len();
     let mine = (0..total).filter(|&j| shard.owns(j)).count();
     let pb = crate::progress::bar(mine as u64, "trials");
-    let rows = run_sweep(&settings, &map, route.length_m, a.seed, trials, shard, &|| pb.inc(1));
+    let rows = run_sweep(&settings, &map, route.length_m, &net.limits, a.seed, trials, shard, &|| pb.inc(1))?;
     pb.finish_and_clear();
     let manifest = RunManifest::new("sweep", manifest_settings(&a.figure, trials, a.seed, &a.network), total, shard);
     let text = write_outputs(&a.out, &manifest, &settings, &rows, trials)?;

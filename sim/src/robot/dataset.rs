@@ -16,11 +16,11 @@
 use super::chirp::chirp;
 use super::measurements::{MeasurementRun, MeasurementSettings};
 use super::recording::{Convolver, RawRecording, record};
-use super::settings::{Labels, SurveySettings};
+use super::settings::{CheckedSurvey, Labels, SurveySettings};
 use super::trajectory::{Trajectory, drive};
 use crate::acoustics::settings::CheckedSynthesis;
 use crate::acoustics::synthesizer::{ImpulseResponse, LEAD_SAMPLES, Synthesizer};
-use crate::error::{Result, SimError};
+use crate::error::{ConfigError, Result, SimError};
 use crate::network::{Network, Route};
 use localize::dataset::echoes::{Echoes, RecordingEchoes};
 use localize::dataset::folder::DatasetWriter;
@@ -233,15 +233,23 @@ pub struct PoseRun<'a> {
     pub chirp: Vec<f64>,
     synth: Synthesizer<'a>,
     conv: Convolver,
-    settings: &'a SurveySettings,
+    settings: &'a CheckedSurvey,
 }
 
 impl<'a> PoseRun<'a> {
-    /// Checks the survey settings `s` against `route`, drives the trajectory and prepares the
-    /// synthesis of its recordings (impulse responses as long as the recording after the chirp,
-    /// at the survey's sample rate).
-    pub fn new(net: &'a Network, route: Route, synthesis: CheckedSynthesis, s: &'a SurveySettings) -> Result<Self> {
-        s.check(route.length_m, &net.source, &net.limits)?;
+    /// Drives the trajectory of the checked survey `s` along `route` and prepares the synthesis
+    /// of its recordings (impulse responses as long as the recording after the chirp, at the
+    /// survey's sample rate). `s` must have been checked for this route's length.
+    pub fn new(net: &'a Network, route: Route, synthesis: CheckedSynthesis, s: &'a CheckedSurvey) -> Result<Self> {
+        if (s.route_length_m() - route.length_m).abs() > 1e-9 * route.length_m.max(1.0) {
+            return Err(ConfigError::new(
+                &net.source,
+                "survey",
+                "route",
+                format!("the settings were checked for a route of {} m, not this one of {} m", s.route_length_m(), route.length_m),
+            )
+            .into());
+        }
         let trajectory = drive(s, route.length_m);
         let synthesis = synthesis.for_survey(s.sample_rate_hz, s.recording_s - s.chirp.duration_s);
         let synth = Synthesizer::new(net, route, synthesis);
@@ -275,6 +283,18 @@ pub fn simulate_survey(
     route: Route,
     synthesis: CheckedSynthesis,
     s: &SurveySettings,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<SimulatedSurvey> {
+    let s = s.check(route.length_m, &net.source, &net.limits)?;
+    simulate_checked(net, route, synthesis, &s, progress)
+}
+
+/// [`simulate_survey`] with settings already checked for `route`.
+fn simulate_checked(
+    net: &Network,
+    route: Route,
+    synthesis: CheckedSynthesis,
+    s: &CheckedSurvey,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<SimulatedSurvey> {
     let map = route.map(net);
@@ -341,9 +361,9 @@ pub fn write_dataset(
     opts: WriteOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<DatasetSummary> {
-    s.check(route.length_m, &net.source, &net.limits)?;
+    let s = s.check(route.length_m, &net.source, &net.limits)?;
     let writer = prepare_output(dir, opts.force)?;
-    let survey = simulate_survey(net, route, synthesis, s, progress)?;
+    let survey = simulate_checked(net, route, synthesis, &s, progress)?;
     survey.write_claimed(writer, opts)?;
     Ok(survey.summary)
 }

@@ -80,9 +80,16 @@ impl MeasurementSettings {
 
     /// Checks the settings on a route of `route_length_m` against `limits` (what [`simulate`]
     /// needs of them); errors name the field.
-    pub fn check(&self, route_length_m: f64, limits: &Limits) -> Result<()> {
+    pub fn check(&self, route_length_m: f64, limits: &Limits) -> Result<CheckedMeasurements> {
         const WHAT: &str = "measurement settings";
-        self.drive_settings(0).check(route_length_m, WHAT, limits)?;
+        // σz = 0 is a noise-free echo set (the tests' oracle), which a survey, whose
+        // localizer divides by σz, may not have: the drive is checked with σz aside.
+        if !(self.sigma_z_m.is_finite() && self.sigma_z_m >= 0.0) {
+            return Err(
+                ConfigError::new(WHAT, "measurements", "sigma_z_m", format!("must be a number ≥ 0 of m, got {}", self.sigma_z_m)).into()
+            );
+        }
+        SurveySettings { sigma_z_m: 1.0, ..self.drive_settings(0) }.check(route_length_m, WHAT, limits)?;
         if self.theta_fp > limits.max_false_echoes {
             return Err(crate::limits::exceeded(
                 WHAT,
@@ -99,7 +106,29 @@ impl MeasurementSettings {
         {
             return Err(ConfigError::new(WHAT, "measurements", "max_range_m", format!("must be a positive number of m, got {r}")).into());
         }
-        Ok(())
+        Ok(CheckedMeasurements { settings: self.clone(), route_length_m })
+    }
+}
+
+/// Measurement settings that passed [`MeasurementSettings::check`] for a route of a given
+/// length: what [`simulate`] takes. Read its fields through `Deref`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedMeasurements {
+    settings: MeasurementSettings,
+    route_length_m: f64,
+}
+
+impl CheckedMeasurements {
+    /// The length of the route the settings were checked for, m.
+    pub fn route_length_m(&self) -> f64 {
+        self.route_length_m
+    }
+}
+
+impl std::ops::Deref for CheckedMeasurements {
+    type Target = MeasurementSettings;
+    fn deref(&self) -> &MeasurementSettings {
+        &self.settings
     }
 }
 
@@ -125,10 +154,11 @@ pub fn effective_map(map: &PipeMap, route_length_m: f64, with_laterals: bool) ->
     if with_laterals { map.clone() } else { PipeMap::new(vec![0.0, route_length_m], vec![0.0, 0.0]) }
 }
 
-/// Simulates trial `trial` of a setting, which must have passed [`MeasurementSettings::check`].
-/// Each trial has its own random stream derived from (seed, trial), so results do not depend
-/// on thread count or order.
-pub fn simulate(map: &PipeMap, route_length_m: f64, s: &MeasurementSettings, seed: u64, trial: u64) -> MeasurementRun {
+/// Simulates trial `trial` of a setting checked for the route `map` lies along. Each trial has
+/// its own random stream derived from (seed, trial), so results do not depend on thread count
+/// or order.
+pub fn simulate(map: &PipeMap, s: &CheckedMeasurements, seed: u64, trial: u64) -> MeasurementRun {
+    let route_length_m = s.route_length_m();
     let map = effective_map(map, route_length_m, s.with_laterals);
     let drive_settings = s.drive_settings(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(trial));
     let trajectory = drive(&drive_settings, route_length_m);
@@ -186,7 +216,7 @@ mod tests {
         let s = MeasurementSettings::default();
         let (mut tp, mut fp, mut fneg, mut poses, mut expected_true) = (0usize, 0usize, 0usize, 0usize, 0usize);
         for trial in 0..400 {
-            let run = simulate(&long_map(), 75.0, &s, 11, trial);
+            let run = simulate(&long_map(), &s.check(75.0, &Limits::default()).unwrap(), 11, trial);
             poses += run.echoes.len();
             tp += run.true_positives.iter().sum::<usize>();
             fp += run.false_positives.iter().sum::<usize>();
@@ -217,7 +247,7 @@ mod tests {
     #[test]
     fn noise_free_sets_are_the_measurement_model() {
         let s = MeasurementSettings { sigma_z_m: 0.0, theta_fp: 0, theta_fn: 0, ..MeasurementSettings::default() };
-        let run = simulate(&long_map(), 75.0, &s, 3, 0);
+        let run = simulate(&long_map(), &s.check(75.0, &Limits::default()).unwrap(), 3, 0);
         for (x, z) in run.trajectory.positions_m.iter().zip(&run.echoes) {
             let mut e = long_map().expected(*x, true);
             e.sort_by(f64::total_cmp);
@@ -228,10 +258,16 @@ mod tests {
     #[test]
     fn same_seed_same_run_and_cases_switch_sets() {
         let s = MeasurementSettings::default();
-        assert_eq!(simulate(&long_map(), 75.0, &s, 9, 4), simulate(&long_map(), 75.0, &s, 9, 4));
-        assert_ne!(simulate(&long_map(), 75.0, &s, 9, 4).echoes, simulate(&long_map(), 75.0, &s, 9, 5).echoes);
+        assert_eq!(
+            simulate(&long_map(), &s.check(75.0, &Limits::default()).unwrap(), 9, 4),
+            simulate(&long_map(), &s.check(75.0, &Limits::default()).unwrap(), 9, 4)
+        );
+        assert_ne!(
+            simulate(&long_map(), &s.check(75.0, &Limits::default()).unwrap(), 9, 4).echoes,
+            simulate(&long_map(), &s.check(75.0, &Limits::default()).unwrap(), 9, 5).echoes
+        );
         let a = MeasurementSettings { with_static: false, with_laterals: false, theta_fp: 0, theta_fn: 0, sigma_z_m: 0.0, ..s };
-        let run = simulate(&long_map(), 75.0, &a, 9, 0);
+        let run = simulate(&long_map(), &a.check(75.0, &Limits::default()).unwrap(), 9, 0);
         for (x, z) in run.trajectory.positions_m.iter().zip(&run.echoes) {
             let mut e = vec![*x, 75.0 - x];
             e.sort_by(f64::total_cmp);

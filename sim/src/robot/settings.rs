@@ -190,8 +190,9 @@ impl SurveySettings {
     }
 
     /// Checks every field against the route length and the sizes they imply against `limits`;
-    /// errors name `file` (where the settings were read) and the field.
-    pub fn check(&self, route_length_m: f64, file: &str, limits: &Limits) -> Result<()> {
+    /// errors name `file` (where the settings were read) and the field. The only way to the
+    /// [`CheckedSurvey`] a survey is simulated from.
+    pub fn check(&self, route_length_m: f64, file: &str, limits: &Limits) -> Result<CheckedSurvey> {
         let e = |f: &str, m: String| -> SimError { ConfigError::new(file, "survey", f, m).into() };
         let finite_nonneg = |v: f64, f: &str| {
             if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(e(f, format!("must be a number ≥ 0, got {v}"))) }
@@ -321,6 +322,29 @@ impl SurveySettings {
             )
             .into());
         }
-        Ok(())
+        Ok(CheckedSurvey { settings: self.clone(), route_length_m })
+    }
+}
+
+/// Survey settings that passed [`SurveySettings::check`] for a route of a given length: what a
+/// survey is simulated from (`robot::dataset::PoseRun`), so that it is never checked twice and
+/// never used on another route. Read its fields through `Deref`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedSurvey {
+    settings: SurveySettings,
+    route_length_m: f64,
+}
+
+impl CheckedSurvey {
+    /// The length of the route the settings were checked for, m.
+    pub fn route_length_m(&self) -> f64 {
+        self.route_length_m
+    }
+}
+
+impl std::ops::Deref for CheckedSurvey {
+    type Target = SurveySettings;
+    fn deref(&self) -> &SurveySettings {
+        &self.settings
     }
 }
