@@ -1,5 +1,6 @@
-//! Every public settings `Default` is what its doc comments say: each field documented with
-//! "(default X)" has the value X in `Default::default()`.
+//! Every public settings `Default` — the simulator's, the front end's and the localizers' — is
+//! what its doc comments say: each field documented with "(default X)" has the value X in
+//! `Default::default()`.
 
 use localize::sensing::FrontEndSettings;
 use sim::acoustics::settings::SynthesisSettings;
@@ -52,6 +53,12 @@ fn numbers(s: &str) -> Vec<f64> {
 fn same(doc: &str, value: &str) -> bool {
     let doc = doc.replace('−', "-");
     let doc = doc.as_str();
+    // A fraction ("1/3") is its value.
+    if let Some((a, b)) = doc.split_once('/')
+        && let (Ok(a), Ok(b), Ok(v)) = (a.parse::<f64>(), b.parse::<f64>(), value.parse::<f64>())
+    {
+        return (a / b - v).abs() < 1e-12;
+    }
     let (a, b) = (numbers(doc), numbers(value));
     if !a.is_empty() && !b.is_empty() {
         return a == b;
@@ -77,4 +84,23 @@ fn every_documented_default_is_the_default() {
     check(&read("src/acoustics/settings.rs"), "SynthesisSettings", format!("{:?}", SynthesisSettings::default()), 6);
     check(&read("src/robot/measurements.rs"), "MeasurementSettings", format!("{:?}", MeasurementSettings::default()), 9);
     check(&read("../localize/src/sensing.rs"), "FrontEndSettings", format!("{:?}", FrontEndSettings::default()), 10);
+}
+
+#[test]
+fn every_documented_default_of_the_localizers_is_the_default() {
+    use localize::pose_graph::gnc::GncSettings;
+    use localize::scoring::ScoreSettings;
+    use localize::sections::SectionSettings;
+    use localize::slam::PaperSettings;
+    use localize::slam::classification::ClassSettings;
+    use localize::slam::echo_slam::EchoSlamSettings;
+    use localize::slam::relations::RelationSettings;
+    let read = |p: &str| std::fs::read_to_string(format!("{}/../localize/src/{p}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    check(&read("slam/echo_slam/mod.rs"), "EchoSlamSettings", format!("{:?}", EchoSlamSettings::default()), 25);
+    check(&read("slam/mod.rs"), "PaperSettings", format!("{:?}", PaperSettings::default()), 2);
+    check(&read("pose_graph/gnc.rs"), "GncSettings", format!("{:?}", GncSettings::default()), 3);
+    check(&read("sections/mod.rs"), "SectionSettings", format!("{:?}", SectionSettings::default()), 4);
+    check(&read("slam/classification.rs"), "ClassSettings", format!("{:?}", ClassSettings::default()), 4);
+    check(&read("scoring.rs"), "ScoreSettings", format!("{:?}", ScoreSettings::default()), 4);
+    check(&read("slam/relations.rs"), "RelationSettings", format!("{:?}", RelationSettings::default()), 4);
 }

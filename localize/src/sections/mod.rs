@@ -47,9 +47,9 @@ use std::ops::Range;
 pub struct SectionSettings {
     /// Uniform share mixed into each density (default 1e-3).
     pub floor: f64,
-    /// Pairs at most this many poses apart are compared (default 4: about one section).
+    /// Pairs at most this many poses apart are compared (default 16: a few sections).
     pub band: usize,
-    /// A split is kept when its normalised cut is below this (default 0.6).
+    /// A split is kept when its normalised cut is below this (default 0.4).
     pub max_ncut: f64,
     /// Fewest poses in a section (default 2).
     pub min_len: usize,

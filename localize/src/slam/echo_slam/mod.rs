@@ -52,74 +52,74 @@ pub mod tracks;
 use super::metrics::ERROR_THRESHOLD_M;
 use super::{Constraints, Estimate, Input, Warning};
 
-/// Settings of echo-slam (defaults in brackets).
+/// Settings of echo-slam.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct EchoSlamSettings {
-    /// Hypotheses the sequential pass keeps (8).
+    /// Hypotheses the sequential pass keeps (default 8).
     pub beam: usize,
-    /// Children per hypothesis and pose: local maxima of the pose score (3).
+    /// Children per hypothesis and pose: local maxima of the pose score (default 3).
     pub modes_per_step: usize,
-    /// Children closer than this many σz are one (the better kept) (0.5).
+    /// Children closer than this many σz are one (the better kept) (default 0.5).
     pub dedupe_sigmas: f64,
-    /// A local maximum this many nats below the best is not a child (12).
+    /// A local maximum this many nats below the best is not a child (default 12).
     pub mode_drop: f64,
-    /// Half-width of the pose search window in σu (4).
+    /// Half-width of the pose search window in σu (default 4).
     pub window_sigmas: f64,
-    /// Largest half-width of the window, m (25).
+    /// Largest half-width of the window, m (default 25).
     pub max_window_m: f64,
-    /// Most grid points of the pose search (4000).
+    /// Most grid points of the pose search (default 4000).
     pub max_grid: usize,
-    /// Association gate in σ (3); also the truncation of the robust loss.
+    /// Association gate in σ (default 3); also the truncation of the robust loss.
     pub gate_sigmas: f64,
-    /// Prior probability of each of a newborn echo's three interpretations (0.3).
+    /// Prior probability of each of a newborn echo's three interpretations (default 0.3).
     pub tentative_existence: f64,
     /// When the strict pass explains less than this share of the echoes, a lenient pass joins
-    /// the candidates (1/3; see [`filter::Search::lenient`]).
+    /// the candidates (default 1/3; see [`filter::Search::lenient`]).
     pub bootstrap_share: f64,
     /// Prior probability that the mirror of a vanished point in a crossed reflector exists
-    /// (0.5: the point was a lateral's far end or something the crossing hid; see
+    /// (default 0.5: the point was a lateral's far end or something the crossing hid; see
     /// [`tracks::Track::mirror`]).
     pub mirror_existence: f64,
-    /// Longest lateral whose far end the crossing of its junction explains, m (10).
+    /// Longest lateral whose far end the crossing of its junction explains, m (default 10).
     pub max_lateral_m: f64,
-    /// Probability that a track predicted in range is heard (0.8).
+    /// Probability that a track predicted in range is heard (default 0.8).
     pub detection_probability: f64,
     /// A reflector last heard within this distance can be crossed, hiding the copies of
-    /// features beyond it, m (3).
+    /// features beyond it, m (default 3).
     pub crossing_approach_m: f64,
-    /// Echoes (birth included) that confirm a tentative track (3).
+    /// Echoes (birth included) that confirm a tentative track (default 3).
     pub confirm_hits: u32,
-    /// Motion since birth that confirms a track, m (0.3): below it, a point and a static
+    /// Motion since birth that confirms a track, m (default 0.3): below it, a point and a static
     /// predict the same echo.
     pub confirm_motion_m: f64,
-    /// Predicted poses a confirmed track may go unheard before it retires (3).
+    /// Predicted poses a confirmed track may go unheard before it retires (default 3).
     pub max_misses: u32,
-    /// Uncertainty of the start reflector's position, m (0.3: the end corrections of manholes
+    /// Uncertainty of the start reflector's position, m (default 0.3: the end corrections of manholes
     /// and open ends move their echoes by a few tenths of a metre).
     pub start_reflector_sigma_m: f64,
     /// How far the virtual points a crossed reflector shows from its two sides may differ, m
-    /// (0.3): a blockage echoes from its near face, a manhole with its end correction.
+    /// (default 0.3): a blockage echoes from its near face, a manhole with its end correction.
     pub reflector_width_sigma_m: f64,
-    /// Most tracks one hypothesis holds (600): a bound for pathological echo sets.
+    /// Most tracks one hypothesis holds (default 600): a bound for pathological echo sets.
     pub max_tracks: usize,
-    /// Rounds of re-association after the first joint solve (2).
+    /// Rounds of re-association after the first joint solve (default 2).
     pub reassociation_rounds: usize,
-    /// Competing hypotheses within this many tempered nats of the best widen σ (10).
+    /// Competing hypotheses within this many tempered nats of the best widen σ (default 10).
     pub ambiguity_nats: f64,
     /// The echoes of one pose are not independent evidence: images, detour copies and statics
     /// repeat the same few reflectors, so the likelihood overstates how much better one
     /// association is than another. The weights of the competing hypotheses that widen σ use
-    /// the log-likelihood difference divided by this (10, chosen on the tuning set so that the
+    /// the log-likelihood difference divided by this (default 10, chosen on the tuning set so that the
     /// share of pose errors within 2σ comes near 0.95; it changes σ, never the estimate).
     pub evidence_temperature: f64,
     /// Poses with a larger probability than this of lying farther than the error threshold
-    /// (0.5 m) from the estimate are warned of as ambiguous (0.3).
+    /// (0.5 m) from the estimate are warned of as ambiguous (default 0.3).
     pub ambiguity_warning_probability: f64,
-    /// An odometry step the estimate departs from by more than this many σu is warned of (4).
+    /// An odometry step the estimate departs from by more than this many σu is warned of (default 4).
     pub odometry_warning_sigmas: f64,
-    /// Point tracks with at least this many echoes are considered for the map (3).
+    /// Point tracks with at least this many echoes are considered for the map (default 3).
     pub map_min_hits: usize,
-    /// Features closer than this are one; also the lateral-pairing tolerance, m (0.5).
+    /// Features closer than this are one; also the lateral-pairing tolerance, m (default 0.5).
     pub map_tolerance_m: f64,
 }
 
