@@ -76,6 +76,8 @@ struct Live {
 struct Step {
     x: f64,
     assignments: Vec<Assignment>,
+    /// The reflector the step crossed, if any ([`crossed`]).
+    crossing: Option<Crossing>,
     /// The mirrors the step's crossing creates ([`mirrors`]).
     mirrors: Vec<MirrorBirth>,
     score: f64,
@@ -355,14 +357,13 @@ fn step_score(
     pairs: &[(usize, usize, f64)],
     preds: &[Pred],
     range_m: f64,
-    s: &EchoSlamSettings,
+    cross: Option<Crossing>,
 ) -> f64 {
     let mut score = -(x - x_pred).powi(2) / (2.0 * sigma_pred * sigma_pred);
     let mut assigned = vec![false; live.tracks.len()];
     for p in pairs {
         assigned[p.0] = true;
     }
-    let cross = crossed(live, live.x, x, s);
     for (k, (t, p)) in live.tracks.iter().zip(preds).enumerate() {
         if !assigned[k] && in_range(t.predict(x).0, range_m) && !may_vanish(t, cross) {
             score += p.ln_miss;
@@ -405,8 +406,9 @@ fn refine(
             pairs = assign(live, x, e, preds, range_m, s.gate_sigmas, 0.0, lenient);
         }
     }
-    let (mirrors, mirror_gain) = mirrors(live, x, e, &pairs, range_m, s);
-    let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, s) + mirror_gain;
+    let crossing = crossed(live, live.x, x, s);
+    let (mirrors, mirror_gain) = mirrors(live, x, crossing, e, &pairs, range_m, s);
+    let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, crossing) + mirror_gain;
     let assignments = pairs
         .iter()
         .map(|&(k, i, _)| {
@@ -414,7 +416,7 @@ fn refine(
             Assignment { echo: i, track: tr.id, kind: tr.kind, side: tr.predict(x).1 }
         })
         .collect();
-    Step { x, assignments, mirrors, score }
+    Step { x, assignments, crossing, mirrors, score }
 }
 
 /// The mirrors ([`Track::mirror`]) a step to `x` creates, and the log-likelihood ratio their
@@ -424,11 +426,19 @@ fn refine(
 /// a miss. The jumped far end appears at the crossing itself; born instead, it would have to
 /// earn its confirmation again while a trajectory shifted by the lateral's length explains it
 /// with a confirmed track.
-fn mirrors(live: &Live, x: f64, e: &Echoes, pairs: &[(usize, usize, f64)], range_m: f64, s: &EchoSlamSettings) -> (Vec<MirrorBirth>, f64) {
-    let Some(c) = crossed(live, live.x, x, s) else { return (Vec::new(), 0.0) };
-    let mut used = vec![false; e.d.len()];
+fn mirrors(
+    live: &Live,
+    x: f64,
+    crossing: Option<Crossing>,
+    e: &Echoes,
+    pairs: &[(usize, usize, f64)],
+    range_m: f64,
+    s: &EchoSlamSettings,
+) -> (Vec<MirrorBirth>, f64) {
+    let Some(c) = crossing else { return (Vec::new(), 0.0) };
+    let (mut used, mut heard) = (vec![false; e.d.len()], vec![false; live.tracks.len()]);
     for p in pairs {
-        used[p.1] = true;
+        (heard[p.0], used[p.1]) = (true, true);
     }
     let (mut out, mut gain) = (Vec::new(), 0.0);
     for (k, tr) in live.tracks.iter().enumerate() {
@@ -437,7 +447,7 @@ fn mirrors(live: &Live, x: f64, e: &Echoes, pairs: &[(usize, usize, f64)], range
             && (tr.value - c.at_m).abs() <= s.max_lateral_m
             && tr.predict(x).0 <= range_m
             && may_vanish(tr, Some(c))
-            && !pairs.iter().any(|p| p.0 == k);
+            && !heard[k];
         if !eligible {
             continue;
         }
@@ -518,7 +528,7 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
             confirmed.push(tr.id);
         }
     }
-    let cross = crossed(live, live.x, x, s);
+    let cross = step.crossing;
     let mut keep = Vec::with_capacity(tracks.len() + 3 * e.d.len());
     for (k, mut tr) in tracks.into_iter().enumerate() {
         if tr.group.is_some_and(|g| confirmed_groups.contains(&g)) {
