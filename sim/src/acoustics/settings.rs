@@ -105,13 +105,7 @@ impl SynthesisSettings {
     /// Reads a layout's `[synthesis]` table (`None` when it has none), filling in the
     /// defaults and checking every field; `source` names the file in errors.
     pub fn from_table(table: Option<&toml::Table>, source: &str) -> Result<CheckedSynthesis> {
-        let s: SynthesisSpec = match table {
-            None => SynthesisSpec::default(),
-            Some(t) => t
-                .clone()
-                .try_into()
-                .map_err(|e: toml::de::Error| SimError::Parse { file: source.to_string(), message: format!("[synthesis]: {e}") })?,
-        };
+        let s: SynthesisSpec = crate::network::layout::read_table(table, source, "synthesis")?;
         let d = SynthesisSettings::default();
         let out = SynthesisSettings {
             max_order: s.max_order.unwrap_or(d.max_order),

@@ -4,6 +4,7 @@
 //! them once and turns them into the validated model. The format, with units and defaults, is
 //! documented for users in `networks/README.md`.
 
+use crate::error::{Result, SimError};
 use serde::{Deserialize, Serialize};
 
 /// A whole layout file.
@@ -174,4 +175,16 @@ pub struct RouteSpec {
     pub to: Option<String>,
     /// Pipe ids in driving order (alternative to from/to).
     pub pipes: Option<Vec<String>>,
+}
+
+/// Reads one of the tables a layout keeps raw (`[synthesis]`, `[survey]`) into the struct of the
+/// module that owns it: its defaults when the layout has none; `file` and the table's `name`
+/// in the error.
+pub fn read_table<T: serde::de::DeserializeOwned + Default>(table: Option<&toml::Table>, file: &str, name: &str) -> Result<T> {
+    match table {
+        None => Ok(T::default()),
+        Some(t) => {
+            t.clone().try_into().map_err(|e: toml::de::Error| SimError::Parse { file: file.to_string(), message: format!("[{name}]: {e}") })
+        }
+    }
 }

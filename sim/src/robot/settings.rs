@@ -156,14 +156,7 @@ impl Default for SurveySettings {
 impl SurveySettings {
     /// Reads the settings from a `[survey]` table (`file` names it in errors).
     pub fn from_table(table: Option<&toml::Table>, file: &str) -> Result<Self> {
-        let s: SurveySettings = match table {
-            None => SurveySettings::default(),
-            Some(t) => t
-                .clone()
-                .try_into()
-                .map_err(|e: toml::de::Error| SimError::Parse { file: file.to_string(), message: format!("[survey]: {e}") })?,
-        };
-        Ok(s)
+        crate::network::layout::read_table(table, file, "survey")
     }
 
     /// Reads a separate survey file (a `[survey]` table, or the fields at top level).
