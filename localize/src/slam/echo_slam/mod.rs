@@ -385,13 +385,20 @@ mod tests {
         Localizer::default().localize(input, Algorithm::EchoSlam, None).unwrap()
     }
 
+    /// A survey of 14 poses 2.1 m apart along the pipe of [`lateral_with_detours`], its
+    /// odometry off by `odometry_error` in turn: the true positions and echo-slam's estimate.
+    fn lateral_survey(m: f64, l: f64, odometry_error: [f64; 4]) -> (Vec<f64>, Estimate) {
+        let x: Vec<f64> = (0..14).map(|t| 0.5 + 2.1 * t as f64).collect();
+        let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + odometry_error[t % 4]).collect();
+        let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, m, l)).collect();
+        let est = run(&Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], None, 40.0));
+        (x, est)
+    }
+
     #[test]
     fn the_lateral_ghost_shift_is_rejected() {
         let (m, l) = (17.0, 2.2);
-        let x: Vec<f64> = (0..14).map(|t| 0.5 + 2.1 * t as f64).collect();
-        let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + [0.3, -0.25, 0.1, -0.4][t % 4]).collect();
-        let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, m, l)).collect();
-        let est = run(&Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], None, 40.0));
+        let (x, est) = lateral_survey(m, l, [0.3, -0.25, 0.1, -0.4]);
         for (t, (a, b)) in est.x.iter().zip(&x).enumerate() {
             assert!((a - b).abs() < 0.1, "pose {t}: {a:.2} vs {b:.2} (a shift of l = {l} would be the ghost)");
         }
@@ -411,10 +418,7 @@ mod tests {
         // be followed to its jump, and only its mirror m − l explains the far end from then on.
         // Odometry steps run 0.3 m short: a trajectory shifted on by l would pay 4σu at one step.
         for (m, l) in [(11.2, 2.0), (11.3, 3.5), (9.2, 1.8)] {
-            let x: Vec<f64> = (0..14).map(|t| 0.5 + 2.1 * t as f64).collect();
-            let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + [0.2, -0.3, 0.1, -0.2][t % 4]).collect();
-            let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, m, l)).collect();
-            let est = run(&Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], None, 40.0));
+            let (x, est) = lateral_survey(m, l, [0.2, -0.3, 0.1, -0.2]);
             for (t, (a, b)) in est.x.iter().zip(&x).enumerate() {
                 assert!((a - b).abs() < 0.1, "m {m}, l {l}, pose {t}: {a:.2} vs {b:.2}");
             }
