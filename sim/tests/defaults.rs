@@ -96,7 +96,7 @@ fn every_documented_default_of_the_localizers_is_the_default() {
     use localize::slam::echo_slam::EchoSlamSettings;
     use localize::slam::relations::RelationSettings;
     let read = |p: &str| std::fs::read_to_string(format!("{}/../localize/src/{p}", env!("CARGO_MANIFEST_DIR"))).unwrap();
-    check(&read("slam/echo_slam/mod.rs"), "EchoSlamSettings", format!("{:?}", EchoSlamSettings::default()), 25);
+    check(&read("slam/echo_slam/mod.rs"), "EchoSlamSettings", format!("{:?}", EchoSlamSettings::default()), 28);
     check(&read("slam/mod.rs"), "PaperSettings", format!("{:?}", PaperSettings::default()), 2);
     check(&read("pose_graph/gnc.rs"), "GncSettings", format!("{:?}", GncSettings::default()), 3);
     check(&read("sections/mod.rs"), "SectionSettings", format!("{:?}", SectionSettings::default()), 4);

@@ -25,7 +25,7 @@
 //! was heard at the last pose leaves a mirror, which takes its echo at once (see [`mirrors`]).
 
 use super::EchoSlamSettings;
-use super::tracks::{Origin, Track, TrackKind};
+use super::tracks::{Track, TrackKind};
 use crate::slam::Input;
 
 /// One echo assigned to a track.
@@ -97,6 +97,9 @@ struct MirrorBirth {
 struct Echoes<'a> {
     d: &'a [f64],
     a: &'a [f64],
+    /// Per echo, ln p_c(ln a): the log-density of its log-amplitude among all the survey's
+    /// echoes (empty when the echoes carry no amplitudes).
+    ln_clutter_amplitude: &'a [f64],
     /// Clutter density, echoes per metre.
     lambda: f64,
     /// Echo-distance noise σz, m.
@@ -130,11 +133,7 @@ const BLANK_M: f64 = 0.4;
 /// track: estimated from a track's own hits, it would reward a hypothesis for retiring the
 /// tracks that miss.
 fn pred(t: &Track, x: f64, s: &EchoSlamSettings, sigma_z: f64) -> Pred {
-    let existence = match (t.confirmed(), t.origin) {
-        (true, _) => 1.0,
-        (false, Origin::Mirror) => s.mirror_existence,
-        (false, _) => s.tentative_existence,
-    };
+    let existence = if t.confirmed() { t.existence * s.track_survival } else { t.existence };
     let q = existence * s.detection_probability;
     Pred { q, sigma: (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt(), ln_miss: (1.0 - q).ln() }
 }
@@ -150,17 +149,66 @@ fn within(d: &[f64], lo: f64, hi: f64) -> std::ops::Range<usize> {
     a..b.max(a)
 }
 
-/// The gain ln(1 − q + q·N(ξ*; μ, σ²)/λ) − ln(1 − q) of a track at prediction μ over a miss,
-/// with ξ* the echo nearest μ (0 when no echo lies within `gate`·σ).
-fn gain_at(mu: f64, p: &Pred, sigma: f64, e: &Echoes, gate: f64) -> f64 {
-    let i = e.d.partition_point(|&v| v < mu);
-    let near =
-        [i.checked_sub(1), (i < e.d.len()).then_some(i)].into_iter().flatten().map(|k| (e.d[k] - mu).abs()).fold(f64::INFINITY, f64::min);
-    if near > gate * sigma {
+/// The log-likelihood ratio of echo `i`'s amplitude under track `t` heard from `x` against
+/// clutter's. A reflector's echo keeps its amplitude from pose to pose (plane waves do not
+/// spread; the path's reflection and transmission coefficients stay until the robot crosses a
+/// feature), while the echoes of a pose range over two orders of magnitude. So the track
+/// predicts ln a ~ N(ℓ̄, σa²(1 + 1/n)) from the mean ℓ̄ of its n echoes, mixed with the clutter
+/// density p_c (weight `amplitude_outlier`: interfering arrivals can add or cancel), and the
+/// ratio is ln[(1 − w)·N + w·p_c] − ln p_c ≥ ln w. Zero when the amplitude to expect is
+/// unknown: no echoes yet, a point about to be heard from its other side, or none heard since
+/// the robot crossed a reflector (the crossed reflector's transmission then enters or leaves
+/// every echo path that runs through it, a junction's (2/3)² = 0.44 on a round trip; see
+/// [`advance`]).
+fn amplitude_gain(t: &Track, x: f64, e: &Echoes, i: usize, s: &EchoSlamSettings) -> f64 {
+    if e.ln_clutter_amplitude.is_empty() || t.amplitude_samples == 0 || (t.kind == TrackKind::Point && t.predict(x).1 != t.side_heard) {
         return 0.0;
     }
-    let z = near / sigma;
-    (p.ln_peak(sigma, e.lambda) - p.ln_miss - 0.5 * z * z).exp().ln_1p()
+    let var = s.amplitude_sigma * s.amplitude_sigma * (1.0 + 1.0 / t.amplitude_samples as f64);
+    let z2 = (e.a[i].max(1e-6).ln() - t.log_amplitude).powi(2) / var;
+    let track = (-0.5 * z2).exp() / (2.0 * std::f64::consts::PI * var).sqrt();
+    let clutter = e.ln_clutter_amplitude[i].exp();
+    ((1.0 - s.amplitude_outlier) * track + s.amplitude_outlier * clutter).ln() - e.ln_clutter_amplitude[i]
+}
+
+/// Per pose and echo, ln p_c(ln a) (see [`Echoes::ln_clutter_amplitude`]): a histogram of the
+/// survey's log-amplitudes in bins of `AMPLITUDE_BIN` nats, smoothed by (1, 2, 1)/4. Empty
+/// lists when every amplitude is the same (the measurement model's): no information.
+fn clutter_amplitude_density(amplitudes: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let ln: Vec<Vec<f64>> = amplitudes.iter().map(|a| a.iter().map(|v| v.max(1e-6).ln()).collect()).collect();
+    let all = ln.iter().flatten().copied();
+    let (lo, hi) = all.clone().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
+    if !(hi - lo > 1e-9) {
+        return vec![Vec::new(); amplitudes.len()];
+    }
+    let bins = ((hi - lo) / AMPLITUDE_BIN).ceil() as usize + 3;
+    let bin = |v: f64| ((v - lo) / AMPLITUDE_BIN) as usize + 1;
+    let mut count = vec![0.0; bins];
+    for v in all.clone() {
+        count[bin(v).min(bins - 2)] += 1.0;
+    }
+    let n = all.count() as f64;
+    let density: Vec<f64> = (0..bins)
+        .map(|k| {
+            (0.5 * count[k] + 0.25 * (if k > 0 { count[k - 1] } else { 0.0 } + count.get(k + 1).copied().unwrap_or(0.0)))
+                / (n * AMPLITUDE_BIN)
+        })
+        .collect();
+    ln.iter().map(|l| l.iter().map(|&v| density[bin(v).min(bins - 2)].max(1e-9).ln()).collect()).collect()
+}
+
+/// Bin width of the clutter's log-amplitude histogram, nats.
+const AMPLITUDE_BIN: f64 = 0.25;
+
+/// The gain ln(1 − q + q·N(ξ*; μ, σ²)/λ·A) − ln(1 − q) of static track `t` at prediction μ
+/// over a miss, A its amplitude ratio ([`amplitude_gain`]), for the echo ξ* within `gate`·σ
+/// that gives the most (0 when none).
+fn gain_at(t: &Track, mu: f64, p: &Pred, sigma: f64, e: &Echoes, s: &EchoSlamSettings) -> f64 {
+    let reach = s.gate_sigmas * sigma;
+    let a = p.ln_peak(sigma, e.lambda) - p.ln_miss;
+    within(e.d, mu - reach, mu + reach)
+        .map(|i| (a - 0.5 * ((e.d[i] - mu) / sigma).powi(2) + amplitude_gain(t, mu, e, i, s)).exp().ln_1p())
+        .fold(0.0, f64::max)
 }
 
 /// The score S(x) on `grid`, up to a constant: the odometry prior plus each track's gain over
@@ -169,7 +217,17 @@ fn gain_at(mu: f64, p: &Pred, sigma: f64, e: &Echoes, gate: f64) -> f64 {
 /// interpretation explains at every x, then adds the same everywhere instead of voting twice
 /// for "the robot did not move".
 #[allow(clippy::too_many_arguments)]
-fn grid_scores(live: &Live, grid: &[f64], x_pred: f64, sigma_pred: f64, e: &Echoes, preds: &[Pred], range_m: f64, gate: f64) -> Vec<f64> {
+fn grid_scores(
+    live: &Live,
+    grid: &[f64],
+    x_pred: f64,
+    sigma_pred: f64,
+    e: &Echoes,
+    preds: &[Pred],
+    range_m: f64,
+    st: &EchoSlamSettings,
+) -> Vec<f64> {
+    let gate = st.gate_sigmas;
     let step = if grid.len() > 1 { grid[1] - grid[0] } else { 1.0 };
     let (lo, hi) = (grid[0], grid[grid.len() - 1]);
     let mut s: Vec<f64> = grid.iter().map(|&x| -(x - x_pred).powi(2) / (2.0 * sigma_pred * sigma_pred)).collect();
@@ -182,45 +240,46 @@ fn grid_scores(live: &Live, grid: &[f64], x_pred: f64, sigma_pred: f64, e: &Echo
         let sigma = p.sigma.max(step);
         if t.kind == TrackKind::Static {
             if let Some(g) = t.group {
-                groups.entry(g).or_insert((0.0, 0, Vec::new())).0 = gain_at(t.value, p, sigma, e, gate);
+                groups.entry(g).or_insert((0.0, 0, Vec::new())).0 = gain_at(t, t.value, p, sigma, e, st);
             }
             continue;
         }
         let reach = gate * sigma;
-        // gain = ln(1 + a·e^{−z²/2}), a = peak/(1 − q): monotone in e^{−z²/2}, so the best
-        // bump at a grid point is the nearest centre, and one logarithm per point suffices.
+        // gain = ln(1 + a_i·e^{−z²/2}) for echo i, a_i = peak·A_i/(1 − q) with A_i its
+        // amplitude ratio ([`amplitude_gain`]); at a grid point the best bump counts.
         let a = (p.ln_peak(sigma, e.lambda) - p.ln_miss).exp();
-        // Bump centres x = v ∓ ξ for the echoes that can be this track's within the window.
+        // Bump centres x = v ∓ ξ for the echoes that can be this track's within the window,
+        // with their a_i.
         let v = t.value;
-        let mut centres: Vec<f64> = Vec::new();
+        let mut centres: Vec<(f64, f64)> = Vec::new();
         for i in within(e.d, v - hi - reach, v - lo + reach) {
-            centres.push(v - e.d[i]);
+            centres.push((v - e.d[i], a * amplitude_gain(t, v - e.d[i], e, i, st).exp()));
         }
         for i in within(e.d, lo - v - reach, hi - v + reach) {
-            centres.push(v + e.d[i]);
+            centres.push((v + e.d[i], a * amplitude_gain(t, v + e.d[i], e, i, st).exp()));
         }
         if centres.is_empty() {
             continue;
         }
-        let k0 = (((centres.iter().copied().fold(f64::INFINITY, f64::min) - reach - lo) / step).floor().max(0.0)) as usize;
-        let k1 = ((((centres.iter().copied().fold(f64::NEG_INFINITY, f64::max) + reach - lo) / step).ceil()) as usize + 1).min(grid.len());
+        let k0 = (((centres.iter().map(|c| c.0).fold(f64::INFINITY, f64::min) - reach - lo) / step).floor().max(0.0)) as usize;
+        let k1 =
+            ((((centres.iter().map(|c| c.0).fold(f64::NEG_INFINITY, f64::max) + reach - lo) / step).ceil()) as usize + 1).min(grid.len());
         if k0 >= k1 {
             continue;
         }
-        // Per grid point, the smallest |x − centre| (f64::MAX where none reaches).
+        // Per grid point, the best bump's gain (0 where none reaches or out of range).
         best.clear();
-        best.resize(k1 - k0, f64::MAX);
-        for &c in &centres {
+        best.resize(k1 - k0, 0.0);
+        for &(c, ac) in &centres {
             let lo_k = (((c - reach - lo) / step).floor().max(k0 as f64)) as usize;
             let hi_k = ((((c + reach - lo) / step).ceil()) as usize + 1).min(k1);
             for k in lo_k..hi_k {
-                let slot = &mut best[k - k0];
-                *slot = slot.min((grid[k] - c).abs());
+                let d = (grid[k] - c).abs();
+                if d <= reach && in_range((v - grid[k]).abs(), range_m) {
+                    let slot = &mut best[k - k0];
+                    *slot = slot.max((ac * (-0.5 * (d / sigma).powi(2)).exp()).ln_1p());
+                }
             }
-        }
-        for (k, slot) in best.iter_mut().enumerate() {
-            let in_reach = *slot <= reach && in_range((v - grid[k0 + k]).abs(), range_m);
-            *slot = if in_reach { (a * (-0.5 * (*slot / sigma).powi(2)).exp()).ln_1p() } else { 0.0 };
         }
         match t.group {
             None => {
@@ -270,10 +329,11 @@ fn assign(
     e: &Echoes,
     preds: &[Pred],
     range_m: f64,
-    gate: f64,
+    s: &EchoSlamSettings,
     sigma_floor: f64,
     lenient: bool,
 ) -> Vec<(usize, usize, f64)> {
+    let gate = s.gate_sigmas;
     let mut cands: Vec<(usize, usize, f64)> = Vec::new();
     for (k, (t, p)) in live.tracks.iter().zip(preds).enumerate() {
         let (mu, _) = t.predict(x);
@@ -284,7 +344,7 @@ fn assign(
         let ln_peak = p.ln_peak(sigma, e.lambda);
         for i in within(e.d, mu - gate * sigma, mu + gate * sigma) {
             let z = (e.d[i] - mu) / sigma;
-            let gain = ln_peak - 0.5 * z * z - p.ln_miss;
+            let gain = ln_peak - 0.5 * z * z - p.ln_miss + amplitude_gain(t, x, e, i, s);
             if gain > 0.0 || (lenient && !t.confirmed()) {
                 cands.push((k, i, gain));
             }
@@ -389,7 +449,7 @@ fn refine(
     lenient: bool,
 ) -> Step {
     let mut x = x0;
-    let mut pairs = assign(live, x, e, preds, range_m, s.gate_sigmas, resolution, lenient);
+    let mut pairs = assign(live, x, e, preds, range_m, s, resolution, lenient);
     if !fixed {
         for _ in 0..2 {
             let (mut num, mut den) = (x_pred / (sigma_pred * sigma_pred), 1.0 / (sigma_pred * sigma_pred));
@@ -403,7 +463,7 @@ fn refine(
                 }
             }
             x = num / den;
-            pairs = assign(live, x, e, preds, range_m, s.gate_sigmas, 0.0, lenient);
+            pairs = assign(live, x, e, preds, range_m, s, 0.0, lenient);
         }
     }
     let crossing = crossed(live, live.x, x, s);
@@ -451,7 +511,7 @@ fn mirrors(
         if !eligible {
             continue;
         }
-        let m = Track::mirror(0, 0, 0, tr, &live.tracks[c.track], s.reflector_width_sigma_m);
+        let m = Track::mirror(0, 0, 0, tr, &live.tracks[c.track], s.reflector_width_sigma_m, s.mirror_existence);
         let (mu, _) = m.predict(x);
         if !in_range(mu, range_m) {
             continue;
@@ -513,6 +573,13 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
     let mut used = vec![false; e.d.len()];
     let mut confirmed_groups: Vec<u32> = Vec::new();
     let mut confirmed = Vec::new();
+    if step.crossing.is_some() {
+        // The crossed reflector's transmission now enters or leaves every path: the
+        // amplitudes are learnt again from this step's echoes.
+        for tr in &mut tracks {
+            tr.amplitude_samples = 0;
+        }
+    }
     // Tracks are kept sorted by id, births appended with growing ids.
     for a in &step.assignments {
         let Ok(k) = tracks.binary_search_by_key(&a.track, |tr| tr.id) else { continue };
@@ -524,6 +591,7 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
             && tr.ready(x, s.confirm_hits, s.confirm_motion_m)
         {
             tr.group = None;
+            tr.existence = 1.0;
             confirmed_groups.push(g);
             confirmed.push(tr.id);
         }
@@ -548,7 +616,7 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
                 continue;
             }
             if in_range(mu, range_m) {
-                tr.miss();
+                tr.miss(s.detection_probability, s.track_survival);
                 if tr.misses_in_row > s.max_misses {
                     continue;
                 }
@@ -558,7 +626,15 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
     }
     let mut births = Vec::new();
     for mb in &step.mirrors {
-        let mut m = Track::mirror(ids.track, ids.group, t, &live.tracks[mb.far], &live.tracks[mb.near], s.reflector_width_sigma_m);
+        let mut m = Track::mirror(
+            ids.track,
+            ids.group,
+            t,
+            &live.tracks[mb.far],
+            &live.tracks[mb.near],
+            s.reflector_width_sigma_m,
+            s.mirror_existence,
+        );
         ids.track += 1;
         ids.group += 1;
         if let Some(i) = mb.echo {
@@ -566,6 +642,7 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
             let side = m.predict(x).1;
             m.observe(x, e.d[i], e.a[i], sigma_z, s.reflector_width_sigma_m);
             m.group = None;
+            m.existence = 1.0;
             confirmed.push(m.id);
             births.push(Assignment { echo: i, track: m.id, kind: TrackKind::Point, side });
         }
@@ -575,7 +652,7 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
         let g = ids.group;
         ids.group += 1;
         for (kind, sign) in [(TrackKind::Point, 1.0), (TrackKind::Point, -1.0), (TrackKind::Static, 0.0)] {
-            keep.push(Track::tentative(ids.track, g, kind, sign, t, x, e.d[i], e.a[i], sigma_z));
+            keep.push(Track::tentative(ids.track, g, kind, sign, t, x, e.d[i], e.a[i], sigma_z, s.tentative_existence));
             births.push(Assignment { echo: i, track: ids.track, kind, side: sign });
             ids.track += 1;
         }
@@ -624,9 +701,11 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
     let range = input.range_m;
     let mut ids = Ids { track: KNOWN_START_ID + 1, group: 0 };
     let mut nodes: Vec<Node> = Vec::new();
+    let ln_clutter_amplitude = clutter_amplitude_density(&input.amplitudes);
     let echoes_at = |t: usize| Echoes {
         d: &input.echoes[t],
         a: &input.amplitudes[t],
+        ln_clutter_amplitude: &ln_clutter_amplitude[t],
         lambda: (input.echoes[t].len().max(1) as f64 / range).max(1e-3),
         sigma_z,
     };
@@ -664,7 +743,7 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
             let count = ((2.0 * half / grid_step).ceil() as usize + 1).min(s.max_grid);
             let step = 2.0 * half / (count - 1).max(1) as f64;
             let grid: Vec<f64> = (0..count).map(|k| centre - half + k as f64 * step).collect();
-            let scores = grid_scores(live, &grid, x_pred, sigma_u, &e, &preds, range, s.gate_sigmas);
+            let scores = grid_scores(live, &grid, x_pred, sigma_u, &e, &preds, range, s);
             for x0 in modes(&grid, &scores, s) {
                 let st = refine(live, x0, step, x_pred, sigma_u, &e, &preds, range, s, false, search.lenient);
                 children.push((live.score + st.score, h, st));
@@ -704,4 +783,78 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
             Hypothesis { x, assignments, confirmed, score: l.score }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Log-amplitudes spread evenly over [−4, 0]: the clutter density of ln a is 1/4.
+    fn spread_amplitudes() -> Vec<Vec<f64>> {
+        vec![(0..4000).map(|k| (-4.0 * (k as f64 + 0.5) / 4000.0).exp()).collect()]
+    }
+
+    #[test]
+    fn the_clutter_density_of_log_amplitudes_is_a_density() {
+        let a = spread_amplitudes();
+        let ln_p = clutter_amplitude_density(&a);
+        // Away from the edges (where smoothing spills over), the density is 1/4.
+        for (v, lp) in a[0].iter().zip(&ln_p[0]) {
+            if (-3.5..-0.5).contains(&v.ln()) {
+                assert!((lp.exp() - 0.25).abs() < 0.01, "ln a {:.2}: density {:.3}", v.ln(), lp.exp());
+            }
+        }
+        // Echoes that all carry the same amplitude (the measurement model's) carry no
+        // information: no density, and no amplitude term.
+        assert!(clutter_amplitude_density(&[vec![1.0; 20], vec![1.0; 5]]).iter().all(Vec::is_empty));
+    }
+
+    /// A confirmed point track at `p` heard `n` times from x < p with amplitude `a`.
+    fn heard(id: u32, p: f64, a: f64, n: u32) -> Track {
+        let mut t = Track::known(id, p, 0.05);
+        for k in 0..n {
+            let x = k as f64 * 0.5;
+            t.observe(x, p - x, a, 0.02, 0.3);
+        }
+        t
+    }
+
+    #[test]
+    fn an_echo_as_strong_as_its_track_is_likelier_than_clutter() {
+        let a = spread_amplitudes();
+        let ln_p = clutter_amplitude_density(&a);
+        let e = Echoes { d: &[], a: &a[0], ln_clutter_amplitude: &ln_p[0], lambda: 1.0, sigma_z: 0.02 };
+        let s = EchoSlamSettings::default();
+        let track = heard(1, 10.0, 0.3, 5);
+        let index_of = |amp: f64| a[0].iter().position(|v| (v.ln() - amp.ln()).abs() < 1e-3).unwrap();
+        let matched = amplitude_gain(&track, 4.0, &e, index_of(0.3), &s);
+        let weak = amplitude_gain(&track, 4.0, &e, index_of(0.03), &s);
+        assert!(matched > 0.5, "{matched}");
+        // Ten times weaker: less likely than clutter, but never below the outlier floor ln w.
+        assert!(weak < 0.0 && weak >= s.amplitude_outlier.ln() - 1e-12, "{weak}");
+        // Heard from the other side of its reflector, the track's amplitude says nothing.
+        assert_eq!(amplitude_gain(&track, 12.0, &e, index_of(0.03), &s), 0.0);
+    }
+
+    #[test]
+    fn amplitudes_decide_between_two_tracks_whose_echoes_overlap() {
+        // A strong reflector at 10 and a weak one at 10.06, seen from 5; the strong echo lies
+        // at 5.05 (nearer the weak track's prediction), the weak echo at 5.01. By distance
+        // alone each track takes the echo nearest it; with amplitudes each takes its own.
+        let s = EchoSlamSettings::default();
+        let live = Live { node: 0, x: 3.0, tracks: vec![heard(1, 10.0, 0.5, 5), heard(2, 10.06, 0.03, 5)], score: 0.0 };
+        let d = [5.01, 5.05];
+        let amplitudes = [0.03, 0.5];
+        let survey = vec![[0.5, 0.03, 0.2, 0.1, 0.05, 0.01, 0.3, 0.02].to_vec(), amplitudes.to_vec()];
+        let ln_p = clutter_amplitude_density(&survey);
+        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, 0.02)).collect();
+        let pairs = |ln_clutter_amplitude: &[f64]| {
+            let e = Echoes { d: &d, a: &amplitudes, ln_clutter_amplitude, lambda: 0.5, sigma_z: 0.02 };
+            let mut p: Vec<(usize, usize)> = assign(&live, 5.0, &e, &preds, 40.0, &s, 0.0, false).iter().map(|p| (p.0, p.1)).collect();
+            p.sort_unstable();
+            p
+        };
+        assert_eq!(pairs(&[]), vec![(0, 0), (1, 1)]);
+        assert_eq!(pairs(&ln_p[1]), vec![(0, 1), (1, 0)]);
+    }
 }

@@ -82,8 +82,18 @@ pub struct EchoSlamSettings {
     pub mirror_existence: f64,
     /// Longest lateral whose far end the crossing of its junction explains, m (default 10).
     pub max_lateral_m: f64,
+    /// Spread of a track's echo log-amplitudes about their mean, nats (default 0.5: echoes of
+    /// one reflector keep their amplitude to within a few tens of per cent from pose to pose;
+    /// see [`filter`]'s amplitude ratio).
+    pub amplitude_sigma: f64,
+    /// Share of a track's echoes whose amplitude is as random as clutter's: arrivals that
+    /// interfere (default 0.1).
+    pub amplitude_outlier: f64,
     /// Probability that a track predicted in range is heard (default 0.8).
     pub detection_probability: f64,
+    /// Probability that a confirmed track's echo path survives from one pose to the next
+    /// (default 0.9; see [`tracks::Track::miss`]).
+    pub track_survival: f64,
     /// A reflector last heard within this distance can be crossed, hiding the copies of
     /// features beyond it, m (default 3).
     pub crossing_approach_m: f64,
@@ -138,7 +148,10 @@ impl Default for EchoSlamSettings {
             bootstrap_share: 1.0 / 3.0,
             mirror_existence: 0.5,
             max_lateral_m: 10.0,
+            amplitude_sigma: 0.5,
+            amplitude_outlier: 0.1,
             detection_probability: 0.8,
+            track_survival: 0.9,
             crossing_approach_m: 3.0,
             confirm_hits: 3,
             confirm_motion_m: 0.3,
@@ -170,6 +183,7 @@ impl EchoSlamSettings {
         pos(self.window_sigmas, "window_sigmas")?;
         pos(self.max_window_m, "max_window_m")?;
         pos(self.gate_sigmas, "gate_sigmas")?;
+        pos(self.amplitude_sigma, "amplitude_sigma")?;
         pos(self.confirm_motion_m, "confirm_motion_m")?;
         pos(self.ambiguity_nats, "ambiguity_nats")?;
         pos(self.evidence_temperature, "evidence_temperature")?;
@@ -183,6 +197,8 @@ impl EchoSlamSettings {
             (self.tentative_existence, "tentative_existence"),
             (self.mirror_existence, "mirror_existence"),
             (self.detection_probability, "detection_probability"),
+            (self.track_survival, "track_survival"),
+            (self.amplitude_outlier, "amplitude_outlier"),
             (self.bootstrap_share, "bootstrap_share"),
             (self.ambiguity_warning_probability, "ambiguity_warning_probability"),
         ] {

@@ -56,14 +56,21 @@ pub struct Track {
     pub born: (usize, f64),
     /// The tentative group it belongs to; `None` once confirmed.
     pub group: Option<u32>,
-    /// Mean log-amplitude of its echoes.
+    /// Mean log-amplitude of its echoes from the side it was last heard from.
     pub log_amplitude: f64,
+    /// Echoes in that mean: 0 when the amplitude to expect is unknown (a known reflector not
+    /// yet heard, a mirror, a point about to be heard from its other side, or any track after
+    /// the robot crossed a reflector).
+    pub amplitude_samples: u32,
     /// The distance at which it was last heard, m.
     pub last_distance_m: f64,
     /// The side (+1 ahead, −1 behind) it was last heard from; 0 before it is heard.
     pub side_heard: f64,
     /// Where it came from.
     pub origin: Origin,
+    /// The probability that its echo path exists: while tentative, the prior it was born
+    /// with; once confirmed, 1 when last heard, lowered by each miss (see [`Track::miss`]).
+    pub existence: f64,
 }
 
 impl Track {
@@ -82,17 +89,30 @@ impl Track {
             born: (0, p_m),
             group: None,
             log_amplitude: 0.0,
+            amplitude_samples: 0,
             last_distance_m: 0.0,
             side_heard: 0.0,
             origin: Origin::Known,
+            existence: 1.0,
         }
     }
 
     /// A tentative track of `group`, born at pose `t` (robot at `x`) from an echo at distance
     /// `d` with amplitude `a` and noise `sigma_z`, interpreted as `kind` (a point at
-    /// x + `sign`·d, or a static).
+    /// x + `sign`·d, or a static), that exists with prior probability `existence`.
     #[allow(clippy::too_many_arguments)]
-    pub fn tentative(id: u32, group: u32, kind: TrackKind, sign: f64, t: usize, x: f64, d: f64, a: f64, sigma_z: f64) -> Self {
+    pub fn tentative(
+        id: u32,
+        group: u32,
+        kind: TrackKind,
+        sign: f64,
+        t: usize,
+        x: f64,
+        d: f64,
+        a: f64,
+        sigma_z: f64,
+        existence: f64,
+    ) -> Self {
         let value = match kind {
             TrackKind::Point => x + sign * d,
             TrackKind::Static => d,
@@ -109,9 +129,11 @@ impl Track {
             born: (t, x),
             group: Some(group),
             log_amplitude: a.max(1e-6).ln(),
+            amplitude_samples: 1,
             last_distance_m: d,
             side_heard: if kind == TrackKind::Point { sign } else { 0.0 },
             origin: Origin::Birth,
+            existence,
         }
     }
 
@@ -126,7 +148,7 @@ impl Track {
     /// a trajectory shifted on by l explains it (and the junction's own echo) with the tracks
     /// it already has — the lateral-ghost shift. The mirror has no static sibling (its
     /// position differs from any static's prediction), so its first echo confirms it.
-    pub fn mirror(id: u32, group: u32, t: usize, far: &Track, near: &Track, width_sigma_m: f64) -> Self {
+    pub fn mirror(id: u32, group: u32, t: usize, far: &Track, near: &Track, width_sigma_m: f64, existence: f64) -> Self {
         // The mirror doubles the crossed reflector's error; its width hides where the wave
         // turns into the lateral.
         let variance = far.info.recip() + 4.0 * near.info.recip() + width_sigma_m * width_sigma_m;
@@ -142,9 +164,11 @@ impl Track {
             born: (t, near.value),
             group: Some(group),
             log_amplitude: far.log_amplitude,
+            amplitude_samples: 0,
             last_distance_m: far.last_distance_m,
             side_heard: 0.0,
             origin: Origin::Mirror,
+            existence,
         }
     }
 
@@ -192,6 +216,10 @@ impl Track {
         let side = if self.value - x >= 0.0 { 1.0 } else { -1.0 };
         let obs = match self.kind {
             TrackKind::Point => {
+                if side != self.side_heard {
+                    // The other face of a reflector reflects with another strength.
+                    self.amplitude_samples = 0;
+                }
                 self.info = self.variance_from(x, width_sigma_m).recip();
                 self.side_heard = side;
                 x + side * d
@@ -201,19 +229,29 @@ impl Track {
         let w = 1.0 / (sigma_z * sigma_z);
         self.value = (self.value * self.info + obs * w) / (self.info + w);
         self.info += w;
-        let n = self.n_obs as f64;
+        let n = self.amplitude_samples as f64;
         self.log_amplitude = (self.log_amplitude * n + a.max(1e-6).ln()) / (n + 1.0);
+        self.amplitude_samples += 1;
         self.n_obs += 1;
         self.last_distance_m = d;
         self.hits += 1;
         self.predicted += 1;
         self.misses_in_row = 0;
+        if self.confirmed() {
+            self.existence = 1.0;
+        }
     }
 
-    /// Records a miss: predicted within range but not heard.
-    pub fn miss(&mut self) {
+    /// Records a miss: predicted within range but not heard. The existence follows Bayes'
+    /// rule: with e the prior existence at this pose (the last one times the survival
+    /// `survival`) and `detection` the chance that an existing track is heard, e ← e(1 − P_d) /
+    /// (1 − e·P_d). Echo paths end (a crossed reflector hides what lies beyond it, a static's
+    /// reflectors no longer bracket the robot), so each miss makes the next likelier.
+    pub fn miss(&mut self, detection: f64, survival: f64) {
         self.predicted += 1;
         self.misses_in_row += 1;
+        let e = self.existence * survival;
+        self.existence = e * (1.0 - detection) / (1.0 - e * detection);
     }
 }
 
@@ -224,7 +262,7 @@ mod tests {
     #[test]
     fn a_point_track_follows_the_robot_past_its_reflector() {
         // Born ahead: the robot at 2 hears an echo at 5 → p = 7.
-        let mut t = Track::tentative(1, 1, TrackKind::Point, 1.0, 0, 2.0, 5.0, 0.5, 0.1);
+        let mut t = Track::tentative(1, 1, TrackKind::Point, 1.0, 0, 2.0, 5.0, 0.5, 0.1, 0.3);
         assert_eq!(t.predict(4.0), (3.0, 1.0));
         t.observe(4.0, 3.1, 0.5, 0.1, 0.3);
         assert!((t.sigma() - 0.1 / 2f64.sqrt()).abs() < 1e-12);
@@ -234,7 +272,7 @@ mod tests {
         assert!((d - 1.95).abs() < 1e-12 && side == -1.0);
         assert!((t.variance_from(9.0, 0.3) - (t.sigma().powi(2) + 0.09)).abs() < 1e-12);
         assert!((t.variance_from(6.0, 0.3) - t.sigma().powi(2)).abs() < 1e-15);
-        let s = Track::tentative(2, 1, TrackKind::Static, 0.0, 0, 2.0, 5.0, 0.5, 0.1);
+        let s = Track::tentative(2, 1, TrackKind::Static, 0.0, 0, 2.0, 5.0, 0.5, 0.1, 0.3);
         assert_eq!(s.predict(30.0), (5.0, 0.0));
         assert_eq!(t.last_distance_m, 3.1);
     }
@@ -245,7 +283,7 @@ mod tests {
         // at 9, with the junction's error doubled and the width added.
         let near = Track::known(1, 11.0, 0.05);
         let far = Track::known(2, 13.0, 0.1);
-        let m = Track::mirror(3, 7, 4, &far, &near, 0.3);
+        let m = Track::mirror(3, 7, 4, &far, &near, 0.3, 0.5);
         assert!((m.value - 9.0).abs() < 1e-12);
         assert!((m.sigma().powi(2) - (0.01 + 4.0 * 0.0025 + 0.09)).abs() < 1e-12);
         assert_eq!((m.predict(12.0), m.group, m.confirmed()), ((3.0, -1.0), Some(7), false));
@@ -254,7 +292,43 @@ mod tests {
         let mut heard = m.clone();
         heard.observe(12.0, 3.05, 0.2, 0.05, 0.3);
         assert!(heard.ready(12.0, 3, 0.3));
-        let born = Track::tentative(4, 8, TrackKind::Point, -1.0, 4, 12.0, 3.0, 0.2, 0.05);
+        let born = Track::tentative(4, 8, TrackKind::Point, -1.0, 4, 12.0, 3.0, 0.2, 0.05, 0.3);
         assert!(!born.ready(12.0, 3, 0.3));
+    }
+
+    #[test]
+    fn the_existence_of_a_missed_track_is_the_survival_models_posterior() {
+        // A track heard at pose 0 survives each step with probability ps and, while it
+        // exists, is heard with probability pd. The chance of k misses in a row, enumerated
+        // over the step after which it died (or never), must equal the product of the
+        // predictive miss probabilities 1 − ps·e·pd the filter charges, e updated by Bayes.
+        let (pd, ps) = (0.8, 0.9);
+        let mut t = Track::known(1, 5.0, 0.1);
+        t.observe(0.0, 5.0, 0.2, 0.02, 0.3);
+        assert_eq!(t.existence, 1.0);
+        let mut product = 1.0;
+        for k in 1..=6_i32 {
+            product *= 1.0 - ps * t.existence * pd;
+            t.miss(pd, ps);
+            let enumerated: f64 =
+                (0..k).map(|j| ps.powi(j) * (1.0 - ps) * (1.0 - pd).powi(j)).sum::<f64>() + ps.powi(k) * (1.0 - pd).powi(k);
+            assert!((product - enumerated).abs() < 1e-12, "{k} misses: {product} vs {enumerated}");
+        }
+        assert!(t.existence < 0.01);
+        // Heard again, it exists.
+        t.observe(1.0, 4.0, 0.2, 0.02, 0.3);
+        assert_eq!(t.existence, 1.0);
+    }
+
+    #[test]
+    fn a_tracks_amplitude_is_learnt_per_side_of_its_reflector() {
+        let mut t = Track::tentative(1, 1, TrackKind::Point, 1.0, 0, 2.0, 5.0, 0.4, 0.1, 0.3);
+        t.observe(3.0, 4.0, 0.1, 0.1, 0.3);
+        assert_eq!(t.amplitude_samples, 2);
+        assert!((t.log_amplitude - (0.4f64.ln() + 0.1f64.ln()) / 2.0).abs() < 1e-12);
+        // From the far side its other face answers: the mean starts again.
+        t.observe(9.0, 2.0, 0.7, 0.1, 0.3);
+        assert_eq!(t.amplitude_samples, 1);
+        assert!((t.log_amplitude - 0.7f64.ln()).abs() < 1e-12);
     }
 }
