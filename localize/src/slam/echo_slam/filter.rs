@@ -8,7 +8,9 @@
 //!
 //! the odometry prior times, for every track k predicted in range, the chance that it is
 //! heard (q_k = existence × detection rate) at the echo ξ* nearest its prediction μ_k(x), or
-//! missed; λ is the density of echoes per metre at the pose, the clutter's. S is evaluated on a
+//! missed; λ is the density of echoes per metre at the pose, the clutter's. Each hit's
+//! likelihood ratio also includes its amplitude's (`amplitude_gain`), and q of a confirmed
+//! track falls with its misses (its existence, [`Track::miss`]). S is evaluated on a
 //! grid of σz/2 over the odometry window (its terms are Gaussian bumps around
 //! x = p_k ∓ ξ_i, so the cost is that of the bumps, not of grid × tracks). Each local maximum
 //! within `mode_drop` of the best becomes a child hypothesis: at its position the echoes are
@@ -178,7 +180,7 @@ fn clutter_amplitude_density(amplitudes: &[Vec<f64>]) -> Vec<Vec<f64>> {
     let ln: Vec<Vec<f64>> = amplitudes.iter().map(|a| a.iter().map(|v| v.max(1e-6).ln()).collect()).collect();
     let all = ln.iter().flatten().copied();
     let (lo, hi) = all.clone().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
-    if !(hi - lo > 1e-9) {
+    if hi - lo <= 1e-9 {
         return vec![Vec::new(); amplitudes.len()];
     }
     let bins = ((hi - lo) / AMPLITUDE_BIN).ceil() as usize + 3;

@@ -28,7 +28,10 @@
 //!    hypothesis' tracks (each echo explained at most once, the rest by a clutter density: a
 //!    likelihood ratio, not a count) and keeps the distinct local maxima as competing children.
 //!    Unexplained echoes are born as tentative points ahead and behind and as a static; motion
-//!    confirms one ([`tracks`]).
+//!    confirms one ([`tracks`]). A hit's likelihood includes its amplitude against the
+//!    track's (a reflector's echo keeps its strength from pose to pose; see
+//!    [`filter`]), and a confirmed track that is missed becomes likelier to be gone (its
+//!    existence; [`tracks::Track::miss`]), at the rate of ending the first solution shows.
 //! 2. **Joint solve** ([`batch`]): the best hypothesis' poses and point tracks as one sparse
 //!    linear least-squares problem, one factor per echo, solved robustly (GNC-TLS), then every
 //!    echo re-assigned to the solved map and solved again; the echo noise is estimated from the
@@ -91,8 +94,9 @@ pub struct EchoSlamSettings {
     pub amplitude_outlier: f64,
     /// Probability that a track predicted in range is heard (default 0.8).
     pub detection_probability: f64,
-    /// Probability that a confirmed track's echo path survives from one pose to the next
-    /// (default 0.9; see [`tracks::Track::miss`]).
+    /// Probability that a confirmed track's echo path survives from one pose to the next, as
+    /// the first pass assumes it (default 0.9; see [`tracks::Track::miss`]); the later passes
+    /// use the rate the first pass's solution shows.
     pub track_survival: f64,
     /// A reflector last heard within this distance can be crossed, hiding the copies of
     /// features beyond it, m (default 3).
@@ -238,8 +242,12 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
         fallback(input, est);
         return;
     };
+    // What the first solution shows of the model's parameters: the echo noise and the rate at
+    // which echo paths end.
     let sigma_z = first_solved.sigma_z_m;
-    // Candidates at that noise: a pass around the odometry and one around the first solution;
+    let fitted = EchoSlamSettings { track_survival: survival(input, &first_solved, s.track_survival), ..*s };
+    let s = &fitted;
+    // Candidates with them: a pass around the odometry and one around the first solution;
     // the most likely wins (the likelihood, not the search, decides between them).
     let mut hyps = odometry_pass(input, sigma_z, s);
     let guided = filter::Search { around: filter::Around::Guided { reference: &first_solved.x, sigma_m: GUIDE_SIGMA_M }, lenient: false };
@@ -252,7 +260,6 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     };
     let n = input.echoes.len();
     let mut var: Vec<f64> = solved.sigma.iter().map(|v| v * v).collect();
-    // The competing hypotheses: their spread, weighted by likelihood, widens σ.
     // The competing hypotheses' spread widens σ, each weighted by its tempered likelihood
     // relative to the best (the mixture's variance).
     let tau = s.evidence_temperature;
@@ -299,6 +306,40 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     est.x = solved.x;
     est.constraints = Constraints { used: solved.used, rejected: solved.rejected };
 }
+
+/// The survival of echo paths from pose to pose that a solution shows: of the poses at which
+/// a solved track (point or static, two echoes or more) was heard, the share after which it
+/// was never heard again although still predicted in range. Tracks end where the robot
+/// crosses what hides or creates them (manholes, junctions); how often depends on the network,
+/// and on the measurement model's echo sets they hardly end. Bounded to [`SURVIVAL_BOUNDS`];
+/// `prior` when the solution has too few tracks to tell.
+fn survival(input: &Input, solved: &batch::Solved, prior: f64) -> f64 {
+    let n = input.echoes.len();
+    let (mut heard, mut ended) = (0usize, 0usize);
+    let mut count = |poses: Vec<usize>, predicted: &dyn Fn(usize) -> f64| {
+        let (Some(&first), Some(&last)) = (poses.iter().min(), poses.iter().max()) else { return };
+        if poses.len() < 2 {
+            return;
+        }
+        heard += last - first + 1;
+        if last + 1 < n && predicted(last + 1) > 0.4 && predicted(last + 1) <= input.range_m {
+            ended += 1;
+        }
+    };
+    for t in &solved.tracks {
+        count(t.observations.iter().map(|o| o.pose).collect(), &|k| (t.p - solved.x[k]).abs());
+    }
+    for (c, obs) in &solved.statics {
+        count(obs.iter().map(|o| o.0).collect(), &|_| *c);
+    }
+    if heard < 20 {
+        return prior;
+    }
+    (1.0 - ended as f64 / heard as f64).clamp(SURVIVAL_BOUNDS.0, SURVIVAL_BOUNDS.1)
+}
+
+/// The range of the fitted survival rate.
+const SURVIVAL_BOUNDS: (f64, f64) = (0.8, 0.99);
 
 /// The hypotheses of a pass around the odometry. Strict assignment cannot confirm a track where
 /// echoes are so dense that a tentative track's likelihood ratio never beats its miss: its
@@ -439,6 +480,30 @@ mod tests {
                 assert!((a - b).abs() < 0.1, "m {m}, l {l}, pose {t}: {a:.2} vs {b:.2}");
             }
         }
+    }
+
+    #[test]
+    fn the_survival_rate_counts_the_tracks_that_end_in_range() {
+        // 20 poses a metre apart, sensing range 50 m. Ten reflectors ahead at 30–39 m: five
+        // heard at poses 0–9 and never again although still in range (their paths ended), five
+        // heard throughout; one behind at −46 m heard at poses 0–4 and then out of range (not
+        // an end). Heard poses 50 + 100 + 5, ends 5.
+        let n = 20;
+        let x: Vec<f64> = (0..n).map(|t| t as f64).collect();
+        let track = |p: f64, poses: std::ops::Range<usize>| batch::SolvedTrack {
+            p,
+            sigma: 0.01,
+            width_m: None,
+            observations: poses.map(|t| batch::Observation { pose: t, echo: 0, side: (p - x[t]).signum() }).collect(),
+        };
+        let mut tracks: Vec<batch::SolvedTrack> = (0..10).map(|k| track(30.0 + k as f64, if k < 5 { 0..10 } else { 0..n })).collect();
+        tracks.push(track(-46.0, 0..5));
+        let solved = batch::Solved { x: x.clone(), sigma: vec![0.1; n], tracks, statics: Vec::new(), sigma_z_m: 0.02, used: 0, rejected: 0, thinned: 0 };
+        let input = Input::without_amplitudes(vec![vec![1.0]; n], vec![1.0; n - 1], 0.02, 0.5, 0.0, None, 50.0);
+        assert!((survival(&input, &solved, 0.5) - (1.0 - 5.0 / 155.0)).abs() < 1e-12);
+        // Too little to tell: the prior.
+        let few = batch::Solved { tracks: solved.tracks[..1].to_vec(), ..solved.clone() };
+        assert_eq!(survival(&input, &few, 0.5), 0.5);
     }
 
     #[test]
