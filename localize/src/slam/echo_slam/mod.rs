@@ -498,7 +498,16 @@ mod tests {
         };
         let mut tracks: Vec<batch::SolvedTrack> = (0..10).map(|k| track(30.0 + k as f64, if k < 5 { 0..10 } else { 0..n })).collect();
         tracks.push(track(-46.0, 0..5));
-        let solved = batch::Solved { x: x.clone(), sigma: vec![0.1; n], tracks, statics: Vec::new(), sigma_z_m: 0.02, used: 0, rejected: 0, thinned: 0 };
+        let solved = batch::Solved {
+            x: x.clone(),
+            sigma: vec![0.1; n],
+            tracks,
+            statics: Vec::new(),
+            sigma_z_m: 0.02,
+            used: 0,
+            rejected: 0,
+            thinned: 0,
+        };
         let input = Input::without_amplitudes(vec![vec![1.0]; n], vec![1.0; n - 1], 0.02, 0.5, 0.0, None, 50.0);
         assert!((survival(&input, &solved, 0.5) - (1.0 - 5.0 / 155.0)).abs() < 1e-12);
         // Too little to tell: the prior.
