@@ -128,7 +128,7 @@ impl Pred {
 pub const KNOWN_START_ID: u32 = 0;
 
 /// Echoes nearer than this are the direct sound, blanked by the front end, m.
-const BLANK_M: f64 = 0.4;
+pub const BLANK_M: f64 = 0.4;
 
 /// A track's chance of being heard when predicted in range: its existence (1 when
 /// confirmed) times the prior detection probability. The probability is the same for every

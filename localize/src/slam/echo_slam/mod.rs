@@ -322,7 +322,7 @@ fn survival(input: &Input, solved: &batch::Solved, prior: f64) -> f64 {
             return;
         }
         heard += last - first + 1;
-        if last + 1 < n && predicted(last + 1) > 0.4 && predicted(last + 1) <= input.range_m {
+        if last + 1 < n && predicted(last + 1) > filter::BLANK_M && predicted(last + 1) <= input.range_m {
             ended += 1;
         }
     };
