@@ -4,7 +4,7 @@ use localize::dataset::survey::Survey;
 use localize::dataset::truth::Truth;
 use sim::acoustics::synthesizer::{LEAD_SAMPLES, Synthesizer};
 use sim::robot::chirp::chirp;
-use sim::robot::dataset::{WriteOptions, write_dataset};
+use sim::robot::dataset::{DatasetSummary, WriteOptions, write_dataset};
 use sim::robot::noise::power;
 use sim::robot::recording::{Convolver, record};
 use sim::robot::settings::SurveySettings;
@@ -13,6 +13,11 @@ use std::path::{Path, PathBuf};
 
 fn lab() -> Scenario {
     Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../networks/lab.toml")).unwrap()
+}
+
+/// Writes a survey of the scenario's default route with its own synthesis, no progress bar.
+fn write(net: &Scenario, s: &SurveySettings, dir: &Path, options: WriteOptions) -> sim::error::Result<DatasetSummary> {
+    write_dataset(&net.network, net.network.default_route().unwrap(), net.synthesis.clone(), s, dir, options, &|_| {})
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -84,18 +89,7 @@ fn same_seed_gives_identical_bytes_whatever_the_thread_count() {
     let s = SurveySettings { step_m: 4.0, ..SurveySettings::default() };
     let run = |dir: &Path, threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| {
-            write_dataset(
-                &net.network,
-                net.network.default_route().unwrap(),
-                net.synthesis.clone(),
-                &s,
-                dir,
-                WriteOptions::default(),
-                &|_| {},
-            )
-        })
-        .unwrap();
+        pool.install(|| write(&net, &s, dir, WriteOptions::default())).unwrap();
     };
     let (a, b, c) = (tmp("t1"), tmp("t2"), tmp("t3"));
     run(&a, 1);
@@ -113,33 +107,12 @@ fn same_seed_gives_identical_bytes_whatever_the_thread_count() {
     assert!(!std::fs::read_to_string(a.join("survey.toml")).unwrap().contains("x_m"));
     // A different seed changes the recordings.
     let d = tmp("t4");
-    write_dataset(
-        &net.network,
-        net.network.default_route().unwrap(),
-        net.synthesis.clone(),
-        &SurveySettings { seed: 2, ..s.clone() },
-        &d,
-        WriteOptions::default(),
-        &|_| {},
-    )
-    .unwrap();
+    write(&net, &SurveySettings { seed: 2, ..s.clone() }, &d, WriteOptions::default()).unwrap();
     assert_ne!(bytes_of(&a), bytes_of(&d));
     // A rerun into the same folder refuses to mix datasets, unless forced.
-    let e =
-        write_dataset(&net.network, net.network.default_route().unwrap(), net.synthesis.clone(), &s, &a, WriteOptions::default(), &|_| {})
-            .unwrap_err()
-            .to_string();
+    let e = write(&net, &s, &a, WriteOptions::default()).unwrap_err().to_string();
     assert!(e.contains("refusing to mix datasets"), "{e}");
-    write_dataset(
-        &net.network,
-        net.network.default_route().unwrap(),
-        net.synthesis.clone(),
-        &s,
-        &a,
-        WriteOptions { force: true, write_ir: false },
-        &|_| {},
-    )
-    .unwrap();
+    write(&net, &s, &a, WriteOptions { force: true, write_ir: false }).unwrap();
     for dir in [a, b, c, d] {
         std::fs::remove_dir_all(dir).unwrap();
     }
@@ -183,8 +156,7 @@ fn recordings_stay_within_full_scale() {
     let net = lab();
     let dir = tmp("scale");
     let s = SurveySettings { step_m: 6.0, snr_db: -5.0, ..SurveySettings::default() };
-    write_dataset(&net.network, net.network.default_route().unwrap(), net.synthesis.clone(), &s, &dir, WriteOptions::default(), &|_| {})
-        .unwrap();
+    write(&net, &s, &dir, WriteOptions::default()).unwrap();
     let w = localize::files::read_wav(&dir.join("rec_0000.wav")).unwrap();
     assert!(w.samples.iter().all(|v| v.abs() <= 0.9 + 1e-6));
     assert_eq!(w.samples.len(), 24000);
@@ -215,17 +187,7 @@ fn bad_survey_settings_name_the_field() {
     let f = std::env::temp_dir().join(format!("echopipe-a-file-{}", std::process::id()));
     std::fs::write(&f, b"x").unwrap();
     let net = lab();
-    let e = write_dataset(
-        &net.network,
-        net.network.default_route().unwrap(),
-        net.synthesis.clone(),
-        &d(),
-        &f,
-        WriteOptions::default(),
-        &|_| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let e = write(&net, &d(), &f, WriteOptions::default()).unwrap_err().to_string();
     assert!(e.contains("is a file"), "{e}");
     assert_eq!(std::fs::read(&f).unwrap(), b"x", "nothing already written is lost");
     std::fs::remove_file(f).unwrap();
@@ -256,16 +218,7 @@ fn labels_are_compact_and_complete_for_what_is_scored() {
         let dir = tmp(&format!("labels-{name}"));
         let s = net.survey.clone();
         let full = SurveySettings { labels: sim::robot::settings::Labels::Full, ..s.clone() };
-        write_dataset(
-            &net.network,
-            net.network.default_route().unwrap(),
-            net.synthesis.clone(),
-            &full,
-            &dir,
-            WriteOptions::default(),
-            &|_| {},
-        )
-        .unwrap();
+        write(&net, &full, &dir, WriteOptions::default()).unwrap();
         let wav = bytes(&dir, |n| n.ends_with(".wav"));
         let truth_bytes = bytes(&dir, |n| n == "truth.json");
         assert!(truth_bytes * 4 <= wav, "{name}: truth.json {truth_bytes} bytes, WAVs {wav}");
@@ -288,16 +241,7 @@ fn labels_are_compact_and_complete_for_what_is_scored() {
         }
         assert_eq!(kept, listed, "{name}");
         // Without `full`, no arrivals.csv: a compact rerun removes the old one.
-        write_dataset(
-            &net.network,
-            net.network.default_route().unwrap(),
-            net.synthesis.clone(),
-            &s,
-            &dir,
-            WriteOptions { force: true, write_ir: false },
-            &|_| {},
-        )
-        .unwrap();
+        write(&net, &s, &dir, WriteOptions { force: true, write_ir: false }).unwrap();
         assert!(!dir.join("arrivals.csv").exists(), "{name}");
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -309,17 +253,7 @@ fn labels_beyond_the_limit_are_refused_before_writing() {
     let net = lab();
     let dir = tmp("label-limit");
     let s = SurveySettings { max_label_bytes: Some(10_000), ..SurveySettings::default() };
-    let e = write_dataset(
-        &net.network,
-        net.network.default_route().unwrap(),
-        net.synthesis.clone(),
-        &s,
-        &dir,
-        WriteOptions::default(),
-        &|_| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let e = write(&net, &s, &dir, WriteOptions::default()).unwrap_err().to_string();
     assert!(e.contains("max_label_bytes = 10000") && e.contains("truth.json"), "{e}");
     let left: Vec<String> = std::fs::read_dir(&dir)
         .map(|d| d.flatten().map(|e| e.file_name().to_string_lossy().to_string()).filter(|n| !n.starts_with('.')).collect())
