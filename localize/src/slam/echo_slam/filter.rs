@@ -130,13 +130,12 @@ pub const KNOWN_START_ID: u32 = 0;
 /// Echoes nearer than this are the direct sound, blanked by the front end, m.
 pub const BLANK_M: f64 = 0.4;
 
-/// A track's chance of being heard when predicted in range: its existence (1 when
-/// confirmed) times the prior detection probability. The probability is the same for every
+/// A track's chance of being heard when predicted in range: its prior existence
+/// ([`Track::prior_existence`]) times the prior detection probability. The probability is the same for every
 /// track: estimated from a track's own hits, it would reward a hypothesis for retiring the
 /// tracks that miss.
 fn pred(t: &Track, x: f64, s: &EchoSlamSettings, sigma_z: f64) -> Pred {
-    let existence = if t.confirmed() { t.existence * s.track_survival } else { t.existence };
-    let q = existence * s.detection_probability;
+    let q = t.prior_existence(s.track_survival) * s.detection_probability;
     Pred { q, sigma: (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt(), ln_miss: (1.0 - q).ln() }
 }
 
@@ -592,8 +591,7 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
         if let Some(g) = tr.group
             && tr.ready(x, s.confirm_hits, s.confirm_motion_m)
         {
-            tr.group = None;
-            tr.existence = 1.0;
+            tr.confirm();
             confirmed_groups.push(g);
             confirmed.push(tr.id);
         }
@@ -643,8 +641,7 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
             used[i] = true;
             let side = m.predict(x).1;
             m.observe(x, e.d[i], e.a[i], sigma_z, s.reflector_width_sigma_m);
-            m.group = None;
-            m.existence = 1.0;
+            m.confirm();
             confirmed.push(m.id);
             births.push(Assignment { echo: i, track: m.id, kind: TrackKind::Point, side });
         }

@@ -242,15 +242,29 @@ impl Track {
         }
     }
 
-    /// Records a miss: predicted within range but not heard. The existence follows Bayes'
-    /// rule: with e the prior existence at this pose (the last one times the survival
-    /// `survival`) and `detection` the chance that an existing track is heard, e ← e(1 − P_d) /
-    /// (1 − e·P_d). Echo paths end (a crossed reflector hides what lies beyond it, a static's
-    /// reflectors no longer bracket the robot), so each miss makes the next likelier.
+    /// Confirms a tentative track: it has been heard where its interpretation predicted, so
+    /// its echo path exists.
+    pub fn confirm(&mut self) {
+        self.group = None;
+        self.existence = 1.0;
+    }
+
+    /// The probability that the track exists at the next pose, before it is heard or missed:
+    /// a confirmed track's existence times the survival `survival` of echo paths from pose to
+    /// pose; a tentative track's prior.
+    pub fn prior_existence(&self, survival: f64) -> f64 {
+        if self.confirmed() { self.existence * survival } else { self.existence }
+    }
+
+    /// Records a miss of a confirmed track: predicted within range but not heard. The
+    /// existence follows Bayes' rule: with e its [`Track::prior_existence`] and `detection` the
+    /// chance that an existing track is heard, e ← e(1 − P_d) / (1 − e·P_d). Echo paths end (a
+    /// crossed reflector hides what lies beyond it, a static's reflectors no longer bracket the
+    /// robot), so each miss makes the next likelier.
     pub fn miss(&mut self, detection: f64, survival: f64) {
         self.predicted += 1;
         self.misses_in_row += 1;
-        let e = self.existence * survival;
+        let e = self.prior_existence(survival);
         self.existence = e * (1.0 - detection) / (1.0 - e * detection);
     }
 }
