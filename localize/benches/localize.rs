@@ -1,6 +1,9 @@
 //! Bench of localization time against the number of poses T = 30, 300, 3000, on a long route
 //! with a lateral about every 12 m, echoes from the measurement model within 75 m (σz = 0.1 m,
-//! up to 4 false positives and 1 missing echo per pose) and σu = 0.5 m.
+//! up to 4 false positives and 1 missing echo per pose) and σu = 0.5 m. Before timing, each
+//! algorithm's accuracy on each survey is printed once: the error rate (share of poses off by
+//! more than 0.5 m), the median error, the shares of errors within 1σ and 2σ, and the time of
+//! that one run (`cargo bench -p echopipe-localize --bench localize -- none` prints only these).
 //!
 //! And the worst case: every pose hears as many echoes as the localizer keeps
 //! (`MAX_ECHOES_PER_POSE`), all of them clutter uniform over 75 m, and σu = 50 m makes every
@@ -16,7 +19,8 @@ use std::hint::black_box;
 
 const RANGE_M: f64 = 75.0;
 
-fn scenario(poses: usize) -> Input {
+/// The survey of `poses` poses and the true positions.
+fn scenario(poses: usize) -> (Input, Vec<f64>) {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let length = poses as f64 * 2.5 + 1.0;
     let (mut m, mut l) = (vec![0.0], vec![0.0]);
@@ -53,7 +57,26 @@ fn scenario(poses: usize) -> Input {
         })
         .collect();
     let odometry = positions.windows(2).map(|w| w[1] - w[0] + u.sample(&mut rng)).collect();
-    Input::without_amplitudes(echoes, odometry, 0.1, 0.5, positions[0], None, RANGE_M)
+    (Input::without_amplitudes(echoes, odometry, 0.1, 0.5, positions[0], None, RANGE_M), positions)
+}
+
+/// Prints how far `alg`'s estimate lies from the truth.
+fn accuracy(loc: &Localizer, input: &Input, truth: &[f64], alg: Algorithm) {
+    let start = std::time::Instant::now();
+    let est = loc.localize(input, alg, None).expect("valid input");
+    let seconds = start.elapsed().as_secs_f64();
+    let n = truth.len() as f64;
+    let mut err: Vec<f64> = est.x.iter().zip(truth).map(|(a, b)| (a - b).abs()).collect();
+    let within = |k: f64| err.iter().zip(&est.sigma).filter(|(e, s)| **e <= k * **s).count() as f64 / n;
+    let (w1, w2) = (within(1.0), within(2.0));
+    let rate = err.iter().filter(|&&e| e > 0.5).count() as f64 / n;
+    err.sort_by(f64::total_cmp);
+    eprintln!(
+        "{} T = {}: error rate {rate:.3}, median error {:.3} m, within 1σ / 2σ {w1:.2} / {w2:.2} ({seconds:.2} s once)",
+        alg.name(),
+        truth.len(),
+        err[err.len() / 2]
+    );
 }
 
 fn bench(c: &mut Criterion) {
@@ -62,7 +85,8 @@ fn bench(c: &mut Criterion) {
         let mut g = c.benchmark_group(format!("localize_{}", alg.name()));
         g.sample_size(10);
         for poses in [30usize, 300, 3000] {
-            let input = scenario(poses);
+            let (input, truth) = scenario(poses);
+            accuracy(&loc, &input, &truth, alg);
             g.bench_with_input(BenchmarkId::from_parameter(poses), &input, |b, inp| {
                 b.iter(|| black_box(loc.localize(inp, alg, None).expect("valid input")))
             });

@@ -11,12 +11,14 @@
 //! the trajectory), on the envelope of the normal equations with the variables ordered by
 //! position, so time and memory grow linearly with the survey. With the solution, every echo is
 //! assigned again — one to one per pose, to the nearest prediction of a point or a static
-//! within the gate — and the graph is solved again.
+//! within the gate, a static only within the poses it was heard at — and the graph is solved
+//! again.
 //!
-//! The echo noise is then estimated from the data ([`noise`]: a Gaussian-plus-clutter mixture
-//! fitted to the residuals around every prediction), bounded to [σz/4, 4σz] of the survey's
-//! nominal σz. The last solve uses σ̂z, so that the marginal σ of every pose (the diagonal of
-//! the selected inverse) follows the noise the echoes show.
+//! The echo noise is then estimated from the data ([`noise`]: the robust scale of how the
+//! echoes of tracks heard at neighbouring poses move against each other, which no fitted
+//! position enters), bounded to [σz/4, 4σz] of the survey's nominal σz. The last solve uses
+//! σ̂z, so that the marginal σ of every pose (the diagonal of the selected inverse) follows the
+//! noise the echoes show.
 
 use super::EchoSlamSettings;
 use super::filter::{Hypothesis, KNOWN_START_ID};
@@ -197,7 +199,12 @@ fn within_budget(
 }
 
 /// Assigns every echo again, one to one per pose, to the side or static whose prediction is
-/// nearest within `gate`·σ. A side predicts only from its own side of the robot.
+/// nearest within `gate`·σ. A side predicts only from its own side of the robot, at every
+/// pose (so a track the pass lost for a while takes its echoes back); a static only between
+/// the first and the last pose it was heard at: it exists only while the robot lies between
+/// the two reflectors that make it, and its distance does not change, so elsewhere it would
+/// take whatever echo lies near it — with echoes a metre apart, one at most poses of the
+/// survey.
 fn reassociate(
     input: &Input,
     x: &[f64],
@@ -210,12 +217,18 @@ fn reassociate(
     let mut out: Vec<Side> = sides.iter().map(|s| Side { obs: Vec::new(), ..s.clone() }).collect();
     let mut stat: Vec<Static> = statics.iter().map(|(c, _)| (*c, Vec::new())).collect();
     let n_sides = sides.len();
+    // The poses each static was heard between: it takes echoes there only.
+    let spans: Vec<(usize, usize)> = sides
+        .iter()
+        .map(|_| (0, usize::MAX))
+        .chain(statics.iter().map(|(_, heard)| heard.iter().fold((usize::MAX, 0), |(lo, hi), h| (lo.min(h.0), hi.max(h.0)))))
+        .collect();
     for (t, z) in input.echoes.iter().enumerate() {
         // (|residual|, side or static, echo)
         let mut cands: Vec<(f64, usize, usize)> = Vec::new();
         let predictions = sides.iter().zip(p).map(|(s, &v)| s.side * (v - x[t])).chain(stat.iter().map(|s| s.0));
         for (k, mu) in predictions.enumerate() {
-            if mu <= 0.0 {
+            if mu <= 0.0 || t < spans[k].0 || t > spans[k].1 {
                 continue;
             }
             let lo = z.partition_point(|&d| d < mu - gate * sigma_z);
@@ -245,44 +258,53 @@ fn reassociate(
     (out, stat)
 }
 
-/// The echo noise σ the solution shows. Around every side's prediction at every pose that
-/// heard it, the residuals r of all echoes within ±W (W = 5σ of the current estimate) follow a
-/// mixture: the side's own echo, N(0, σ²), with weight w, and unrelated echoes, uniform over
-/// [−W, W]. Taking only the nearest echo would bias σ low where echoes are dense (an
-/// unrelated echo is often nearer than the true one: threefold at a metre's spacing of
-/// echoes with σ = 0.1 m); the mixture's σ, fitted by expectation–maximisation, is not.
-/// Returns `sigma_z` when there are too few residuals.
-fn noise(input: &Input, x: &[f64], sides: &[Side], p: &[f64], sigma_z: f64) -> f64 {
-    let w_half = 5.0 * sigma_z;
-    let mut r: Vec<f64> = Vec::new();
-    for (side, &v) in sides.iter().zip(p) {
-        for b in &side.obs {
-            let mu = side.side * (v - x[b.pose]);
-            let z = &input.echoes[b.pose];
-            let lo = z.partition_point(|&d| d < mu - w_half);
-            r.extend(z[lo..].iter().take_while(|&&d| d <= mu + w_half).map(|&d| d - mu));
+/// The echo noise σ the association shows, from differences that no fitted position enters.
+/// A point track heard from the same side at poses t and t + 1 moves its echo by s·(ξ' − ξ) =
+/// −(x_{t+1} − x_t) plus the difference of two echo noises (variance 2σ²); the k ≥ 3 tracks
+/// heard at the same pair of poses share the motion, so each one's move less their median
+/// is noise of variance about 2σ²(1 − 1/k) (exact for the mean; the median, robust to a wrong
+/// association, is near it). A static heard at t and t + 1 gives ξ' − ξ, variance 2σ². Each
+/// scaled to one echo, their robust scale (1.4826 × the median absolute value: a wrong
+/// association is an outlier, not a wider Gaussian) is σ.
+///
+/// Residuals about the solved positions would not do: the positions are fitted to echoes the
+/// association chose for being near their predictions, and with echoes a metre apart or
+/// closer the fit and the choice tighten each other, round after round, to a fraction of the
+/// true noise (a measured quarter on a 75 m range). Returns `sigma_z` with fewer than ten
+/// differences.
+fn noise(input: &Input, sides: &[Side], statics: &[Static], sigma_z: f64) -> f64 {
+    let mut moves: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+    for side in sides {
+        for w in side.obs.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if b.pose == a.pose + 1 && a.side == b.side {
+                let v = a.side * (input.echoes[b.pose][b.echo] - input.echoes[a.pose][a.echo]);
+                moves.entry(a.pose).or_default().push(v);
+            }
         }
     }
-    if r.len() < 10 {
+    let mut unit: Vec<f64> = Vec::new();
+    for v in moves.values_mut().filter(|v| v.len() >= 3) {
+        let k = v.len() as f64;
+        let mid = v.len() / 2;
+        let median = *v.select_nth_unstable_by(mid, f64::total_cmp).1;
+        let scale = (k / (k - 1.0)).sqrt() / std::f64::consts::SQRT_2;
+        unit.extend(v.iter().map(|m| (m - median).abs() * scale));
+    }
+    for (_, heard) in statics {
+        for w in heard.windows(2) {
+            let ((t0, e0), (t1, e1)) = (w[0], w[1]);
+            if t1 == t0 + 1 {
+                unit.push((input.echoes[t1][e1] - input.echoes[t0][e0]).abs() / std::f64::consts::SQRT_2);
+            }
+        }
+    }
+    if unit.len() < 10 {
         return sigma_z;
     }
-    let (mut sigma, mut w) = (sigma_z, 0.5);
-    let uniform = 1.0 / (2.0 * w_half);
-    for _ in 0..50 {
-        let (mut sw, mut swr2) = (0.0, 0.0);
-        for &ri in &r {
-            let g = w * (-0.5 * (ri / sigma).powi(2)).exp() / ((2.0 * std::f64::consts::PI).sqrt() * sigma);
-            let resp = g / (g + (1.0 - w) * uniform);
-            sw += resp;
-            swr2 += resp * ri * ri;
-        }
-        if sw <= 0.0 {
-            break;
-        }
-        w = (sw / r.len() as f64).clamp(1e-3, 1.0 - 1e-3);
-        sigma = (swr2 / sw).sqrt().max(1e-4 * sigma_z);
-    }
-    sigma
+    let mid = unit.len() / 2;
+    let (_, median, _) = unit.select_nth_unstable_by(mid, f64::total_cmp);
+    1.4826 * *median
 }
 
 /// Solves a hypothesis jointly (see the module docs), starting from echo noise `sigma_z`;
@@ -310,7 +332,7 @@ pub fn solve(input: &Input, h: &Hypothesis, sigma_z: f64, s: &EchoSlamSettings) 
         weights = sol.weights;
     }
     // The echo noise the solution shows, then the final solve with it.
-    let sigma_z = noise(input, &x, &sides, &p, sigma_z).clamp(input.sigma_z_m * SCALE_BOUNDS.0, input.sigma_z_m * SCALE_BOUNDS.1);
+    let sigma_z = noise(input, &sides, &statics, sigma_z).clamp(input.sigma_z_m * SCALE_BOUNDS.0, input.sigma_z_m * SCALE_BOUNDS.1);
     let g = graph(input, &sides, &x, &p, sigma_z, s);
     let sol = g.solve(&weights, true)?;
     let rejected = weights.iter().filter(|&&w| w == 0.0).count();
@@ -390,5 +412,75 @@ mod tests {
         let (mut all, mut p_all, mut none) = (sides.clone(), positions(&sides, &x, &input), 0);
         within_budget(&input, &mut all, &x, &mut p_all, 0.1, &s, u64::MAX, &mut none);
         assert_eq!((all.len(), none), (30, 0));
+    }
+
+    /// A survey that moves the robot 0.5 m per pose past 12 reflectors ahead, heard with noise
+    /// N(0, σ²), among clutter a metre apart, and one static at 7.3 m heard at poses 10–39;
+    /// with the sides and the static associated as the pass would.
+    fn noisy(sigma: f64, seed: u64) -> (Input, Vec<Side>, Vec<Static>) {
+        use rand::{RngExt, SeedableRng};
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let z = Normal::new(0.0, sigma).expect("valid σ");
+        let poses = 60;
+        let (mut echoes, mut sides, mut statics) = (Vec::new(), Vec::new(), vec![(7.3, Vec::new())]);
+        for k in 0..12 {
+            sides.push(Side { track: k, side: 1.0, known: false, obs: Vec::new() });
+        }
+        for t in 0..poses {
+            let x = 0.5 * t as f64;
+            let mut e: Vec<f64> = (0..40).map(|_| rng.random::<f64>() * 40.0).collect();
+            for (k, side) in sides.iter_mut().enumerate() {
+                side.obs.push(Observation { pose: t, echo: e.len(), side: 1.0 });
+                e.push(40.0 + 3.0 * k as f64 - x + z.sample(&mut rng));
+            }
+            if (10..40).contains(&t) {
+                statics[0].1.push((t, e.len()));
+                e.push(7.3 + z.sample(&mut rng));
+            }
+            echoes.push(e);
+        }
+        let input = Input::without_amplitudes(echoes, vec![0.5; poses - 1], 0.1, 0.5, 0.0, None, 80.0);
+        (input, sides, statics)
+    }
+
+    #[test]
+    fn the_echo_noise_is_what_the_associated_echoes_show() {
+        for (sigma, seed) in [(0.02, 1), (0.1, 2), (0.3, 3)] {
+            let (input, sides, statics) = noisy(sigma, seed);
+            // Whatever the nominal σ, and with no positions at all.
+            for nominal in [0.05, 0.5] {
+                let est = noise(&input, &sides, &statics, nominal);
+                assert!((est / sigma - 1.0).abs() < 0.1, "σ {sigma}: estimated {est}");
+            }
+        }
+        // A sixth of the associations wrong (echoes of clutter, tens of metres off): within
+        // 25 % (the standard deviation would be metres).
+        let (input, mut sides, statics) = noisy(0.1, 4);
+        for side in sides.iter_mut().step_by(6) {
+            for o in &mut side.obs {
+                o.echo = (o.pose * 7 + side.track) % 40;
+            }
+        }
+        let est = noise(&input, &sides, &statics, 0.1);
+        assert!((est / 0.1 - 1.0).abs() < 0.25, "estimated {est}");
+        // Too little to tell: the nominal σ.
+        assert_eq!(noise(&input, &[], &[], 0.07), 0.07);
+    }
+
+    #[test]
+    fn a_static_takes_echoes_only_where_it_was_heard() {
+        let (mut input, sides, statics) = noisy(0.05, 5);
+        // An echo at the static's distance at pose 50, outside its span (poses 10–39).
+        input.echoes[50].push(7.3);
+        for z in &mut input.echoes {
+            z.sort_by(f64::total_cmp);
+        }
+        let x: Vec<f64> = (0..input.echoes.len()).map(|t| 0.5 * t as f64).collect();
+        let p: Vec<f64> = (0..sides.len()).map(|k| 40.0 + 3.0 * k as f64).collect();
+        let (_, stat) = reassociate(&input, &x, &sides, &p, &statics, 0.05, 3.0);
+        let poses: Vec<usize> = stat[0].1.iter().map(|h| h.0).collect();
+        assert!(poses.iter().all(|t| (10..40).contains(t)), "{poses:?}");
+        assert!(poses.len() >= 25, "{}", poses.len());
     }
 }

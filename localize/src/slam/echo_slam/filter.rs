@@ -268,7 +268,8 @@ fn grid_scores(
         if k0 >= k1 {
             continue;
         }
-        // Per grid point, the best bump's gain (0 where none reaches or out of range).
+        // Per grid point, the best bump's gain (0 where none reaches or out of range): the
+        // largest a_i·e^{−z²/2} first, one logarithm per point (ln(1 + ·) is increasing).
         best.clear();
         best.resize(k1 - k0, 0.0);
         for &(c, ac) in &centres {
@@ -278,9 +279,12 @@ fn grid_scores(
                 let d = (grid[k] - c).abs();
                 if d <= reach && in_range((v - grid[k]).abs(), range_m) {
                     let slot = &mut best[k - k0];
-                    *slot = slot.max((ac * (-0.5 * (d / sigma).powi(2)).exp()).ln_1p());
+                    *slot = slot.max(ac * (-0.5 * (d / sigma).powi(2)).exp());
                 }
             }
+        }
+        for g in best.iter_mut() {
+            *g = g.ln_1p();
         }
         match t.group {
             None => {
@@ -565,9 +569,20 @@ struct Advanced {
 
 /// The child's tracks after a step: assigned tracks observe, tentative ones the robot moved
 /// far enough from are confirmed (their siblings go), missed tentative tracks go, confirmed
-/// ones retire after `max_misses`, and unassigned echoes are born as tentative groups.
+/// ones retire after `max_misses` or once farther than `forget_m` (see [`forget_distance`]),
+/// and unassigned echoes are born as tentative groups.
 #[allow(clippy::too_many_arguments)]
-fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z: f64, s: &EchoSlamSettings, ids: &mut Ids) -> Advanced {
+fn advance(
+    live: &Live,
+    step: &Step,
+    t: usize,
+    e: &Echoes,
+    range_m: f64,
+    forget_m: f64,
+    sigma_z: f64,
+    s: &EchoSlamSettings,
+    ids: &mut Ids,
+) -> Advanced {
     let x = step.x;
     let mut tracks = live.tracks.clone();
     let mut heard = vec![false; tracks.len()];
@@ -620,6 +635,8 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
                 if tr.misses_in_row > s.max_misses {
                     continue;
                 }
+            } else if mu > forget_m {
+                continue;
             }
         }
         keep.push(tr);
@@ -663,6 +680,23 @@ fn advance(live: &Live, step: &Step, t: usize, e: &Echoes, range_m: f64, sigma_z
         keep.sort_by_key(|t| t.id);
     }
     Advanced { tracks: keep, births, confirmed }
+}
+
+/// How far from the robot a confirmed track is forgotten, m: beyond the sensing range by more
+/// than the longest step the search can take (the odometry's, or the reference's when guided)
+/// and its window, it cannot be predicted in range at the next pose. Forgetting it keeps a
+/// hypothesis' tracks to those within reach (a sliding window of the map), so the pass costs
+/// the same per pose on a 7.5 km route as on a 50 m one; the echoes it took stay in the
+/// lineage's assignments for the joint solve. A robot that drives back to a reflector it left
+/// that far behind meets it as a new track (an approximation: such a return is not a loop
+/// closure for the sequential pass).
+fn forget_distance(input: &Input, search: Search, sigma_u: f64, sigma_z: f64, s: &EchoSlamSettings) -> f64 {
+    let longest = |steps: &mut dyn Iterator<Item = f64>| steps.fold(0.0_f64, |m, u| m.max(u.abs()));
+    let (step, spread) = match search.around {
+        Around::Odometry => (longest(&mut input.odometry.iter().copied()), sigma_u),
+        Around::Guided { reference, sigma_m } => (longest(&mut reference.windows(2).map(|w| w[1] - w[0])), sigma_m.max(sigma_z)),
+    };
+    input.range_m + step + (s.window_sigmas * spread).min(s.max_window_m)
 }
 
 /// How the pass searches: where each new pose is looked for, and how echoes are assigned.
@@ -716,7 +750,8 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
     let e0 = echoes_at(0);
     let preds0: Vec<Pred> = root.tracks.iter().map(|tr| pred(tr, input.start_m, s, sigma_z)).collect();
     let step0 = refine(&root, input.start_m, 0.0, input.start_m, sigma_u, &e0, &preds0, range, s, true, search.lenient);
-    let first = advance(&root, &step0, 0, &e0, range, sigma_z, s, &mut ids);
+    let forget_m = forget_distance(input, search, sigma_u, sigma_z, s);
+    let first = advance(&root, &step0, 0, &e0, range, forget_m, sigma_z, s, &mut ids);
     let mut assignments0 = step0.assignments.clone();
     assignments0.extend(first.births);
     nodes.push(Node { parent: None, x: input.start_m, assignments: assignments0, confirmed: root.tracks.iter().map(|t| t.id).collect() });
@@ -758,7 +793,7 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
                 continue;
             }
             let parent = &beam[h];
-            let adv = advance(parent, &st, t, &e, range, sigma_z, s, &mut ids);
+            let adv = advance(parent, &st, t, &e, range, forget_m, sigma_z, s, &mut ids);
             let mut assignments = st.assignments;
             assignments.extend(adv.births);
             nodes.push(Node { parent: Some(parent.node), x: st.x, assignments, confirmed: adv.confirmed });
@@ -855,5 +890,31 @@ mod tests {
         };
         assert_eq!(pairs(&[]), vec![(0, 0), (1, 1)]);
         assert_eq!(pairs(&ln_p[1]), vec![(0, 1), (1, 0)]);
+    }
+
+    #[test]
+    fn a_track_out_of_reach_is_forgotten_and_one_within_reach_kept() {
+        // Range 20 m; odometry steps of 2.5 m, σu 0.5: reach 20 + 2.5 + 4·0.5 = 24.5 m.
+        let s = EchoSlamSettings::default();
+        let input = Input::without_amplitudes(vec![vec![]; 3], vec![2.5, 2.5], 0.1, 0.5, 0.0, None, 20.0);
+        let odometry = Search { around: Around::Odometry, lenient: false };
+        let forget_m = forget_distance(&input, odometry, 0.5, 0.1, &s);
+        assert!((forget_m - 24.5).abs() < 1e-12, "{forget_m}");
+        // Guided by a reference with 3 m steps, σ 0.3: 20 + 3 + 4·0.3.
+        let guided = Search { around: Around::Guided { reference: &[0.0, 3.0, 5.0], sigma_m: 0.3 }, lenient: false };
+        assert!((forget_distance(&input, guided, 0.5, 0.1, &s) - 24.2).abs() < 1e-12);
+        // From x = 30: one track 22 m behind (out of range, back in range after one step
+        // backwards), one 25 m behind, and one heard now 10 m ahead is missed.
+        let live =
+            Live { node: 0, x: 27.5, tracks: vec![heard(1, 8.0, 0.3, 3), heard(2, 5.0, 0.3, 3), heard(3, 40.0, 0.3, 3)], score: 0.0 };
+        let step = Step { x: 30.0, assignments: Vec::new(), crossing: None, mirrors: Vec::new(), score: 0.0 };
+        let e = Echoes { d: &[], a: &[], ln_clutter_amplitude: &[], lambda: 0.1, sigma_z: 0.1 };
+        let mut ids = Ids { track: 10, group: 0 };
+        let out = advance(&live, &step, 2, &e, 20.0, forget_m, 0.1, &s, &mut ids);
+        let kept: Vec<u32> = out.tracks.iter().map(|t| t.id).collect();
+        assert_eq!(kept, vec![1, 3]);
+        // Out of range but within reach, a track is kept as it was: not charged a miss.
+        assert_eq!(out.tracks[0].misses_in_row, live.tracks[0].misses_in_row);
+        assert_eq!(out.tracks[1].misses_in_row, live.tracks[2].misses_in_row + 1);
     }
 }

@@ -237,8 +237,7 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     let input = &sorted(input);
     // The echo noise: the survey's nominal σz, then what the first solution's residuals show.
     let sz0 = input.sigma_z_m;
-    let first = odometry_pass(input, sz0, s);
-    let Some(first_solved) = first.first().and_then(|best| batch::solve(input, best, sz0, s)) else {
+    let Some(first_solved) = odometry_pass(input, sz0, s).first().and_then(|best| batch::solve(input, best, sz0, s)) else {
         fallback(input, est);
         return;
     };
@@ -249,9 +248,9 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     let s = &fitted;
     // Candidates with them: a pass around the odometry and one around the first solution;
     // the most likely wins (the likelihood, not the search, decides between them).
-    let mut hyps = odometry_pass(input, sigma_z, s);
+    let mut hyps = positions_only_but_best(odometry_pass(input, sigma_z, s));
     let guided = filter::Search { around: filter::Around::Guided { reference: &first_solved.x, sigma_m: GUIDE_SIGMA_M }, lenient: false };
-    hyps.extend(filter::run(input, sigma_z, guided, s));
+    hyps.extend(positions_only_but_best(filter::run(input, sigma_z, guided, s)));
     hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
     let best = &hyps[0];
     let Some(solved) = batch::solve(input, best, sigma_z, s) else {
@@ -305,6 +304,17 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     est.sigma = var.iter().map(|v| v.sqrt()).collect();
     est.x = solved.x;
     est.constraints = Constraints { used: solved.used, rejected: solved.rejected };
+}
+
+/// A pass's hypotheses, best first, with the association dropped from all but the best: the
+/// others only widen σ, by their positions and scores, and on a long survey each association
+/// holds every echo of every pose (some 20 MB at 3000 poses).
+fn positions_only_but_best(mut hyps: Vec<filter::Hypothesis>) -> Vec<filter::Hypothesis> {
+    for h in hyps.iter_mut().skip(1) {
+        h.assignments = Vec::new();
+        h.confirmed = Vec::new();
+    }
+    hyps
 }
 
 /// The survival of echo paths from pose to pose that a solution shows: of the poses at which
