@@ -34,8 +34,8 @@
 //!    existence; [`tracks::Track::miss`]), at the rate of ending the first solution shows.
 //! 2. **Joint solve** ([`batch`]): the best hypothesis' poses and point tracks as one sparse
 //!    linear least-squares problem, one factor per echo, solved robustly (GNC-TLS), then every
-//!    echo re-assigned to the solved map and solved again; the echo noise is estimated from the
-//!    residuals.
+//!    echo re-assigned to the solved map and solved again; the echo noise is estimated from how
+//!    the echoes of tracks heard at neighbouring poses move against each other.
 //! 3. **Uncertainty**: the marginal σ of each pose from the selected inverse of the joint
 //!    information matrix, widened by the spread of the competing hypotheses the searches kept
 //!    (weighted by their tempered likelihood: the mixture's variance; see
@@ -235,7 +235,7 @@ const GUIDE_SIGMA_M: f64 = 0.3;
 /// Runs echo-slam on `input` into `est`.
 pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     let input = &sorted(input);
-    // The echo noise: the survey's nominal σz, then what the first solution's residuals show.
+    // The echo noise: the survey's nominal σz, then what the first solution's association shows.
     let sz0 = input.sigma_z_m;
     let Some(first_solved) = odometry_pass(input, sz0, s).first().and_then(|best| batch::solve(input, best, sz0, s)) else {
         fallback(input, est);
