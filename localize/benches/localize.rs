@@ -11,6 +11,7 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use localize::measurement_model::PipeMap;
+use localize::slam::metrics::{metrics, within_sigmas};
 use localize::slam::{Algorithm, Input, Localizer, MAX_ECHOES_PER_POSE};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -60,22 +61,21 @@ fn scenario(poses: usize) -> (Input, Vec<f64>) {
     (Input::without_amplitudes(echoes, odometry, 0.1, 0.5, positions[0], None, RANGE_M), positions)
 }
 
-/// Prints how far `alg`'s estimate lies from the truth.
+/// Prints how far `alg`'s estimate lies from the truth, by the benchmark's metrics.
 fn accuracy(loc: &Localizer, input: &Input, truth: &[f64], alg: Algorithm) {
     let start = std::time::Instant::now();
     let est = loc.localize(input, alg, None).expect("valid input");
     let seconds = start.elapsed().as_secs_f64();
-    let n = truth.len() as f64;
-    let mut err: Vec<f64> = est.x.iter().zip(truth).map(|(a, b)| (a - b).abs()).collect();
-    let within = |k: f64| err.iter().zip(&est.sigma).filter(|(e, s)| **e <= k * **s).count() as f64 / n;
-    let (w1, w2) = (within(1.0), within(2.0));
-    let rate = err.iter().filter(|&&e| e > 0.5).count() as f64 / n;
-    err.sort_by(f64::total_cmp);
+    let m = metrics(&est.x, truth);
+    let within = |k: f64| within_sigmas(&est.x, &est.sigma, truth, k);
     eprintln!(
-        "{} T = {}: error rate {rate:.3}, median error {:.3} m, within 1σ / 2σ {w1:.2} / {w2:.2} ({seconds:.2} s once)",
+        "{} T = {}: error rate {:.3}, median error {:.3} m, within 1σ / 2σ {:.2} / {:.2} ({seconds:.2} s once)",
         alg.name(),
         truth.len(),
-        err[err.len() / 2]
+        m.error_rate,
+        m.median_error_m,
+        within(1.0),
+        within(2.0)
     );
 }
 

@@ -217,18 +217,16 @@ fn reassociate(
     let mut out: Vec<Side> = sides.iter().map(|s| Side { obs: Vec::new(), ..s.clone() }).collect();
     let mut stat: Vec<Static> = statics.iter().map(|(c, _)| (*c, Vec::new())).collect();
     let n_sides = sides.len();
-    // The poses each static was heard between: it takes echoes there only.
-    let spans: Vec<(usize, usize)> = sides
-        .iter()
-        .map(|_| (0, usize::MAX))
-        .chain(statics.iter().map(|(_, heard)| heard.iter().fold((usize::MAX, 0), |(lo, hi), h| (lo.min(h.0), hi.max(h.0)))))
-        .collect();
+    // The poses each static was heard between (its echoes are in pose order): it takes echoes
+    // there only.
+    let spans: Vec<std::ops::RangeInclusive<usize>> =
+        statics.iter().map(|(_, heard)| heard.first().zip(heard.last()).map_or(1..=0, |(a, b)| a.0..=b.0)).collect();
     for (t, z) in input.echoes.iter().enumerate() {
         // (|residual|, side or static, echo)
         let mut cands: Vec<(f64, usize, usize)> = Vec::new();
         let predictions = sides.iter().zip(p).map(|(s, &v)| s.side * (v - x[t])).chain(stat.iter().map(|s| s.0));
         for (k, mu) in predictions.enumerate() {
-            if mu <= 0.0 || t < spans[k].0 || t > spans[k].1 {
+            if mu <= 0.0 || (k >= n_sides && !spans[k - n_sides].contains(&t)) {
                 continue;
             }
             let lo = z.partition_point(|&d| d < mu - gate * sigma_z);
