@@ -17,9 +17,19 @@
 //! assigned to tracks one to one (greedily by likelihood gain; each echo explained at most
 //! once, the rest by clutter or a birth), the position is refined by least squares on the
 //! assigned echoes and the odometry, and the child's score adds the step's log-likelihood
-//! ratio. The best `beam` children, at least σz/2 apart, carry on. Competing alignments —
-//! the ghost shift a lateral invites, a periodic run of joints — are thus kept until later
-//! poses decide between them.
+//! ratio. The best `beam` children, at least σz/2 apart and within `beam_drop_nats` of the
+//! best child, carry on. Competing alignments — the ghost shift a lateral invites, a periodic run of
+//! joints — are thus kept until later poses decide between them, and no longer: a lineage
+//! shifted rigidly from the truth is as likely as the truth at every pose but the first few
+//! (echoes fix positions only relative to the map they build), and two lineages of one
+//! trajectory differ by several nats a pose through their births and confirmations alone
+//! (measured on the localize bench's long route: ±10 nats a pose between the true lineage and
+//! one 1.6 m off). A lineage left in the beam hundreds of nats behind is therefore not
+//! improbable but waiting: on that route one 1.6 m off, 190 nats behind after 100 poses,
+//! drifted ahead of the true one by pose 200, and kept the whole survey 1.6 m off. The bound
+//! is where a competitor stops widening σ (see [`EchoSlamSettings::beam_drop_nats`]); a
+//! tighter one (12 nats) also drops the true lineage where one lateral's ghost shift leads it
+//! for a while (the long_pipe layout from recordings).
 //!
 //! Crossing a reflector changes which points exist: beyond it, the detour copies a lateral
 //! adds vanish, and a lateral's far end jumps to the other side ([`Track::mirror`]). The
@@ -785,8 +795,11 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
         }
         children.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.x.total_cmp(&b.2.x)));
         let mut next: Vec<Live> = Vec::new();
+        // A child far behind the best of the pose does not carry on, however few are left: see
+        // the module doc.
+        let floor = children.first().map_or(f64::NEG_INFINITY, |c| c.0) - s.beam_drop_nats;
         for (score, h, st) in children {
-            if next.len() >= s.beam {
+            if next.len() >= s.beam || score < floor {
                 break;
             }
             if next.iter().any(|l| (l.x - st.x).abs() < s.dedupe_sigmas * sigma_z) {

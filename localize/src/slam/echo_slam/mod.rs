@@ -120,6 +120,11 @@ pub struct EchoSlamSettings {
     pub reassociation_rounds: usize,
     /// Competing hypotheses within this many tempered nats of the best widen σ (default 10).
     pub ambiguity_nats: f64,
+    /// A child this many nats below the best child of its pose does not carry on (default 100:
+    /// `ambiguity_nats` × `evidence_temperature`, below which a competitor no longer widens σ).
+    /// Without a bound, a lineage shifted rigidly from the truth, as likely at every pose but
+    /// the first few, waits in the beam and can drift ahead (see [`filter`]).
+    pub beam_drop_nats: f64,
     /// The echoes of one pose are not independent evidence: images, detour copies and statics
     /// repeat the same few reflectors, so the likelihood overstates how much better one
     /// association is than another. The weights of the competing hypotheses that widen σ use
@@ -165,6 +170,7 @@ impl Default for EchoSlamSettings {
             max_tracks: 600,
             reassociation_rounds: 2,
             ambiguity_nats: 10.0,
+            beam_drop_nats: 100.0,
             evidence_temperature: 10.0,
             ambiguity_warning_probability: 0.3,
             odometry_warning_sigmas: 4.0,
@@ -190,6 +196,7 @@ impl EchoSlamSettings {
         pos(self.amplitude_sigma, "amplitude_sigma")?;
         pos(self.confirm_motion_m, "confirm_motion_m")?;
         pos(self.ambiguity_nats, "ambiguity_nats")?;
+        pos(self.beam_drop_nats, "beam_drop_nats")?;
         pos(self.evidence_temperature, "evidence_temperature")?;
         pos(self.odometry_warning_sigmas, "odometry_warning_sigmas")?;
         pos(self.map_tolerance_m, "map_tolerance_m")?;
@@ -237,7 +244,8 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     let input = &sorted(input);
     // The echo noise: the survey's nominal σz, then what the first solution's association shows.
     let sz0 = input.sigma_z_m;
-    let Some(first_solved) = odometry_pass(input, sz0, s).first().and_then(|best| batch::solve(input, best, sz0, s)) else {
+    let Some(first_solved) = pass(input, sz0, filter::Around::Odometry, s).first().and_then(|best| batch::solve(input, best, sz0, s))
+    else {
         fallback(input, est);
         return;
     };
@@ -248,9 +256,9 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     let s = &fitted;
     // Candidates with them: a pass around the odometry and one around the first solution;
     // the most likely wins (the likelihood, not the search, decides between them).
-    let mut hyps = positions_only_but_best(odometry_pass(input, sigma_z, s));
-    let guided = filter::Search { around: filter::Around::Guided { reference: &first_solved.x, sigma_m: GUIDE_SIGMA_M }, lenient: false };
-    hyps.extend(positions_only_but_best(filter::run(input, sigma_z, guided, s)));
+    let mut hyps = positions_only_but_best(pass(input, sigma_z, filter::Around::Odometry, s));
+    let guided = filter::Around::Guided { reference: &first_solved.x, sigma_m: GUIDE_SIGMA_M };
+    hyps.extend(positions_only_but_best(pass(input, sigma_z, guided, s)));
     hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
     let best = &hyps[0];
     let Some(solved) = batch::solve(input, best, sigma_z, s) else {
@@ -351,11 +359,13 @@ fn survival(input: &Input, solved: &batch::Solved, prior: f64) -> f64 {
 /// The range of the fitted survival rate.
 const SURVIVAL_BOUNDS: (f64, f64) = (0.8, 0.99);
 
-/// The hypotheses of a pass around the odometry. Strict assignment cannot confirm a track where
-/// echoes are so dense that a tentative track's likelihood ratio never beats its miss: its
-/// best hypothesis then explains almost nothing, and only then a lenient pass joins.
-fn odometry_pass(input: &Input, sigma_z: f64, s: &EchoSlamSettings) -> Vec<filter::Hypothesis> {
-    let strict = filter::Search { around: filter::Around::Odometry, lenient: false };
+/// The hypotheses of a pass that searches `around` the odometry or a reference. Strict
+/// assignment cannot confirm a track where echoes are so dense that a tentative track's
+/// likelihood ratio never beats its miss: its best hypothesis then explains almost nothing,
+/// and only then a lenient pass joins. The rule is the same for every search: a guided pass
+/// that stayed strict in echoes too dense for it would explain nothing and drift.
+fn pass(input: &Input, sigma_z: f64, around: filter::Around, s: &EchoSlamSettings) -> Vec<filter::Hypothesis> {
+    let strict = filter::Search { around, lenient: false };
     let mut hyps = filter::run(input, sigma_z, strict, s);
     if hyps.first().is_none_or(|h| explained(h, input) < s.bootstrap_share) {
         hyps.extend(filter::run(input, sigma_z, filter::Search { lenient: true, ..strict }, s));
@@ -490,6 +500,69 @@ mod tests {
                 assert!((a - b).abs() < 0.1, "m {m}, l {l}, pose {t}: {a:.2} vs {b:.2}");
             }
         }
+    }
+
+    /// The localize bench's long route, short: a lateral (1–5 m long) every 8–16 m, the
+    /// measurement model's echoes within 75 m with σz = 0.1 m, one missed and up to four
+    /// clutter echoes a pose, steps of 2.5 m with σu = 0.5 m: some 40 echoes a pose, too dense
+    /// for strict assignment. The input and the true positions.
+    fn dense_route(poses: usize, seed: u64) -> (Input, Vec<f64>) {
+        use rand::{RngExt, SeedableRng};
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let range = 75.0;
+        let length = poses as f64 * 2.5 + 1.0;
+        let (mut m, mut l) = (vec![0.0], vec![0.0]);
+        while let Some(next) = Some(m[m.len() - 1] + 8.0 + rng.random::<f64>() * 8.0).filter(|&v| v < length) {
+            m.push(next);
+            l.push(1.0 + rng.random::<f64>() * 4.0);
+        }
+        let map = crate::measurement_model::PipeMap::new(m, l);
+        let (z, u) = (Normal::new(0.0, 0.1).unwrap(), Normal::new(0.0, 0.5).unwrap());
+        let x: Vec<f64> = (0..poses).map(|t| 0.5 + 2.5 * t as f64).collect();
+        let echoes = x
+            .iter()
+            .map(|&p| {
+                let mut e: Vec<f64> =
+                    map.expected(p, true).into_iter().filter(|&d| d <= range).map(|d| (d + z.sample(&mut rng)).abs()).collect();
+                e.swap_remove(rng.random_range(0..e.len()));
+                e.extend((0..rng.random_range(0..=4)).map(|_| rng.random::<f64>() * range));
+                e
+            })
+            .collect();
+        let odometry = x.windows(2).map(|w| w[1] - w[0] + u.sample(&mut rng)).collect();
+        (sorted(&Input::without_amplitudes(echoes, odometry, 0.1, 0.5, x[0], None, range)), x)
+    }
+
+    #[test]
+    fn a_guided_pass_turns_lenient_where_echoes_are_too_dense_for_strict_assignment() {
+        let (input, x) = dense_route(120, 11);
+        let s = EchoSlamSettings::default();
+        let around = filter::Around::Guided { reference: &x, sigma_m: GUIDE_SIGMA_M };
+        // The premise: strict assignment explains almost nothing here.
+        let strict = filter::run(&input, 0.1, filter::Search { around, lenient: false }, &s);
+        assert!(explained(&strict[0], &input) < s.bootstrap_share, "{}", explained(&strict[0], &input));
+        let best = &pass(&input, 0.1, around, &s)[0];
+        let worst = |h: &filter::Hypothesis| h.x.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        // Strict, the guided pass explained a tenth of the echoes and drifted 3.5 m off. The
+        // lenient one follows the truth but for a rigid shift of up to the guide's window that
+        // this test does not rule out (the start's weak anchoring; docs/localization.md).
+        assert!(explained(best, &input) > 0.5, "{}", explained(best, &input));
+        assert!(worst(best) < 2.0, "{}", worst(best));
+    }
+
+    #[test]
+    fn no_lineage_far_behind_the_best_is_carried_to_the_end() {
+        let (input, _) = dense_route(60, 12);
+        let lenient = filter::Search { around: filter::Around::Odometry, lenient: true };
+        let behind = |s: &EchoSlamSettings| {
+            let hyps = filter::run(&input, 0.1, lenient, s);
+            hyps.iter().map(|h| hyps[0].score - h.score).fold(0.0, f64::max)
+        };
+        // Without the bound the beam carries lineages far behind the best; with it, none.
+        let s = EchoSlamSettings::default();
+        assert!(behind(&EchoSlamSettings { beam_drop_nats: f64::INFINITY, ..s }) > s.beam_drop_nats);
+        assert!(behind(&s) <= s.beam_drop_nats);
     }
 
     #[test]
