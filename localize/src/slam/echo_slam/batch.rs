@@ -218,15 +218,15 @@ fn reassociate(
     let mut stat: Vec<Static> = statics.iter().map(|(c, _)| (*c, Vec::new())).collect();
     let n_sides = sides.len();
     // The poses each static was heard between (its echoes are in pose order): it takes echoes
-    // there only.
-    let spans: Vec<std::ops::RangeInclusive<usize>> =
-        statics.iter().map(|(_, heard)| heard.first().zip(heard.last()).map_or(1..=0, |(a, b)| a.0..=b.0)).collect();
+    // there only (none when it was never heard).
+    let spans: Vec<Option<std::ops::RangeInclusive<usize>>> =
+        statics.iter().map(|(_, heard)| heard.first().zip(heard.last()).map(|(a, b)| a.0..=b.0)).collect();
     for (t, z) in input.echoes.iter().enumerate() {
         // (|residual|, side or static, echo)
         let mut cands: Vec<(f64, usize, usize)> = Vec::new();
         let predictions = sides.iter().zip(p).map(|(s, &v)| s.side * (v - x[t])).chain(stat.iter().map(|s| s.0));
         for (k, mu) in predictions.enumerate() {
-            if mu <= 0.0 || (k >= n_sides && !spans[k - n_sides].contains(&t)) {
+            if mu <= 0.0 || (k >= n_sides && !spans[k - n_sides].as_ref().is_some_and(|r| r.contains(&t))) {
                 continue;
             }
             let lo = z.partition_point(|&d| d < mu - gate * sigma_z);
