@@ -4,6 +4,7 @@ use localize::dataset::truth::Truth;
 use localize::files::{read_json, write_wav_f32};
 use localize::scoring::{ScoreSettings, score_dataset};
 use localize::sensing::{CheckedFrontEnd, detect, load_survey};
+use sim::acoustics::settings::CheckedSynthesis;
 use sim::robot::dataset::{WriteOptions, write_dataset};
 use sim::robot::settings::SurveySettings;
 use sim::scenario::Scenario;
@@ -25,11 +26,16 @@ fn lab() -> Scenario {
     Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/networks/lab.toml")).unwrap()
 }
 
-fn lab_survey(dir: &PathBuf, seed: u64) {
+/// Writes a survey of the lab's default route into `dir`, with the lab's synthesis unless
+/// another is given.
+fn write_lab_survey(dir: &Path, survey: &SurveySettings, synthesis: Option<CheckedSynthesis>) {
     let net = lab();
-    let s = SurveySettings { seed, ..net.survey.clone() };
-    write_dataset(&net.network, net.network.default_route().unwrap(), net.synthesis.clone(), &s, dir, WriteOptions::default(), &|_| {})
-        .unwrap();
+    let synthesis = synthesis.unwrap_or_else(|| net.synthesis.clone());
+    write_dataset(&net.network, net.network.default_route().unwrap(), synthesis, survey, dir, WriteOptions::default(), &|_| {}).unwrap();
+}
+
+fn lab_survey(dir: &Path, seed: u64) {
+    write_lab_survey(dir, &SurveySettings { seed, ..lab().survey }, None);
 }
 
 #[test]
@@ -62,8 +68,7 @@ fn lab_surveys_by_the_exact_solver_detect_like_the_path_synthesizer() {
     .check("lab.toml")
     .unwrap();
     let dir = tmp("lab_exact");
-    let s = SurveySettings { seed: 1, ..net.survey.clone() };
-    write_dataset(&net.network, net.network.default_route().unwrap(), synthesis, &s, &dir, WriteOptions::default(), &|_| {}).unwrap();
+    write_lab_survey(&dir, &SurveySettings { seed: 1, ..net.survey.clone() }, Some(synthesis));
     let loaded = load_survey(&dir).unwrap();
     let (echoes, _) = detect(&loaded, CheckedFrontEnd::default()).unwrap();
     let mut truth: Truth = read_json(&dir.join("truth.json")).unwrap();
@@ -86,17 +91,7 @@ fn pcm_recordings_detect_like_the_float_ones() {
     let net = lab();
     let detected = |format: localize::files::SampleFormat| {
         let dir = tmp(&format!("{format:?}"));
-        let s = SurveySettings { seed: 3, sample_format: format, ..net.survey.clone() };
-        write_dataset(
-            &net.network,
-            net.network.default_route().unwrap(),
-            net.synthesis.clone(),
-            &s,
-            &dir,
-            WriteOptions::default(),
-            &|_| {},
-        )
-        .unwrap();
+        write_lab_survey(&dir, &SurveySettings { seed: 3, sample_format: format, ..net.survey.clone() }, None);
         let (echoes, _) = detect(&load_survey(&dir).unwrap(), CheckedFrontEnd::default()).unwrap();
         std::fs::remove_dir_all(dir).unwrap();
         echoes.recordings
