@@ -120,19 +120,13 @@ impl FrontEndSettings {
 /// Front-end settings that passed [`FrontEndSettings::check`]: what the front end takes. Read
 /// its fields through `Deref`; to change one, take [`CheckedFrontEnd::into_inner`] and check
 /// again.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct CheckedFrontEnd(FrontEndSettings);
 
 impl CheckedFrontEnd {
     /// The settings, to change and check again.
     pub fn into_inner(self) -> FrontEndSettings {
         self.0
-    }
-}
-
-impl Default for CheckedFrontEnd {
-    fn default() -> Self {
-        CheckedFrontEnd(FrontEndSettings::default())
     }
 }
 

@@ -154,7 +154,7 @@ impl SynthesisSettings {
 /// Synthesis settings that passed [`SynthesisSettings::check`]: what the synthesizer takes, so
 /// that it never checks them again (linfa's `ParamGuard` pattern). Read its fields through
 /// `Deref`; to change one, take [`CheckedSynthesis::into_inner`] and check again.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct CheckedSynthesis(SynthesisSettings);
 
 impl CheckedSynthesis {
@@ -168,12 +168,6 @@ impl CheckedSynthesis {
     /// name the survey's fields, not these.
     pub(crate) fn for_survey(self, sample_rate_hz: u32, duration_s: f64) -> Self {
         CheckedSynthesis(SynthesisSettings { sample_rate_hz, duration_s, ..self.0 })
-    }
-}
-
-impl Default for CheckedSynthesis {
-    fn default() -> Self {
-        CheckedSynthesis(SynthesisSettings::default())
     }
 }
 
