@@ -13,10 +13,10 @@
 use crate::shard::Shard;
 use crate::table::{cell, mean, median};
 use localize::dataset::truth::Truth;
-use localize::scoring::{ScoreSettings, score_dataset};
+use localize::scoring::{ScoreSettings, far_ends_heard, score_dataset};
 use localize::sensing::{CheckedFrontEnd, detect};
 use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
-use localize::slam::metrics::{map_score, metrics, within_sigmas};
+use localize::slam::metrics::{lateral_recall, map_score, metrics, within_sigmas};
 use localize::slam::{Algorithm, Input, Localizer, Priors};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -204,6 +204,11 @@ pub struct BenchRow {
     pub baseline_error_rate: Option<f64>,
     /// Share of the true map's features that the algorithm's map recalls (mapping algorithms).
     pub feature_recall: Option<f64>,
+    /// Share of the true laterals of 1 m or more whose far end the front end detected that the
+    /// algorithm's map recalls (`slam::metrics::lateral_recall`; mapping algorithms, and only
+    /// when the survey has such a lateral).
+    #[serde(default)]
+    pub lateral_recall: Option<f64>,
     /// Mapped features that match no true one (mapping algorithms).
     pub phantoms: Option<usize>,
     /// Detection precision of the survey's echoes against the truth.
@@ -343,6 +348,7 @@ impl CheckedBench {
             within_2sigma: None,
             baseline_error_rate: None,
             feature_recall: None,
+            lateral_recall: None,
             phantoms: None,
             detection_precision: None,
             detection_recall: None,
@@ -397,6 +403,7 @@ impl CheckedBench {
             Err(e) => return failed(e),
         };
         let score = score_dataset(&sim.truth, &echoes, ScoreSettings::default(), &front).ok();
+        let far_ends = far_ends_heard(&sim.truth, &echoes, ScoreSettings::default());
         let truth_x: Vec<f64> = sim.truth.poses.iter().map(|p| p.x_m).collect();
         let lc = loop_closure_truth(&sim.truth);
         let localizer = Localizer::default();
@@ -429,6 +436,8 @@ impl CheckedBench {
                             let mapped: Vec<(f64, f64)> = est.features.iter().map(|f| (f.x_m, f.l_m)).collect();
                             let ms = map_score(&mapped, &sim.truth.map.positions_m, &sim.truth.map.lateral_lengths_m);
                             (r.feature_recall, r.phantoms) = (Some(ms.recall()), Some(ms.phantoms));
+                            let map = &sim.truth.map;
+                            r.lateral_recall = lateral_recall(&mapped, &map.positions_m, &map.lateral_lengths_m, &far_ends);
                         }
                         r.warnings = est.warnings.len();
                     }
@@ -571,8 +580,8 @@ pub struct CellStats {
     pub worse_than_odometry: Option<f64>,
     /// Mean shares of poses within 1σ and 2σ.
     pub within: (Option<f64>, Option<f64>),
-    /// Mean feature recall and phantoms per survey.
-    pub map: (Option<f64>, Option<f64>),
+    /// Mean feature recall, lateral recall and phantoms per survey.
+    pub map: (Option<f64>, Option<f64>, Option<f64>),
     /// Median of the per-survey median error, m.
     pub median_error_m: Option<f64>,
 }
@@ -589,7 +598,7 @@ pub fn cell_stats(sel: &[&BenchRow]) -> CellStats {
         error_rate: (mean(&er), median(&er), er.iter().copied().reduce(f64::max)),
         worse_than_odometry: mean(&worse),
         within: (mean(&col(|r| r.within_1sigma)), mean(&col(|r| r.within_2sigma))),
-        map: (mean(&col(|r| r.feature_recall)), mean(&col(|r| r.phantoms.map(|p| p as f64)))),
+        map: (mean(&col(|r| r.feature_recall)), mean(&col(|r| r.lateral_recall)), mean(&col(|r| r.phantoms.map(|p| p as f64)))),
         median_error_m: median(&col(|r| r.median_error_m)),
     }
 }
@@ -610,7 +619,7 @@ pub fn summary(rows: &[BenchRow], header: &str) -> String {
         let in_block: Vec<&BenchRow> = rows.iter().filter(|r| b.holds(r)).collect();
         let _ = write!(
             out,
-            "\n## {}\n\n| family | algorithm | surveys | failed | mean error rate | median | worst | worse than odometry | median error (m) | within 1σ | within 2σ | feature recall | phantoms |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            "\n## {}\n\n| family | algorithm | surveys | failed | mean error rate | median | worst | worse than odometry | median error (m) | within 1σ | within 2σ | feature recall | lateral recall | phantoms |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
             b.title()
         );
         for f in &families {
@@ -622,7 +631,7 @@ pub fn summary(rows: &[BenchRow], header: &str) -> String {
                 let c = cell_stats(&sel);
                 let _ = writeln!(
                     out,
-                    "| {f} | {a} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    "| {f} | {a} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                     c.surveys,
                     c.failures,
                     cell(c.error_rate.0),
@@ -634,6 +643,7 @@ pub fn summary(rows: &[BenchRow], header: &str) -> String {
                     cell(c.within.1),
                     cell(c.map.0),
                     cell(c.map.1),
+                    cell(c.map.2),
                 );
             }
         }

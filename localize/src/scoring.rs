@@ -175,6 +175,32 @@ pub fn score(
     out
 }
 
+/// How far a far-end arrival may lie from |x − m| + l of the lateral it belongs to, m: the end
+/// corrections of the junction and of the open far end move it by a few centimetres.
+const FAR_END_MATCH_M: f64 = 0.2;
+
+/// Per feature of the truth's map, whether the front end heard its lateral's far end: at some
+/// pose, a first-order far-end arrival (`LateralEnd`) at |x − m| + l (within 0.2 m) lies within
+/// `s.tolerance_m` of a detection. False for features without a lateral. A lateral whose far end
+/// was never detected cannot be mapped as one, so the map's lateral recall counts only these.
+pub fn far_ends_heard(truth: &crate::dataset::truth::Truth, echoes: &crate::dataset::echoes::Echoes, s: ScoreSettings) -> Vec<bool> {
+    let map = &truth.map;
+    let mut heard = vec![false; map.positions_m.len()];
+    for (p, r) in truth.poses.iter().zip(&echoes.recordings) {
+        for a in p.arrivals.iter().filter(|a| a.kind == ArrivalKind::LateralEnd) {
+            if !r.distances_m.iter().any(|d| (d - a.distance_m).abs() <= s.tolerance_m) {
+                continue;
+            }
+            for (k, (&m, &l)) in map.positions_m.iter().zip(&map.lateral_lengths_m).enumerate() {
+                if l > 0.0 && ((p.x_m - m).abs() + l - a.distance_m).abs() <= FAR_END_MATCH_M {
+                    heard[k] = true;
+                }
+            }
+        }
+    }
+    heard
+}
+
 /// Scores a whole survey's echoes against its truth, pose by pose, ignoring distances the
 /// front-end `fe` blanks (plus [`BLANK_MARGIN_M`]) or does not reach.
 pub fn score_dataset(
@@ -196,4 +222,55 @@ pub fn score_dataset(
         total.add(score(&r.distances_m, &p.arrivals, &p.faint_m, s, fe.blank_m + BLANK_MARGIN_M, max, truth.label_floor));
     }
     Ok(total)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::echoes::{Echoes, RecordingEchoes};
+    use crate::dataset::truth::{Truth, TruthPose};
+    use crate::measurement_model::PipeMap;
+
+    fn arrival(distance_m: f64, kind: ArrivalKind) -> Arrival {
+        Arrival {
+            delay_s: 2.0 * distance_m / 343.0,
+            distance_m,
+            amplitude: 0.2,
+            order: 1,
+            kind,
+            path: Vec::new(),
+            is_static: false,
+            multiplicity: 1,
+        }
+    }
+
+    #[test]
+    fn a_laterals_far_end_is_heard_when_a_detection_matches_its_arrival() {
+        // Laterals of 2 m at 10 and 3 m at 20, seen from x = 4 and x = 6: far ends at
+        // 8.06 / 6.06 (with a 6 cm end correction) and 19 / 17. The first is detected at x = 6
+        // only (0.1 m off, within the tolerance), the second never (its nearest detection,
+        // 18.7 at x = 4, is 0.3 m off); an echo at the second's junction does not count.
+        let map = PipeMap::new(vec![0.0, 10.0, 20.0], vec![0.0, 2.0, 3.0]);
+        let pose = |x_m: f64, arrivals: Vec<Arrival>| TruthPose { recording: String::new(), x_m, arrivals, faint_m: Vec::new() };
+        let truth = Truth {
+            route_length_m: 30.0,
+            map,
+            poses: vec![
+                pose(
+                    4.0,
+                    vec![
+                        arrival(8.06, ArrivalKind::LateralEnd),
+                        arrival(19.0, ArrivalKind::LateralEnd),
+                        arrival(16.0, ArrivalKind::FirstOrder),
+                    ],
+                ),
+                pose(6.0, vec![arrival(6.06, ArrivalKind::LateralEnd), arrival(17.0, ArrivalKind::LateralEnd)]),
+            ],
+            seed: 0,
+            label_floor: 0.0,
+        };
+        let rec = |d: Vec<f64>| RecordingEchoes { file: String::new(), amplitudes: vec![1.0; d.len()], distances_m: d };
+        let echoes = Echoes { speed_of_sound_mps: 343.0, recordings: vec![rec(vec![16.0, 18.7]), rec(vec![6.16])] };
+        assert_eq!(far_ends_heard(&truth, &echoes, ScoreSettings::default()), vec![false, true, false]);
+    }
 }

@@ -82,11 +82,34 @@ impl MapScore {
 /// neither a recall of the lateral nor a phantom. Every other mapped feature is a phantom. One
 /// mapped feature may match more than one true feature when they lie closer than the tolerance.
 pub fn map_score(mapped: &[(f64, f64)], true_positions_m: &[f64], true_lateral_lengths_m: &[f64]) -> MapScore {
-    let near = |(x, l): (f64, f64), m: f64, lm: f64| (x - m).abs() <= MAP_MATCH_M && (l - lm).abs() <= MAP_MATCH_M;
     let truth: Vec<(f64, f64)> = true_positions_m.iter().copied().zip(true_lateral_lengths_m.iter().copied()).collect();
     let recalled = truth.iter().filter(|&&(m, l)| mapped.iter().any(|&f| near(f, m, l))).count();
     let phantoms = mapped.iter().filter(|&&f| !truth.iter().any(|&(m, l)| near(f, m, l) || (l > 0.0 && near(f, m, 0.0)))).count();
     MapScore { true_features: truth.len(), recalled, phantoms }
+}
+
+/// Whether mapped feature `(x, l)` matches a true one at `(m, lm)` ([`map_score`]'s rule).
+fn near((x, l): (f64, f64), m: f64, lm: f64) -> bool {
+    (x - m).abs() <= MAP_MATCH_M && (l - lm).abs() <= MAP_MATCH_M
+}
+
+/// Laterals at least this long count for the lateral recall, m.
+pub const LATERAL_RECALL_MIN_M: f64 = 1.0;
+
+/// The share of the true laterals at least [`LATERAL_RECALL_MIN_M`] long whose far end the front
+/// end heard (`heard`, per true feature: `scoring::far_ends_heard`) that a mapped feature
+/// matches by [`map_score`]'s rule; None when there is no such lateral. What a map can be asked
+/// to recall: a lateral whose far end no detection shows leaves only its junction's echo.
+pub fn lateral_recall(mapped: &[(f64, f64)], true_positions_m: &[f64], true_lateral_lengths_m: &[f64], heard: &[bool]) -> Option<f64> {
+    let due: Vec<(f64, f64)> = (0..true_positions_m.len())
+        .filter(|&k| heard[k] && true_lateral_lengths_m[k] >= LATERAL_RECALL_MIN_M)
+        .map(|k| (true_positions_m[k], true_lateral_lengths_m[k]))
+        .collect();
+    if due.is_empty() {
+        return None;
+    }
+    let recalled = due.iter().filter(|&&(m, l)| mapped.iter().any(|&f| near(f, m, l))).count();
+    Some(recalled as f64 / due.len() as f64)
 }
 
 #[cfg(test)]
@@ -104,6 +127,12 @@ mod tests {
         let score = map_score(&[(0.2, 0.0), (21.5, 2.4), (21.7, 0.1), (10.0, 0.0)], &m, &l);
         assert_eq!(score, MapScore { true_features: 3, recalled: 2, phantoms: 1 });
         assert!((score.recall() - 2.0 / 3.0).abs() < 1e-12);
+        // Laterals of 2.2 m (heard, recalled), 3 m at 10 (heard, missed) and 0.8 m at 15 (too
+        // short to count), and one of 2 m at 25 whose far end was never heard.
+        let (m, l) = ([0.0, 10.0, 15.0, 21.6, 25.0], [0.0, 3.0, 0.8, 2.2, 2.0]);
+        let heard = [false, true, true, true, false];
+        assert_eq!(lateral_recall(&[(21.5, 2.4), (15.0, 0.8), (25.0, 2.0)], &m, &l, &heard), Some(0.5));
+        assert_eq!(lateral_recall(&[], &m, &l, &[false; 5]), None);
     }
 
     #[test]
