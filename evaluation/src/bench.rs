@@ -434,9 +434,9 @@ impl CheckedBench {
                         r.within_2sigma = Some(within_sigmas(&est.x, &est.sigma, &truth_x, 2.0));
                         if est.maps() {
                             let mapped: Vec<(f64, f64)> = est.features.iter().map(|f| (f.x_m, f.l_m)).collect();
-                            let ms = map_score(&mapped, &sim.truth.map.positions_m, &sim.truth.map.lateral_lengths_m);
-                            (r.feature_recall, r.phantoms) = (Some(ms.recall()), Some(ms.phantoms));
                             let map = &sim.truth.map;
+                            let ms = map_score(&mapped, &map.positions_m, &map.lateral_lengths_m);
+                            (r.feature_recall, r.phantoms) = (Some(ms.recall()), Some(ms.phantoms));
                             r.lateral_recall = lateral_recall(&mapped, &map.positions_m, &map.lateral_lengths_m, &far_ends);
                         }
                         r.warnings = est.warnings.len();

@@ -74,22 +74,28 @@ pub fn features(solved: &Solved, min_hits: usize, tolerance_m: f64) -> Vec<Mappe
     let end = sums.iter().filter(|s| s.p >= x_last - tolerance_m && s.behind.is_empty()).min_by(|a, b| a.p.total_cmp(&b.p));
     out.extend(start.into_iter().chain(end).map(reflector));
     for m in sums.iter().filter(|s| s.crossed()) {
-        // Candidate far ends before the junction: ahead-only, heard only from poses before m;
-        // after it: behind-only, heard only from poses after m. Each as (l, σ), nearest first.
-        let mut before: Vec<(f64, f64)> = sums
-            .iter()
-            .filter(|s| s.behind.is_empty() && s.p > m.p + tolerance_m && s.ahead.iter().all(|&xp| xp <= m.p + tolerance_m))
-            .filter(|s| s.ahead.iter().copied().fold(f64::NEG_INFINITY, f64::max) >= m.p - 3.0 * tolerance_m.max(2.5))
-            .map(|s| (s.p - m.p, s.sigma))
-            .collect();
-        let mut after: Vec<(f64, f64)> = sums
-            .iter()
-            .filter(|s| s.ahead.is_empty() && s.p < m.p - tolerance_m && s.behind.iter().all(|&xp| xp >= m.p - tolerance_m))
-            .filter(|s| s.behind.iter().copied().fold(f64::INFINITY, f64::min) <= m.p + 3.0 * tolerance_m.max(2.5))
-            .map(|s| (m.p - s.p, s.sigma))
-            .collect();
-        before.sort_by(|a, b| a.0.total_cmp(&b.0));
-        after.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Candidate far ends on side `dir` of the junction (+1: before it, at m + l, heard only
+        // ahead and only from poses before m; −1: after it, at m − l, heard only behind and only
+        // from poses after m), the pose nearest m within reach of it. Each as (l, σ), nearest
+        // first. (Both sides compare as `dir`·value against `dir`·bound, so that each is the
+        // same comparison, rounding included, as written out for its side.)
+        let reach = 3.0 * tolerance_m.max(2.5);
+        let candidates = |dir: f64| {
+            let mut c: Vec<(f64, f64)> = sums
+                .iter()
+                .filter(|s| {
+                    let (heard, other) = if dir > 0.0 { (&s.ahead, &s.behind) } else { (&s.behind, &s.ahead) };
+                    other.is_empty()
+                        && dir * s.p > dir * m.p + tolerance_m
+                        && heard.iter().all(|&xp| dir * xp <= dir * m.p + tolerance_m)
+                        && heard.iter().map(|&xp| dir * xp).fold(f64::NEG_INFINITY, f64::max) >= dir * m.p - reach
+                })
+                .map(|s| (dir * (s.p - m.p), s.sigma))
+                .collect();
+            c.sort_by(|a, b| a.0.total_cmp(&b.0));
+            c
+        };
+        let (before, after) = (candidates(1.0), candidates(-1.0));
         match far_end(&before, &after, tolerance_m) {
             Some(ls) => {
                 let l = ls.iter().map(|v| v.0).sum::<f64>() / ls.len() as f64;
