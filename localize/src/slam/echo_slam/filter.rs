@@ -116,6 +116,9 @@ struct Echoes<'a> {
     lambda: f64,
     /// Echo-distance noise σz, m.
     sigma_z: f64,
+    /// The closest two echoes of one pose lie in the survey, m: arrivals closer than this
+    /// reach the front end as one echo ([`masked`]).
+    resolution_m: f64,
 }
 
 /// Per-track quantities of one step at the pose's predicted position.
@@ -147,6 +150,38 @@ pub const BLANK_M: f64 = 0.4;
 fn pred(t: &Track, x: f64, s: &EchoSlamSettings, sigma_z: f64) -> Pred {
     let q = t.prior_existence(s.track_survival) * s.detection_probability;
     Pred { q, sigma: (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt(), ln_miss: (1.0 - q).ln() }
+}
+
+/// The probability that a track's arrival, predicted at μ ± σ, lies within the resolution r
+/// of one of the pose's echoes, max over the echoes of P(|ξ − ξ_i| < r): the front end then
+/// reports the two arrivals as one echo (explained by whatever else it is assigned to), and
+/// the track's silence is no miss. Two reflectors equally far from the robot, a static at
+/// the distance of a point: such coincidences recur at every pose near a cavity's middle.
+/// The resolution is the closest spacing of two echoes of one pose in the survey: a peak
+/// picker never reports two peaks closer than its minimum separation, and echo sets that keep
+/// every arrival apart (the measurement model's) show a spacing near zero, so nothing masks.
+fn masked(mu: f64, sigma: f64, e: &Echoes) -> f64 {
+    let r = e.resolution_m;
+    if r <= 0.0 {
+        return 0.0;
+    }
+    let phi = |z: f64| 0.5 * libm::erfc(-z / std::f64::consts::SQRT_2);
+    within(e.d, mu - r - 5.0 * sigma, mu + r + 5.0 * sigma)
+        .map(|i| phi((e.d[i] + r - mu) / sigma) - phi((e.d[i] - r - mu) / sigma))
+        .fold(0.0, f64::max)
+}
+
+/// ln(1 − q + q·m): the log-probability that track `t` adds no echo of its own at `x`,
+/// missed or masked (with probability m, [`masked`]).
+fn ln_silent(t: &Track, x: f64, p: &Pred, e: &Echoes) -> f64 {
+    (1.0 - p.q + p.q * masked(t.predict(x).0, p.sigma, e)).ln()
+}
+
+/// The smallest spacing of two echoes of one pose (the `echoes` sorted), m; 0 when no pose
+/// holds two.
+fn resolution(echoes: &[Vec<f64>]) -> f64 {
+    let r = echoes.iter().flat_map(|d| d.windows(2).map(|w| w[1] - w[0])).fold(f64::INFINITY, f64::min);
+    if r.is_finite() { r } else { 0.0 }
 }
 
 fn in_range(mu: f64, range_m: f64) -> bool {
@@ -420,9 +455,44 @@ fn may_vanish(t: &Track, crossing: Option<Crossing>) -> bool {
     crossing.is_some_and(|c| t.kind == TrackKind::Point && (t.value - c.at_m) * c.direction > 1e-9)
 }
 
+/// Whether track `k` is a confirmed point behind the reflector the robot crossed (on the
+/// side it came from), other than that reflector.
+fn behind_crossed(t: &Track, k: usize, c: Crossing) -> bool {
+    k != c.track && t.confirmed() && t.kind == TrackKind::Point && (t.value - c.at_m) * c.direction < -1e-9
+}
+
+/// Whether the reflector crossed is opaque: none of the confirmed points behind it is `heard`
+/// at `x`, though one could be (in range, not masked; `sigma` gives track k's σ). Past a
+/// crossing, the echoes of what lies behind the crossed reflector travel through it twice: a
+/// junction's round-trip transmission, (2/3)² for a T of equal pipes, keeps them audible; a
+/// manhole's, a few thousandths, hides them all. The points behind an opaque reflector retire
+/// (see [`advance`]): left in place, one that a shifted trajectory lines up with a new echo
+/// would explain it as a confirmed track.
+fn opaque(tracks: &[Track], heard: &[bool], x: f64, e: &Echoes, range_m: f64, c: Crossing, sigma: impl Fn(usize) -> f64) -> bool {
+    let mut observable = false;
+    for (k, t) in tracks.iter().enumerate() {
+        if behind_crossed(t, k, c) {
+            if heard[k] {
+                return false;
+            }
+            let mu = t.predict(x).0;
+            observable |= in_range(mu, range_m) && masked(mu, sigma(k), e) < 0.5;
+        }
+    }
+    observable
+}
+
+/// A priori probability that a crossed reflector is opaque ([`opaque`]): junctions and
+/// manholes alike.
+const OPAQUE_PRIOR: f64 = 0.5;
+
 /// The step's log-likelihood ratio at `x` given an assignment: the odometry prior, the
-/// assigned echoes, and the misses of the other tracks predicted in range — except those a
-/// crossing may have removed ([`may_vanish`]), which retire at no cost.
+/// assigned echoes (ln(q·N/λ) and the amplitude ratio each), and for the other tracks
+/// predicted in range the probability of their silence ([`ln_silent`]) — except those a
+/// crossing may have removed ([`may_vanish`]), which retire at no cost. A crossing adds the
+/// mixture over the crossed reflector being opaque or not: ln(p + (1 − p)·Π silent) over the
+/// points behind it when none of them is heard ([`opaque`]), ln(1 − p) + their terms when one
+/// is.
 #[allow(clippy::too_many_arguments)]
 fn step_score(
     live: &Live,
@@ -431,6 +501,7 @@ fn step_score(
     sigma_pred: f64,
     pairs: &[(usize, usize, f64)],
     preds: &[Pred],
+    e: &Echoes,
     range_m: f64,
     cross: Option<Crossing>,
 ) -> f64 {
@@ -439,12 +510,26 @@ fn step_score(
     for p in pairs {
         assigned[p.0] = true;
     }
+    let silent = |k: usize, t: &Track| !assigned[k] && in_range(t.predict(x).0, range_m) && !may_vanish(t, cross);
+    let mut behind = 0.0;
     for (k, (t, p)) in live.tracks.iter().zip(preds).enumerate() {
-        if !assigned[k] && in_range(t.predict(x).0, range_m) && !may_vanish(t, cross) {
-            score += p.ln_miss;
+        if silent(k, t) {
+            if cross.is_some_and(|c| behind_crossed(t, k, c)) {
+                behind += ln_silent(t, x, p, e);
+            } else {
+                score += ln_silent(t, x, p, e);
+            }
         }
     }
-    score + pairs.iter().map(|p| p.2 - preds[p.0].ln_miss).sum::<f64>()
+    score += match cross {
+        Some(c) if opaque(&live.tracks, &assigned, x, e, range_m, c, |k| preds[k].sigma) => {
+            (OPAQUE_PRIOR + (1.0 - OPAQUE_PRIOR) * behind.exp()).ln()
+        }
+        Some(_) => (1.0 - OPAQUE_PRIOR).ln() + behind,
+        None => behind,
+    };
+    // Each pair's gain is over a miss: its hit term is the gain plus ln(1 − q).
+    score + pairs.iter().map(|p| p.2 + preds[p.0].ln_miss).sum::<f64>()
 }
 
 /// Refines a candidate position known to `resolution`: assign at that resolution, least
@@ -483,7 +568,7 @@ fn refine(
     }
     let crossing = crossed(live, live.x, x, s);
     let (mirrors, mirror_gain) = mirrors(live, x, crossing, e, &pairs, range_m, s);
-    let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, crossing) + mirror_gain;
+    let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, e, range_m, crossing) + mirror_gain;
     let assignments = pairs
         .iter()
         .map(|&(k, i, _)| {
@@ -546,14 +631,17 @@ fn mirrors(
     (out, gain)
 }
 
-/// Candidate positions: the local maxima of S within `mode_drop` of the best, best first.
-fn modes(grid: &[f64], scores: &[f64], s: &EchoSlamSettings) -> Vec<f64> {
+/// Candidate positions within `mode_drop` of the best, best first: the local maxima of S and
+/// those of the echoes' evidence alone (S less the odometry `prior`, where positive). An
+/// association whose gain is smaller than the prior's fall across its bump (one echo of a
+/// reflector heard again from its other side, a step longer than the odometry says) makes no
+/// maximum of S, yet is the position the later poses may confirm.
+fn modes(grid: &[f64], scores: &[f64], prior: impl Fn(f64) -> f64, s: &EchoSlamSettings) -> Vec<f64> {
     let top = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let evidence: Vec<f64> = grid.iter().zip(scores).map(|(&x, &v)| v - prior(x)).collect();
+    let peak = |v: &[f64], k: usize| (k == 0 || v[k - 1] < v[k]) && (k + 1 == v.len() || v[k + 1] <= v[k]);
     let mut m: Vec<(f64, f64)> = (0..grid.len())
-        .filter(|&k| {
-            let v = scores[k];
-            v >= top - s.mode_drop && (k == 0 || scores[k - 1] < v) && (k + 1 == grid.len() || scores[k + 1] <= v)
-        })
+        .filter(|&k| scores[k] >= top - s.mode_drop && (peak(scores, k) || (evidence[k] > 0.0 && peak(&evidence, k))))
         .map(|k| (grid[k], scores[k]))
         .collect();
     m.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.total_cmp(&b.0)));
@@ -622,25 +710,32 @@ fn advance(
         }
     }
     let cross = step.crossing;
+    let sigma_at = |t: &Track| (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt();
+    let opaque_now = cross.is_some_and(|c| opaque(&tracks, &heard, x, e, range_m, c, |k| sigma_at(&tracks[k])));
     let mut keep = Vec::with_capacity(tracks.len() + 3 * e.d.len());
     for (k, mut tr) in tracks.into_iter().enumerate() {
         if tr.group.is_some_and(|g| confirmed_groups.contains(&g)) {
             continue;
         }
         if !heard[k] {
-            // A tentative interpretation must be heard at every pose until confirmed, wherever
-            // it now predicts its echo (beyond the range it would otherwise linger forever).
+            let mu = tr.predict(x).0;
+            // An arrival blanked, or merged with another echo, was neither heard nor missed.
+            let unobservable = mu <= range_m && (mu <= BLANK_M || masked(mu, sigma_at(&tr), e) >= 0.5);
+            // A tentative interpretation must be heard at every pose where it could be until
+            // confirmed (beyond the range it would otherwise linger forever).
             if !tr.confirmed() {
+                if unobservable {
+                    keep.push(tr);
+                }
                 continue;
             }
-            let mu = tr.predict(x).0;
             // A point the crossing may have removed goes, even when the robot now lies so close
             // to it that its echo would be blanked; heard at the last pose, it leaves its
-            // mirror.
-            if mu <= range_m && may_vanish(&tr, cross) {
+            // mirror. So do the points behind an opaque reflector.
+            if mu <= range_m && may_vanish(&tr, cross) || opaque_now && cross.is_some_and(|c| behind_crossed(&tr, k, c)) {
                 continue;
             }
-            if in_range(mu, range_m) {
+            if in_range(mu, range_m) && !unobservable {
                 tr.miss(s.detection_probability, s.track_survival);
                 if tr.misses_in_row > s.max_misses {
                     continue;
@@ -745,12 +840,14 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
     let mut ids = Ids { track: KNOWN_START_ID + 1, group: 0 };
     let mut nodes: Vec<Node> = Vec::new();
     let ln_clutter_amplitude = clutter_amplitude_density(&input.amplitudes);
+    let resolution_m = resolution(&input.echoes);
     let echoes_at = |t: usize| Echoes {
         d: &input.echoes[t],
         a: &input.amplitudes[t],
         ln_clutter_amplitude: &ln_clutter_amplitude[t],
         lambda: (input.echoes[t].len().max(1) as f64 / range).max(1e-3),
         sigma_z,
+        resolution_m,
     };
     // Pose 0 is the known start, beside the reflector the robot entered at when it is known;
     // the start's echoes are assigned to it or born.
@@ -788,7 +885,7 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
             let step = 2.0 * half / (count - 1).max(1) as f64;
             let grid: Vec<f64> = (0..count).map(|k| centre - half + k as f64 * step).collect();
             let scores = grid_scores(live, &grid, x_pred, sigma_u, &e, &preds, range, s);
-            for x0 in modes(&grid, &scores, s) {
+            for x0 in modes(&grid, &scores, |x| -(x - x_pred).powi(2) / (2.0 * sigma_u * sigma_u), s) {
                 let st = refine(live, x0, step, x_pred, sigma_u, &e, &preds, range, s, false, search.lenient);
                 children.push((live.score + st.score, h, st));
             }
@@ -870,7 +967,7 @@ mod tests {
     fn an_echo_as_strong_as_its_track_is_likelier_than_clutter() {
         let a = spread_amplitudes();
         let ln_p = clutter_amplitude_density(&a);
-        let e = Echoes { d: &[], a: &a[0], ln_clutter_amplitude: &ln_p[0], lambda: 1.0, sigma_z: 0.02 };
+        let e = Echoes { d: &[], a: &a[0], ln_clutter_amplitude: &ln_p[0], lambda: 1.0, sigma_z: 0.02, resolution_m: 0.0 };
         let s = EchoSlamSettings::default();
         let track = heard(1, 10.0, 0.3, 5);
         let index_of = |amp: f64| a[0].iter().position(|v| (v.ln() - amp.ln()).abs() < 1e-3).unwrap();
@@ -896,7 +993,7 @@ mod tests {
         let ln_p = clutter_amplitude_density(&survey);
         let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, 0.02)).collect();
         let pairs = |ln_clutter_amplitude: &[f64]| {
-            let e = Echoes { d: &d, a: &amplitudes, ln_clutter_amplitude, lambda: 0.5, sigma_z: 0.02 };
+            let e = Echoes { d: &d, a: &amplitudes, ln_clutter_amplitude, lambda: 0.5, sigma_z: 0.02, resolution_m: 0.0 };
             let mut p: Vec<(usize, usize)> = assign(&live, 5.0, &e, &preds, 40.0, &s, 0.0, false).iter().map(|p| (p.0, p.1)).collect();
             p.sort_unstable();
             p
@@ -921,7 +1018,7 @@ mod tests {
         let live =
             Live { node: 0, x: 27.5, tracks: vec![heard(1, 8.0, 0.3, 3), heard(2, 5.0, 0.3, 3), heard(3, 40.0, 0.3, 3)], score: 0.0 };
         let step = Step { x: 30.0, assignments: Vec::new(), crossing: None, mirrors: Vec::new(), score: 0.0 };
-        let e = Echoes { d: &[], a: &[], ln_clutter_amplitude: &[], lambda: 0.1, sigma_z: 0.1 };
+        let e = Echoes { d: &[], a: &[], ln_clutter_amplitude: &[], lambda: 0.1, sigma_z: 0.1, resolution_m: 0.0 };
         let mut ids = Ids { track: 10, group: 0 };
         let out = advance(&live, &step, 2, &e, 20.0, forget_m, 0.1, &s, &mut ids);
         let kept: Vec<u32> = out.tracks.iter().map(|t| t.id).collect();
@@ -929,5 +1026,128 @@ mod tests {
         // Out of range but within reach, a track is kept as it was: not charged a miss.
         assert_eq!(out.tracks[0].misses_in_row, live.tracks[0].misses_in_row);
         assert_eq!(out.tracks[1].misses_in_row, live.tracks[2].misses_in_row + 1);
+    }
+    /// A confirmed point track at `p` heard three times from `xs` (all on one side of it).
+    fn heard_from(id: u32, p: f64, xs: [f64; 3]) -> Track {
+        let mut t = Track::known(id, p, 0.05);
+        for x in xs {
+            t.observe(x, (p - x).abs(), 0.5, 0.02, 0.3);
+        }
+        t
+    }
+
+    #[test]
+    fn a_step_scores_each_hit_by_its_likelihood_ratio_and_each_miss_by_its_probability() {
+        let s = EchoSlamSettings::default();
+        // Tracks at 10 and 20, robot at 5: the echo of the first is heard, the second missed.
+        let live = Live { node: 0, x: 3.0, tracks: vec![heard(1, 10.0, 0.5, 3), heard(2, 20.0, 0.5, 3)], score: 0.0 };
+        let d = [5.02];
+        let e = Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.05, resolution_m: 0.0 };
+        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, 0.05)).collect();
+        let pairs = assign(&live, 5.0, &e, &preds, 30.0, &s, 0.0, false);
+        assert_eq!(pairs.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(), vec![(0, 0)]);
+        let score = step_score(&live, 5.0, 5.0, 0.5, &pairs, &preds, &e, 30.0, None);
+        // Computed from the model's densities: q·N(ξ; μ, σ²)/λ for the hit, 1 − q for the miss.
+        let (a, b) = (&preds[0], &preds[1]);
+        let normal = (-0.5 * (0.02 / a.sigma).powi(2)).exp() / ((2.0 * std::f64::consts::PI).sqrt() * a.sigma);
+        let expected = (a.q * normal / 0.2).ln() + (1.0 - b.q).ln();
+        assert!((score - expected).abs() < 1e-9, "{score} vs {expected}");
+    }
+
+    #[test]
+    fn an_arrival_merged_with_another_echo_is_neither_heard_nor_missed() {
+        let s = EchoSlamSettings::default();
+        // Reflectors at 10 and 10.05 seen from 5 arrive 0.05 m apart: a front end that resolves
+        // 0.2 m reports one echo, which the first takes.
+        let live = Live { node: 0, x: 3.0, tracks: vec![heard(1, 10.0, 0.5, 3), heard(2, 10.05, 0.5, 3)], score: 0.0 };
+        let d = [5.0];
+        let echoes = |resolution_m| Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, resolution_m };
+        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, 0.02)).collect();
+        let score_at = |r| {
+            let e = echoes(r);
+            let pairs = assign(&live, 5.0, &e, &preds, 30.0, &s, 0.0, false);
+            assert_eq!(pairs.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(), vec![(0, 0)]);
+            step_score(&live, 5.0, 5.0, 0.5, &pairs, &preds, &e, 30.0, None)
+        };
+        // Resolved, the second reflector's silence is a miss, ln(1 − q); merged, it costs
+        // ln(1 − q + q·m) with m ≈ 1.
+        let m = masked(5.05, preds[1].sigma, &echoes(0.2));
+        assert!(m > 0.99, "{m}");
+        let gap = score_at(0.2) - score_at(0.0);
+        assert!((gap - ((1.0 - preds[1].q + preds[1].q * m).ln() - (1.0 - preds[1].q).ln())).abs() < 1e-9, "{gap}");
+        // A tentative interpretation whose arrival merges survives the pose; resolved and
+        // unheard, it goes.
+        let tentative = Track::tentative(3, 7, TrackKind::Point, 1.0, 0, 3.0, 7.05, 0.5, 0.02, 0.3);
+        let live = Live { tracks: vec![heard(1, 10.0, 0.5, 3), tentative], ..live };
+        let step = Step {
+            x: 5.0,
+            assignments: vec![Assignment { echo: 0, track: 1, kind: TrackKind::Point, side: 1.0 }],
+            crossing: None,
+            mirrors: Vec::new(),
+            score: 0.0,
+        };
+        let kept = |r| {
+            let mut ids = Ids { track: 10, group: 10 };
+            let out = advance(&live, &step, 1, &echoes(r), 30.0, 40.0, 0.02, &s, &mut ids);
+            out.tracks.iter().any(|t| t.id == 3)
+        };
+        assert!(kept(0.2));
+        assert!(!kept(0.0));
+    }
+
+    #[test]
+    fn the_points_behind_a_crossed_reflector_retire_when_none_is_heard_through_it() {
+        let s = EchoSlamSettings::default();
+        // The start reflector at −0.1 heard from behind, a manhole at 5 heard approaching; the
+        // robot steps from 4.5 to 6 across the manhole.
+        let start = heard_from(1, -0.1, [0.5, 1.5, 2.5]);
+        let manhole = heard_from(2, 5.0, [2.5, 3.5, 4.5]);
+        let live = Live { node: 0, x: 4.5, tracks: vec![start, manhole], score: 0.0 };
+        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 6.0, &s, 0.02)).collect();
+        let after = |d: &[f64]| {
+            let ones = vec![1.0; d.len()];
+            let e = Echoes { d, a: &ones, ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, resolution_m: 0.0 };
+            let step = refine(&live, 6.0, 0.0, 6.0, 0.5, &e, &preds, 30.0, &s, true, false);
+            assert!(step.crossing.is_some_and(|c| c.track == 1), "the manhole is crossed");
+            let mut ids = Ids { track: 10, group: 10 };
+            let out = advance(&live, &step, 1, &e, 30.0, 40.0, 0.02, &s, &mut ids);
+            (out.tracks.iter().any(|t| t.id == 1), step)
+        };
+        // Only the manhole's echo from its far side: the manhole is opaque, the start goes,
+        // and its silence costs ln(p + (1 − p)(1 − q)) rather than a miss.
+        let (kept, step) = after(&[1.0]);
+        assert!(!kept);
+        let pairs: Vec<(usize, usize, f64)> = step.assignments.iter().map(|a| (1, a.echo, 0.0)).collect();
+        let e = Echoes { d: &[1.0], a: &[], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, resolution_m: 0.0 };
+        let with = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, &e, 30.0, step.crossing);
+        let without = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, &e, 30.0, None);
+        let q = preds[0].q;
+        assert!((with - without - ((OPAQUE_PRIOR + (1.0 - OPAQUE_PRIOR) * (1.0 - q)).ln() - (1.0 - q).ln())).abs() < 1e-9);
+        // The start heard through it as well: transparent, and the start stays.
+        let (kept, _) = after(&[1.0, 6.1]);
+        assert!(kept);
+    }
+
+    #[test]
+    fn an_echo_too_weak_to_raise_a_maximum_on_the_priors_slope_is_still_a_candidate() {
+        let s = EchoSlamSettings::default();
+        let grid: Vec<f64> = (0..=400).map(|k| k as f64 * 0.01).collect();
+        let prior = |x: f64| -(x - 1.0_f64).powi(2) / (2.0 * 0.25);
+        // A bump of 0.3 nats and σ 0.1 at 2.5, where the prior falls 6 nats per metre.
+        let scores: Vec<f64> = grid.iter().map(|&x| prior(x) + 0.3 * (-0.5 * ((x - 2.5) / 0.1_f64).powi(2)).exp()).collect();
+        let local_maxima = (1..grid.len() - 1).filter(|&k| scores[k] > scores[k - 1] && scores[k] >= scores[k + 1]).count();
+        assert_eq!(local_maxima, 1, "only the prior's peak is a maximum of S");
+        let m = modes(&grid, &scores, prior, &s);
+        assert!((m[0] - 1.0).abs() < 1e-9, "{m:?}");
+        assert!(m.iter().any(|&x| (x - 2.5).abs() < 0.015), "{m:?}");
+        // Without the bump, the prior's peak is the only candidate.
+        let flat: Vec<f64> = grid.iter().map(|&x| prior(x)).collect();
+        assert_eq!(modes(&grid, &flat, prior, &s).len(), 1);
+    }
+
+    #[test]
+    fn the_resolution_is_the_closest_spacing_of_one_poses_echoes() {
+        assert!((resolution(&[vec![1.0, 1.3, 2.0], vec![0.5, 0.75]]) - 0.25).abs() < 1e-12);
+        assert_eq!(resolution(&[vec![1.0], vec![]]), 0.0);
     }
 }
