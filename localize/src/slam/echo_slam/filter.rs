@@ -160,21 +160,33 @@ fn pred(t: &Track, x: f64, s: &EchoSlamSettings, sigma_z: f64) -> Pred {
 /// The resolution is the closest spacing of two echoes of one pose in the survey: a peak
 /// picker never reports two peaks closer than its minimum separation, and echo sets that keep
 /// every arrival apart (the measurement model's) show a spacing near zero, so nothing masks.
-fn masked(mu: f64, sigma: f64, e: &Echoes) -> f64 {
+fn masked(mu: f64, sigma: f64, weakest: f64, e: &Echoes) -> f64 {
     let r = e.resolution_m;
     if r <= 0.0 {
         return 0.0;
     }
     let phi = |z: f64| 0.5 * libm::erfc(-z / std::f64::consts::SQRT_2);
     within(e.d, mu - r - 5.0 * sigma, mu + r + 5.0 * sigma)
+        .filter(|&i| e.a[i] >= weakest)
         .map(|i| phi((e.d[i] + r - mu) / sigma) - phi((e.d[i] - r - mu) / sigma))
         .fold(0.0, f64::max)
 }
 
+/// The weakest echo that can mask track `t`'s arrival: a merged peak lies where the stronger
+/// arrival is, so an echo much weaker than the track's own (its mean amplitude less
+/// `amplitude_sigma`) would have been displaced to the track's prediction and assigned there.
+/// 0 when the track's amplitude is unknown.
+fn masking_floor(t: &Track, e: &Echoes, s: &EchoSlamSettings) -> f64 {
+    if e.ln_clutter_amplitude.is_empty() || t.amplitude_samples == 0 {
+        return 0.0;
+    }
+    (t.log_amplitude - s.amplitude_sigma).exp()
+}
+
 /// ln(1 − q + q·m): the log-probability that track `t` adds no echo of its own at `x`,
 /// missed or masked (with probability m, [`masked`]).
-fn ln_silent(t: &Track, x: f64, p: &Pred, e: &Echoes) -> f64 {
-    (1.0 - p.q + p.q * masked(t.predict(x).0, p.sigma, e)).ln()
+fn ln_silent(t: &Track, x: f64, p: &Pred, e: &Echoes, s: &EchoSlamSettings) -> f64 {
+    (1.0 - p.q + p.q * masked(t.predict(x).0, p.sigma, masking_floor(t, e, s), e)).ln()
 }
 
 /// The smallest spacing of two echoes of one pose (the `echoes` sorted), m; 0 when no pose
@@ -468,7 +480,17 @@ fn behind_crossed(t: &Track, k: usize, c: Crossing) -> bool {
 /// manhole's, a few thousandths, hides them all. The points behind an opaque reflector retire
 /// (see [`advance`]): left in place, one that a shifted trajectory lines up with a new echo
 /// would explain it as a confirmed track.
-fn opaque(tracks: &[Track], heard: &[bool], x: f64, e: &Echoes, range_m: f64, c: Crossing, sigma: impl Fn(usize) -> f64) -> bool {
+#[allow(clippy::too_many_arguments)]
+fn opaque(
+    tracks: &[Track],
+    heard: &[bool],
+    x: f64,
+    e: &Echoes,
+    range_m: f64,
+    c: Crossing,
+    sigma: impl Fn(usize) -> f64,
+    s: &EchoSlamSettings,
+) -> bool {
     let mut observable = false;
     for (k, t) in tracks.iter().enumerate() {
         if behind_crossed(t, k, c) {
@@ -476,7 +498,7 @@ fn opaque(tracks: &[Track], heard: &[bool], x: f64, e: &Echoes, range_m: f64, c:
                 return false;
             }
             let mu = t.predict(x).0;
-            observable |= in_range(mu, range_m) && masked(mu, sigma(k), e) < 0.5;
+            observable |= in_range(mu, range_m) && masked(mu, sigma(k), masking_floor(t, e, s), e) < 0.5;
         }
     }
     observable
@@ -504,6 +526,7 @@ fn step_score(
     e: &Echoes,
     range_m: f64,
     cross: Option<Crossing>,
+    s: &EchoSlamSettings,
 ) -> f64 {
     let mut score = -(x - x_pred).powi(2) / (2.0 * sigma_pred * sigma_pred);
     let mut assigned = vec![false; live.tracks.len()];
@@ -515,14 +538,14 @@ fn step_score(
     for (k, (t, p)) in live.tracks.iter().zip(preds).enumerate() {
         if silent(k, t) {
             if cross.is_some_and(|c| behind_crossed(t, k, c)) {
-                behind += ln_silent(t, x, p, e);
+                behind += ln_silent(t, x, p, e, s);
             } else {
-                score += ln_silent(t, x, p, e);
+                score += ln_silent(t, x, p, e, s);
             }
         }
     }
     score += match cross {
-        Some(c) if opaque(&live.tracks, &assigned, x, e, range_m, c, |k| preds[k].sigma) => {
+        Some(c) if opaque(&live.tracks, &assigned, x, e, range_m, c, |k| preds[k].sigma, s) => {
             (OPAQUE_PRIOR + (1.0 - OPAQUE_PRIOR) * behind.exp()).ln()
         }
         Some(_) => (1.0 - OPAQUE_PRIOR).ln() + behind,
@@ -568,7 +591,7 @@ fn refine(
     }
     let crossing = crossed(live, live.x, x, s);
     let (mirrors, mirror_gain) = mirrors(live, x, crossing, e, &pairs, range_m, s);
-    let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, e, range_m, crossing) + mirror_gain;
+    let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, e, range_m, crossing, s) + mirror_gain;
     let assignments = pairs
         .iter()
         .map(|&(k, i, _)| {
@@ -711,7 +734,7 @@ fn advance(
     }
     let cross = step.crossing;
     let sigma_at = |t: &Track| (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt();
-    let opaque_now = cross.is_some_and(|c| opaque(&tracks, &heard, x, e, range_m, c, |k| sigma_at(&tracks[k])));
+    let opaque_now = cross.is_some_and(|c| opaque(&tracks, &heard, x, e, range_m, c, |k| sigma_at(&tracks[k]), s));
     let mut keep = Vec::with_capacity(tracks.len() + 3 * e.d.len());
     for (k, mut tr) in tracks.into_iter().enumerate() {
         if tr.group.is_some_and(|g| confirmed_groups.contains(&g)) {
@@ -720,7 +743,7 @@ fn advance(
         if !heard[k] {
             let mu = tr.predict(x).0;
             // An arrival blanked, or merged with another echo, was neither heard nor missed.
-            let unobservable = mu <= range_m && (mu <= BLANK_M || masked(mu, sigma_at(&tr), e) >= 0.5);
+            let unobservable = mu <= range_m && (mu <= BLANK_M || masked(mu, sigma_at(&tr), masking_floor(&tr, e, s), e) >= 0.5);
             // A tentative interpretation must be heard at every pose where it could be until
             // confirmed (beyond the range it would otherwise linger forever).
             if !tr.confirmed() {
@@ -1046,7 +1069,7 @@ mod tests {
         let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, 0.05)).collect();
         let pairs = assign(&live, 5.0, &e, &preds, 30.0, &s, 0.0, false);
         assert_eq!(pairs.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(), vec![(0, 0)]);
-        let score = step_score(&live, 5.0, 5.0, 0.5, &pairs, &preds, &e, 30.0, None);
+        let score = step_score(&live, 5.0, 5.0, 0.5, &pairs, &preds, &e, 30.0, None, &s);
         // Computed from the model's densities: q·N(ξ; μ, σ²)/λ for the hit, 1 − q for the miss.
         let (a, b) = (&preds[0], &preds[1]);
         let normal = (-0.5 * (0.02 / a.sigma).powi(2)).exp() / ((2.0 * std::f64::consts::PI).sqrt() * a.sigma);
@@ -1067,11 +1090,11 @@ mod tests {
             let e = echoes(r);
             let pairs = assign(&live, 5.0, &e, &preds, 30.0, &s, 0.0, false);
             assert_eq!(pairs.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(), vec![(0, 0)]);
-            step_score(&live, 5.0, 5.0, 0.5, &pairs, &preds, &e, 30.0, None)
+            step_score(&live, 5.0, 5.0, 0.5, &pairs, &preds, &e, 30.0, None, &s)
         };
         // Resolved, the second reflector's silence is a miss, ln(1 − q); merged, it costs
         // ln(1 − q + q·m) with m ≈ 1.
-        let m = masked(5.05, preds[1].sigma, &echoes(0.2));
+        let m = masked(5.05, preds[1].sigma, 0.0, &echoes(0.2));
         assert!(m > 0.99, "{m}");
         let gap = score_at(0.2) - score_at(0.0);
         assert!((gap - ((1.0 - preds[1].q + preds[1].q * m).ln() - (1.0 - preds[1].q).ln())).abs() < 1e-9, "{gap}");
@@ -1119,8 +1142,8 @@ mod tests {
         assert!(!kept);
         let pairs: Vec<(usize, usize, f64)> = step.assignments.iter().map(|a| (1, a.echo, 0.0)).collect();
         let e = Echoes { d: &[1.0], a: &[], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, resolution_m: 0.0 };
-        let with = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, &e, 30.0, step.crossing);
-        let without = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, &e, 30.0, None);
+        let with = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, &e, 30.0, step.crossing, &s);
+        let without = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, &e, 30.0, None, &s);
         let q = preds[0].q;
         assert!((with - without - ((OPAQUE_PRIOR + (1.0 - OPAQUE_PRIOR) * (1.0 - q)).ln() - (1.0 - q).ln())).abs() < 1e-9);
         // The start heard through it as well: transparent, and the start stays.
