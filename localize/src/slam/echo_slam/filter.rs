@@ -8,7 +8,9 @@
 //!
 //! the odometry prior times, for every track k predicted in range, the chance that it is
 //! heard (q_k = existence × detection rate) at the echo ξ* nearest its prediction μ_k(x), or
-//! missed; λ is the density of echoes per metre at the pose, the clutter's. Each hit's
+//! missed; λ is the density per metre of the echoes no track explains, clutter and births
+//! (every echo of the pose in the first pass, then what the first solution shows; see
+//! `echo_slam::new_echo_density`). Each hit's
 //! likelihood ratio also includes its amplitude's (`amplitude_gain`), and q of a confirmed
 //! track falls with its misses (its existence, [`Track::miss`]). S is evaluated on a
 //! grid of σz/2 over the odometry window (its terms are Gaussian bumps around
@@ -116,9 +118,6 @@ struct Echoes<'a> {
     lambda: f64,
     /// Echo-distance noise σz, m.
     sigma_z: f64,
-    /// The closest two echoes of one pose lie in the survey, m: arrivals closer than this
-    /// reach the front end as one echo ([`masked`]).
-    resolution_m: f64,
 }
 
 /// Per-track quantities of one step at the pose's predicted position.
@@ -150,50 +149,6 @@ pub const BLANK_M: f64 = 0.4;
 fn pred(t: &Track, x: f64, s: &EchoSlamSettings, sigma_z: f64) -> Pred {
     let q = t.prior_existence(s.track_survival) * s.detection_probability;
     Pred { q, sigma: (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt(), ln_miss: (1.0 - q).ln() }
-}
-
-/// The probability that a track's arrival, predicted at μ ± σ, lies within the resolution r
-/// of one of the pose's echoes, max over the echoes of P(|ξ − ξ_i| < r): the front end then
-/// reports the two arrivals as one echo (explained by whatever else it is assigned to), and
-/// the track's silence is no miss. Two reflectors equally far from the robot, a static at
-/// the distance of a point: such coincidences recur at every pose near a cavity's middle.
-/// The resolution is the closest spacing of two echoes of one pose in the survey: a peak
-/// picker never reports two peaks closer than its minimum separation, and echo sets that keep
-/// every arrival apart (the measurement model's) show a spacing near zero, so nothing masks.
-fn masked(mu: f64, sigma: f64, weakest: f64, e: &Echoes) -> f64 {
-    let r = e.resolution_m;
-    if r <= 0.0 {
-        return 0.0;
-    }
-    let phi = |z: f64| 0.5 * libm::erfc(-z / std::f64::consts::SQRT_2);
-    within(e.d, mu - r - 5.0 * sigma, mu + r + 5.0 * sigma)
-        .filter(|&i| e.a[i] >= weakest)
-        .map(|i| phi((e.d[i] + r - mu) / sigma) - phi((e.d[i] - r - mu) / sigma))
-        .fold(0.0, f64::max)
-}
-
-/// The weakest echo that can mask track `t`'s arrival: a merged peak lies where the stronger
-/// arrival is, so an echo much weaker than the track's own (its mean amplitude less
-/// `amplitude_sigma`) would have been displaced to the track's prediction and assigned there.
-/// 0 when the track's amplitude is unknown.
-fn masking_floor(t: &Track, e: &Echoes, s: &EchoSlamSettings) -> f64 {
-    if e.ln_clutter_amplitude.is_empty() || t.amplitude_samples == 0 {
-        return 0.0;
-    }
-    (t.log_amplitude - s.amplitude_sigma).exp()
-}
-
-/// ln(1 − q + q·m): the log-probability that track `t` adds no echo of its own at `x`,
-/// missed or masked (with probability m, [`masked`]).
-fn ln_silent(t: &Track, x: f64, p: &Pred, e: &Echoes, s: &EchoSlamSettings) -> f64 {
-    (1.0 - p.q + p.q * masked(t.predict(x).0, p.sigma, masking_floor(t, e, s), e)).ln()
-}
-
-/// The smallest spacing of two echoes of one pose (the `echoes` sorted), m; 0 when no pose
-/// holds two.
-fn resolution(echoes: &[Vec<f64>]) -> f64 {
-    let r = echoes.iter().flat_map(|d| d.windows(2).map(|w| w[1] - w[0])).fold(f64::INFINITY, f64::min);
-    if r.is_finite() { r } else { 0.0 }
 }
 
 fn in_range(mu: f64, range_m: f64) -> bool {
@@ -474,31 +429,20 @@ fn behind_crossed(t: &Track, k: usize, c: Crossing) -> bool {
 }
 
 /// Whether the reflector crossed is opaque: none of the confirmed points behind it is `heard`
-/// at `x`, though one could be (in range, not masked; `sigma` gives track k's σ). Past a
+/// at `x`, though one could be (in range). Past a
 /// crossing, the echoes of what lies behind the crossed reflector travel through it twice: a
 /// junction's round-trip transmission, (2/3)² for a T of equal pipes, keeps them audible; a
 /// manhole's, a few thousandths, hides them all. The points behind an opaque reflector retire
 /// (see [`advance`]): left in place, one that a shifted trajectory lines up with a new echo
 /// would explain it as a confirmed track.
-#[allow(clippy::too_many_arguments)]
-fn opaque(
-    tracks: &[Track],
-    heard: &[bool],
-    x: f64,
-    e: &Echoes,
-    range_m: f64,
-    c: Crossing,
-    sigma: impl Fn(usize) -> f64,
-    s: &EchoSlamSettings,
-) -> bool {
+fn opaque(tracks: &[Track], heard: &[bool], x: f64, range_m: f64, c: Crossing) -> bool {
     let mut observable = false;
     for (k, t) in tracks.iter().enumerate() {
         if behind_crossed(t, k, c) {
             if heard[k] {
                 return false;
             }
-            let mu = t.predict(x).0;
-            observable |= in_range(mu, range_m) && masked(mu, sigma(k), masking_floor(t, e, s), e) < 0.5;
+            observable |= in_range(t.predict(x).0, range_m);
         }
     }
     observable
@@ -510,9 +454,9 @@ const OPAQUE_PRIOR: f64 = 0.5;
 
 /// The step's log-likelihood ratio at `x` given an assignment: the odometry prior, the
 /// assigned echoes (ln(q·N/λ) and the amplitude ratio each), and for the other tracks
-/// predicted in range the probability of their silence ([`ln_silent`]) — except those a
+/// predicted in range the probability of their miss, ln(1 − q) — except those a
 /// crossing may have removed ([`may_vanish`]), which retire at no cost. A crossing adds the
-/// mixture over the crossed reflector being opaque or not: ln(p + (1 − p)·Π silent) over the
+/// mixture over the crossed reflector being opaque or not: ln(p + (1 − p)·Π(1 − q)) over the
 /// points behind it when none of them is heard ([`opaque`]), ln(1 − p) + their terms when one
 /// is.
 #[allow(clippy::too_many_arguments)]
@@ -523,10 +467,8 @@ fn step_score(
     sigma_pred: f64,
     pairs: &[(usize, usize, f64)],
     preds: &[Pred],
-    e: &Echoes,
     range_m: f64,
     cross: Option<Crossing>,
-    s: &EchoSlamSettings,
 ) -> f64 {
     let mut score = -(x - x_pred).powi(2) / (2.0 * sigma_pred * sigma_pred);
     let mut assigned = vec![false; live.tracks.len()];
@@ -538,16 +480,14 @@ fn step_score(
     for (k, (t, p)) in live.tracks.iter().zip(preds).enumerate() {
         if silent(k, t) {
             if cross.is_some_and(|c| behind_crossed(t, k, c)) {
-                behind += ln_silent(t, x, p, e, s);
+                behind += p.ln_miss;
             } else {
-                score += ln_silent(t, x, p, e, s);
+                score += p.ln_miss;
             }
         }
     }
     score += match cross {
-        Some(c) if opaque(&live.tracks, &assigned, x, e, range_m, c, |k| preds[k].sigma, s) => {
-            (OPAQUE_PRIOR + (1.0 - OPAQUE_PRIOR) * behind.exp()).ln()
-        }
+        Some(c) if opaque(&live.tracks, &assigned, x, range_m, c) => (OPAQUE_PRIOR + (1.0 - OPAQUE_PRIOR) * behind.exp()).ln(),
         Some(_) => (1.0 - OPAQUE_PRIOR).ln() + behind,
         None => behind,
     };
@@ -591,7 +531,7 @@ fn refine(
     }
     let crossing = crossed(live, live.x, x, s);
     let (mirrors, mirror_gain) = mirrors(live, x, crossing, e, &pairs, range_m, s);
-    let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, e, range_m, crossing, s) + mirror_gain;
+    let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, crossing) + mirror_gain;
     let assignments = pairs
         .iter()
         .map(|&(k, i, _)| {
@@ -733,8 +673,7 @@ fn advance(
         }
     }
     let cross = step.crossing;
-    let sigma_at = |t: &Track| (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt();
-    let opaque_now = cross.is_some_and(|c| opaque(&tracks, &heard, x, e, range_m, c, |k| sigma_at(&tracks[k]), s));
+    let opaque_now = cross.is_some_and(|c| opaque(&tracks, &heard, x, range_m, c));
     let mut keep = Vec::with_capacity(tracks.len() + 3 * e.d.len());
     for (k, mut tr) in tracks.into_iter().enumerate() {
         if tr.group.is_some_and(|g| confirmed_groups.contains(&g)) {
@@ -742,8 +681,8 @@ fn advance(
         }
         if !heard[k] {
             let mu = tr.predict(x).0;
-            // An arrival blanked, or merged with another echo, was neither heard nor missed.
-            let unobservable = mu <= range_m && (mu <= BLANK_M || masked(mu, sigma_at(&tr), masking_floor(&tr, e, s), e) >= 0.5);
+            // An arrival in the blanked zone was neither heard nor missed.
+            let unobservable = mu <= BLANK_M;
             // A tentative interpretation must be heard at every pose where it could be until
             // confirmed (beyond the range it would otherwise linger forever).
             if !tr.confirmed() {
@@ -836,6 +775,9 @@ pub struct Search<'a> {
     /// (needed to confirm any track in dense echo sets, where a tentative's ratio never
     /// exceeds its miss). Either way the hypotheses are scored by the same likelihood.
     pub lenient: bool,
+    /// The density of echoes no track explains (clutter and births) that a hit is weighed
+    /// against, per metre; `None` before any solution: every echo of the pose, n/range.
+    pub new_echoes_per_m: Option<f64>,
 }
 
 /// Where the pass looks for each new pose.
@@ -863,14 +805,12 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
     let mut ids = Ids { track: KNOWN_START_ID + 1, group: 0 };
     let mut nodes: Vec<Node> = Vec::new();
     let ln_clutter_amplitude = clutter_amplitude_density(&input.amplitudes);
-    let resolution_m = resolution(&input.echoes);
     let echoes_at = |t: usize| Echoes {
         d: &input.echoes[t],
         a: &input.amplitudes[t],
         ln_clutter_amplitude: &ln_clutter_amplitude[t],
-        lambda: (input.echoes[t].len().max(1) as f64 / range).max(1e-3),
+        lambda: search.new_echoes_per_m.unwrap_or((input.echoes[t].len().max(1) as f64 / range).max(1e-3)),
         sigma_z,
-        resolution_m,
     };
     // Pose 0 is the known start, beside the reflector the robot entered at when it is known;
     // the start's echoes are assigned to it or born.
@@ -990,7 +930,7 @@ mod tests {
     fn an_echo_as_strong_as_its_track_is_likelier_than_clutter() {
         let a = spread_amplitudes();
         let ln_p = clutter_amplitude_density(&a);
-        let e = Echoes { d: &[], a: &a[0], ln_clutter_amplitude: &ln_p[0], lambda: 1.0, sigma_z: 0.02, resolution_m: 0.0 };
+        let e = Echoes { d: &[], a: &a[0], ln_clutter_amplitude: &ln_p[0], lambda: 1.0, sigma_z: 0.02 };
         let s = EchoSlamSettings::default();
         let track = heard(1, 10.0, 0.3, 5);
         let index_of = |amp: f64| a[0].iter().position(|v| (v.ln() - amp.ln()).abs() < 1e-3).unwrap();
@@ -1016,7 +956,7 @@ mod tests {
         let ln_p = clutter_amplitude_density(&survey);
         let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, 0.02)).collect();
         let pairs = |ln_clutter_amplitude: &[f64]| {
-            let e = Echoes { d: &d, a: &amplitudes, ln_clutter_amplitude, lambda: 0.5, sigma_z: 0.02, resolution_m: 0.0 };
+            let e = Echoes { d: &d, a: &amplitudes, ln_clutter_amplitude, lambda: 0.5, sigma_z: 0.02 };
             let mut p: Vec<(usize, usize)> = assign(&live, 5.0, &e, &preds, 40.0, &s, 0.0, false).iter().map(|p| (p.0, p.1)).collect();
             p.sort_unstable();
             p
@@ -1030,18 +970,19 @@ mod tests {
         // Range 20 m; odometry steps of 2.5 m, σu 0.5: reach 20 + 2.5 + 4·0.5 = 24.5 m.
         let s = EchoSlamSettings::default();
         let input = Input::without_amplitudes(vec![vec![]; 3], vec![2.5, 2.5], 0.1, 0.5, 0.0, None, 20.0);
-        let odometry = Search { around: Around::Odometry, lenient: false };
+        let odometry = Search { around: Around::Odometry, lenient: false, new_echoes_per_m: None };
         let forget_m = forget_distance(&input, odometry, 0.5, 0.1, &s);
         assert!((forget_m - 24.5).abs() < 1e-12, "{forget_m}");
         // Guided by a reference with 3 m steps, σ 0.3: 20 + 3 + 4·0.3.
-        let guided = Search { around: Around::Guided { reference: &[0.0, 3.0, 5.0], sigma_m: 0.3 }, lenient: false };
+        let guided =
+            Search { around: Around::Guided { reference: &[0.0, 3.0, 5.0], sigma_m: 0.3 }, lenient: false, new_echoes_per_m: None };
         assert!((forget_distance(&input, guided, 0.5, 0.1, &s) - 24.2).abs() < 1e-12);
         // From x = 30: one track 22 m behind (out of range, back in range after one step
         // backwards), one 25 m behind, and one heard now 10 m ahead is missed.
         let live =
             Live { node: 0, x: 27.5, tracks: vec![heard(1, 8.0, 0.3, 3), heard(2, 5.0, 0.3, 3), heard(3, 40.0, 0.3, 3)], score: 0.0 };
         let step = Step { x: 30.0, assignments: Vec::new(), crossing: None, mirrors: Vec::new(), score: 0.0 };
-        let e = Echoes { d: &[], a: &[], ln_clutter_amplitude: &[], lambda: 0.1, sigma_z: 0.1, resolution_m: 0.0 };
+        let e = Echoes { d: &[], a: &[], ln_clutter_amplitude: &[], lambda: 0.1, sigma_z: 0.1 };
         let mut ids = Ids { track: 10, group: 0 };
         let out = advance(&live, &step, 2, &e, 20.0, forget_m, 0.1, &s, &mut ids);
         let kept: Vec<u32> = out.tracks.iter().map(|t| t.id).collect();
@@ -1065,11 +1006,11 @@ mod tests {
         // Tracks at 10 and 20, robot at 5: the echo of the first is heard, the second missed.
         let live = Live { node: 0, x: 3.0, tracks: vec![heard(1, 10.0, 0.5, 3), heard(2, 20.0, 0.5, 3)], score: 0.0 };
         let d = [5.02];
-        let e = Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.05, resolution_m: 0.0 };
+        let e = Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.05 };
         let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, 0.05)).collect();
         let pairs = assign(&live, 5.0, &e, &preds, 30.0, &s, 0.0, false);
         assert_eq!(pairs.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(), vec![(0, 0)]);
-        let score = step_score(&live, 5.0, 5.0, 0.5, &pairs, &preds, &e, 30.0, None, &s);
+        let score = step_score(&live, 5.0, 5.0, 0.5, &pairs, &preds, 30.0, None);
         // Computed from the model's densities: q·N(ξ; μ, σ²)/λ for the hit, 1 − q for the miss.
         let (a, b) = (&preds[0], &preds[1]);
         let normal = (-0.5 * (0.02 / a.sigma).powi(2)).exp() / ((2.0 * std::f64::consts::PI).sqrt() * a.sigma);
@@ -1078,30 +1019,15 @@ mod tests {
     }
 
     #[test]
-    fn an_arrival_merged_with_another_echo_is_neither_heard_nor_missed() {
+    fn a_tentative_interpretation_in_the_blanked_zone_survives_unheard() {
         let s = EchoSlamSettings::default();
-        // Reflectors at 10 and 10.05 seen from 5 arrive 0.05 m apart: a front end that resolves
-        // 0.2 m reports one echo, which the first takes.
-        let live = Live { node: 0, x: 3.0, tracks: vec![heard(1, 10.0, 0.5, 3), heard(2, 10.05, 0.5, 3)], score: 0.0 };
+        // Robot at 5, a confirmed track at 10 heard; two tentative points, one predicted 0.2 m
+        // away (inside the blanked 0.4 m, where no echo can be reported) and one 3 m away.
+        let blanked = Track::tentative(3, 7, TrackKind::Point, 1.0, 0, 3.0, 2.2, 0.5, 0.02, 0.3);
+        let audible = Track::tentative(4, 8, TrackKind::Point, 1.0, 0, 3.0, 5.0, 0.5, 0.02, 0.3);
+        let live = Live { node: 0, x: 3.0, tracks: vec![heard(1, 10.0, 0.5, 3), blanked, audible], score: 0.0 };
         let d = [5.0];
-        let echoes = |resolution_m| Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, resolution_m };
-        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, 0.02)).collect();
-        let score_at = |r| {
-            let e = echoes(r);
-            let pairs = assign(&live, 5.0, &e, &preds, 30.0, &s, 0.0, false);
-            assert_eq!(pairs.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(), vec![(0, 0)]);
-            step_score(&live, 5.0, 5.0, 0.5, &pairs, &preds, &e, 30.0, None, &s)
-        };
-        // Resolved, the second reflector's silence is a miss, ln(1 − q); merged, it costs
-        // ln(1 − q + q·m) with m ≈ 1.
-        let m = masked(5.05, preds[1].sigma, 0.0, &echoes(0.2));
-        assert!(m > 0.99, "{m}");
-        let gap = score_at(0.2) - score_at(0.0);
-        assert!((gap - ((1.0 - preds[1].q + preds[1].q * m).ln() - (1.0 - preds[1].q).ln())).abs() < 1e-9, "{gap}");
-        // A tentative interpretation whose arrival merges survives the pose; resolved and
-        // unheard, it goes.
-        let tentative = Track::tentative(3, 7, TrackKind::Point, 1.0, 0, 3.0, 7.05, 0.5, 0.02, 0.3);
-        let live = Live { tracks: vec![heard(1, 10.0, 0.5, 3), tentative], ..live };
+        let e = Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02 };
         let step = Step {
             x: 5.0,
             assignments: vec![Assignment { echo: 0, track: 1, kind: TrackKind::Point, side: 1.0 }],
@@ -1109,13 +1035,10 @@ mod tests {
             mirrors: Vec::new(),
             score: 0.0,
         };
-        let kept = |r| {
-            let mut ids = Ids { track: 10, group: 10 };
-            let out = advance(&live, &step, 1, &echoes(r), 30.0, 40.0, 0.02, &s, &mut ids);
-            out.tracks.iter().any(|t| t.id == 3)
-        };
-        assert!(kept(0.2));
-        assert!(!kept(0.0));
+        let mut ids = Ids { track: 10, group: 10 };
+        let out = advance(&live, &step, 1, &e, 30.0, 40.0, 0.02, &s, &mut ids);
+        let kept: Vec<u32> = out.tracks.iter().map(|t| t.id).collect();
+        assert_eq!(kept, vec![1, 3]);
     }
 
     #[test]
@@ -1129,7 +1052,7 @@ mod tests {
         let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 6.0, &s, 0.02)).collect();
         let after = |d: &[f64]| {
             let ones = vec![1.0; d.len()];
-            let e = Echoes { d, a: &ones, ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, resolution_m: 0.0 };
+            let e = Echoes { d, a: &ones, ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02 };
             let step = refine(&live, 6.0, 0.0, 6.0, 0.5, &e, &preds, 30.0, &s, true, false);
             assert!(step.crossing.is_some_and(|c| c.track == 1), "the manhole is crossed");
             let mut ids = Ids { track: 10, group: 10 };
@@ -1141,9 +1064,8 @@ mod tests {
         let (kept, step) = after(&[1.0]);
         assert!(!kept);
         let pairs: Vec<(usize, usize, f64)> = step.assignments.iter().map(|a| (1, a.echo, 0.0)).collect();
-        let e = Echoes { d: &[1.0], a: &[], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, resolution_m: 0.0 };
-        let with = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, &e, 30.0, step.crossing, &s);
-        let without = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, &e, 30.0, None, &s);
+        let with = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, 30.0, step.crossing);
+        let without = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, 30.0, None);
         let q = preds[0].q;
         assert!((with - without - ((OPAQUE_PRIOR + (1.0 - OPAQUE_PRIOR) * (1.0 - q)).ln() - (1.0 - q).ln())).abs() < 1e-9);
         // The start heard through it as well: transparent, and the start stays.
@@ -1166,11 +1088,5 @@ mod tests {
         // Without the bump, the prior's peak is the only candidate.
         let flat: Vec<f64> = grid.iter().map(|&x| prior(x)).collect();
         assert_eq!(modes(&grid, &flat, prior, &s).len(), 1);
-    }
-
-    #[test]
-    fn the_resolution_is_the_closest_spacing_of_one_poses_echoes() {
-        assert!((resolution(&[vec![1.0, 1.3, 2.0], vec![0.5, 0.75]]) - 0.25).abs() < 1e-12);
-        assert_eq!(resolution(&[vec![1.0], vec![]]), 0.0);
     }
 }

@@ -244,21 +244,22 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     let input = &sorted(input);
     // The echo noise: the survey's nominal σz, then what the first solution's association shows.
     let sz0 = input.sigma_z_m;
-    let Some(first_solved) = pass(input, sz0, filter::Around::Odometry, s).first().and_then(|best| batch::solve(input, best, sz0, s))
+    let Some(first_solved) = pass(input, sz0, filter::Around::Odometry, None, s).first().and_then(|best| batch::solve(input, best, sz0, s))
     else {
         fallback(input, est);
         return;
     };
-    // What the first solution shows of the model's parameters: the echo noise and the rate at
-    // which echo paths end.
+    // What the first solution shows of the model's parameters: the echo noise, the rate at
+    // which echo paths end, and the density of echoes no existing track explains.
     let sigma_z = first_solved.sigma_z_m;
     let fitted = EchoSlamSettings { track_survival: survival(input, &first_solved, s.track_survival), ..*s };
     let s = &fitted;
+    let new_echoes = new_echo_density(input, &first_solved);
     // Candidates with them: a pass around the odometry and one around the first solution;
     // the most likely wins (the likelihood, not the search, decides between them).
-    let mut hyps = positions_only_but_best(pass(input, sigma_z, filter::Around::Odometry, s));
+    let mut hyps = positions_only_but_best(pass(input, sigma_z, filter::Around::Odometry, Some(new_echoes), s));
     let guided = filter::Around::Guided { reference: &first_solved.x, sigma_m: GUIDE_SIGMA_M };
-    hyps.extend(positions_only_but_best(pass(input, sigma_z, guided, s)));
+    hyps.extend(positions_only_but_best(pass(input, sigma_z, guided, Some(new_echoes), s)));
     hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
     let best = &hyps[0];
     let Some(solved) = batch::solve(input, best, sigma_z, s) else {
@@ -356,6 +357,36 @@ fn survival(input: &Input, solved: &batch::Solved, prior: f64) -> f64 {
     (1.0 - ended as f64 / heard as f64).clamp(SURVIVAL_BOUNDS.0, SURVIVAL_BOUNDS.1)
 }
 
+/// The density of the echoes that no track heard at an earlier pose explains in a solution —
+/// clutter, and the first echo of each path (a birth) — per metre of range: the mean over the
+/// poses of their count (at least one) over the range. A hit's likelihood ratio q·N/λ weighs
+/// the echo against what else could have produced it; that is this density, not that of every
+/// echo of the pose (n/range, which the first pass must assume): on the measurement model's
+/// echo sets (~40 echoes a pose over 75 m, one of them false) n/range understates every hit by
+/// ln 20 ≈ 3 nats, the odometry then outweighs the echoes, and a 7.5 km route drifts (error
+/// rate 1.00 at T = 3000 with the step score's sign error mended; see `results.md`). One density
+/// for the survey, not one per pose: births and clutter arrive as a process along the route,
+/// and a pose whose every echo the solution explains would otherwise set λ at one echo's.
+fn new_echo_density(input: &Input, solved: &batch::Solved) -> f64 {
+    let mut explained: Vec<Vec<bool>> = input.echoes.iter().map(|z| vec![false; z.len()]).collect();
+    let mut mark = |heard: &mut dyn Iterator<Item = (usize, usize)>| {
+        let heard: Vec<(usize, usize)> = heard.collect();
+        let Some(first) = heard.iter().map(|h| h.0).min() else { return };
+        for &(pose, echo) in heard.iter().filter(|h| h.0 != first) {
+            explained[pose][echo] = true;
+        }
+    };
+    for t in &solved.tracks {
+        mark(&mut t.observations.iter().map(|o| (o.pose, o.echo)));
+    }
+    for (_, obs) in &solved.statics {
+        mark(&mut obs.iter().copied());
+    }
+    let per_pose: Vec<f64> =
+        explained.iter().map(|e| (e.iter().filter(|&&v| !v).count().max(1) as f64 / input.range_m).max(1e-3)).collect();
+    per_pose.iter().sum::<f64>() / per_pose.len().max(1) as f64
+}
+
 /// The range of the fitted survival rate.
 const SURVIVAL_BOUNDS: (f64, f64) = (0.8, 0.99);
 
@@ -364,8 +395,14 @@ const SURVIVAL_BOUNDS: (f64, f64) = (0.8, 0.99);
 /// likelihood ratio never beats its miss: its best hypothesis then explains almost nothing,
 /// and only then a lenient pass joins. The rule is the same for every search: a guided pass
 /// that stayed strict in echoes too dense for it would explain nothing and drift.
-fn pass(input: &Input, sigma_z: f64, around: filter::Around, s: &EchoSlamSettings) -> Vec<filter::Hypothesis> {
-    let strict = filter::Search { around, lenient: false };
+fn pass(
+    input: &Input,
+    sigma_z: f64,
+    around: filter::Around,
+    new_echoes_per_m: Option<f64>,
+    s: &EchoSlamSettings,
+) -> Vec<filter::Hypothesis> {
+    let strict = filter::Search { around, lenient: false, new_echoes_per_m };
     let mut hyps = filter::run(input, sigma_z, strict, s);
     if hyps.first().is_none_or(|h| explained(h, input) < s.bootstrap_share) {
         hyps.extend(filter::run(input, sigma_z, filter::Search { lenient: true, ..strict }, s));
@@ -473,6 +510,35 @@ mod tests {
     }
 
     #[test]
+    fn a_hit_is_weighed_against_the_echoes_no_earlier_track_explains() {
+        // Four poses, range 10 m: a track heard at every pose (echo 0), a static first heard at
+        // pose 1 (echo 1), and clutter.
+        let echoes = vec![vec![1.0, 2.0, 3.0], vec![1.5, 2.0], vec![2.0, 2.0, 6.0], vec![3.0]];
+        let input = Input::without_amplitudes(echoes, vec![0.5; 3], 0.1, 0.5, 0.0, None, 10.0);
+        let track = batch::SolvedTrack {
+            p: 0.0,
+            sigma: 0.01,
+            width_m: None,
+            observations: (0..4).map(|pose| batch::Observation { pose, echo: 0, side: -1.0 }).collect(),
+        };
+        let solved = batch::Solved {
+            x: vec![0.0; 4],
+            sigma: vec![0.1; 4],
+            tracks: vec![track],
+            statics: vec![(2.0, vec![(1, 1), (2, 1)])],
+            sigma_z_m: 0.1,
+            used: 6,
+            rejected: 0,
+            thinned: 0,
+        };
+        // Pose 0: all three are new (the track's first echo is its birth); pose 1: the static's
+        // birth; pose 2: the clutter at 6 m; pose 3: none, floored at one echo. The mean of
+        // 3, 1, 1, 1 echoes over 10 m.
+        let density = new_echo_density(&input, &solved);
+        assert!((density - 0.15).abs() < 1e-12, "{density}");
+    }
+
+    #[test]
     fn the_lateral_ghost_shift_is_rejected() {
         let (m, l) = (17.0, 2.2);
         let (x, est) = lateral_survey(m, l, [0.3, -0.25, 0.1, -0.4]);
@@ -540,9 +606,9 @@ mod tests {
         let s = EchoSlamSettings::default();
         let around = filter::Around::Guided { reference: &x, sigma_m: GUIDE_SIGMA_M };
         // The premise: strict assignment explains almost nothing here.
-        let strict = filter::run(&input, 0.1, filter::Search { around, lenient: false }, &s);
+        let strict = filter::run(&input, 0.1, filter::Search { around, lenient: false, new_echoes_per_m: None }, &s);
         assert!(explained(&strict[0], &input) < s.bootstrap_share, "{}", explained(&strict[0], &input));
-        let best = &pass(&input, 0.1, around, &s)[0];
+        let best = &pass(&input, 0.1, around, None, &s)[0];
         let worst = |h: &filter::Hypothesis| h.x.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         // Strict, the guided pass explained a tenth of the echoes and drifted 3.5 m off. The
         // lenient one follows the truth but for a rigid shift of up to the guide's window that
@@ -554,7 +620,7 @@ mod tests {
     #[test]
     fn no_lineage_far_behind_the_best_is_carried_to_the_end() {
         let (input, _) = dense_route(60, 12);
-        let lenient = filter::Search { around: filter::Around::Odometry, lenient: true };
+        let lenient = filter::Search { around: filter::Around::Odometry, lenient: true, new_echoes_per_m: None };
         let behind = |s: &EchoSlamSettings| {
             let hyps = filter::run(&input, 0.1, lenient, s);
             hyps.iter().map(|h| hyps[0].score - h.score).fold(0.0, f64::max)
