@@ -429,10 +429,9 @@ fn behind_crossed(t: &Track, k: usize, c: Crossing) -> bool {
 }
 
 /// Whether the reflector crossed is opaque: none of the confirmed points behind it is `heard`
-/// at `x`, though one could be (in range). Past a
-/// crossing, the echoes of what lies behind the crossed reflector travel through it twice: a
-/// junction's round-trip transmission, (2/3)² for a T of equal pipes, keeps them audible; a
-/// manhole's, a few thousandths, hides them all. The points behind an opaque reflector retire
+/// at `x`, though one could be (in range). Past a crossing, the echoes of what lies behind the
+/// crossed reflector travel through it twice: a junction's round-trip transmission, (2/3)² for
+/// a T of equal pipes, keeps them audible; a manhole's, a few thousandths, hides them all. The points behind an opaque reflector retire
 /// (see [`advance`]): left in place, one that a shifted trajectory lines up with a new echo
 /// would explain it as a confirmed track.
 fn opaque(tracks: &[Track], heard: &[bool], x: f64, range_m: f64, c: Crossing) -> bool {
@@ -681,12 +680,11 @@ fn advance(
         }
         if !heard[k] {
             let mu = tr.predict(x).0;
-            // An arrival in the blanked zone was neither heard nor missed.
-            let unobservable = mu <= BLANK_M;
             // A tentative interpretation must be heard at every pose where it could be until
-            // confirmed (beyond the range it would otherwise linger forever).
+            // confirmed (beyond the range it would otherwise linger forever); one predicted in
+            // the blanked zone was neither heard nor missed.
             if !tr.confirmed() {
-                if unobservable {
+                if mu <= BLANK_M {
                     keep.push(tr);
                 }
                 continue;
@@ -697,7 +695,7 @@ fn advance(
             if mu <= range_m && may_vanish(&tr, cross) || opaque_now && cross.is_some_and(|c| behind_crossed(&tr, k, c)) {
                 continue;
             }
-            if in_range(mu, range_m) && !unobservable {
+            if in_range(mu, range_m) {
                 tr.miss(s.detection_probability, s.track_survival);
                 if tr.misses_in_row > s.max_misses {
                     continue;
@@ -991,6 +989,7 @@ mod tests {
         assert_eq!(out.tracks[0].misses_in_row, live.tracks[0].misses_in_row);
         assert_eq!(out.tracks[1].misses_in_row, live.tracks[2].misses_in_row + 1);
     }
+
     /// A confirmed point track at `p` heard three times from `xs` (all on one side of it).
     fn heard_from(id: u32, p: f64, xs: [f64; 3]) -> Track {
         let mut t = Track::known(id, p, 0.05);
