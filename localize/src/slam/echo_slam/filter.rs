@@ -151,6 +151,11 @@ fn pred(t: &Track, x: f64, s: &EchoSlamSettings, sigma_z: f64) -> Pred {
     Pred { q, sigma: (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt(), ln_miss: (1.0 - q).ln() }
 }
 
+/// The odometry prior's log-density at `x`, up to a constant: N(x; x_pred, σ²).
+fn odometry_prior(x: f64, x_pred: f64, sigma: f64) -> f64 {
+    -(x - x_pred).powi(2) / (2.0 * sigma * sigma)
+}
+
 fn in_range(mu: f64, range_m: f64) -> bool {
     mu > BLANK_M && mu <= range_m
 }
@@ -243,7 +248,7 @@ fn grid_scores(
     let gate = st.gate_sigmas;
     let step = if grid.len() > 1 { grid[1] - grid[0] } else { 1.0 };
     let (lo, hi) = (grid[0], grid[grid.len() - 1]);
-    let mut s: Vec<f64> = grid.iter().map(|&x| -(x - x_pred).powi(2) / (2.0 * sigma_pred * sigma_pred)).collect();
+    let mut s: Vec<f64> = grid.iter().map(|&x| odometry_prior(x, x_pred, sigma_pred)).collect();
     // Per tentative group: the gain of its static member (the same at every x), and the grid
     // stretch its point members touch with their best gain there.
     let mut groups: std::collections::BTreeMap<u32, (f64, usize, Vec<f64>)> = std::collections::BTreeMap::new();
@@ -469,7 +474,7 @@ fn step_score(
     range_m: f64,
     cross: Option<Crossing>,
 ) -> f64 {
-    let mut score = -(x - x_pred).powi(2) / (2.0 * sigma_pred * sigma_pred);
+    let mut score = odometry_prior(x, x_pred, sigma_pred);
     let mut assigned = vec![false; live.tracks.len()];
     for p in pairs {
         assigned[p.0] = true;
@@ -846,7 +851,7 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
             let step = 2.0 * half / (count - 1).max(1) as f64;
             let grid: Vec<f64> = (0..count).map(|k| centre - half + k as f64 * step).collect();
             let scores = grid_scores(live, &grid, x_pred, sigma_u, &e, &preds, range, s);
-            for x0 in modes(&grid, &scores, |x| -(x - x_pred).powi(2) / (2.0 * sigma_u * sigma_u), s) {
+            for x0 in modes(&grid, &scores, |x| odometry_prior(x, x_pred, sigma_u), s) {
                 let st = refine(live, x0, step, x_pred, sigma_u, &e, &preds, range, s, false, search.lenient);
                 children.push((live.score + st.score, h, st));
             }

@@ -368,23 +368,28 @@ fn survival(input: &Input, solved: &batch::Solved, prior: f64) -> f64 {
 /// for the survey, not one per pose: births and clutter arrive as a process along the route,
 /// and a pose whose every echo the solution explains would otherwise set λ at one echo's.
 fn new_echo_density(input: &Input, solved: &batch::Solved) -> f64 {
-    let mut explained: Vec<Vec<bool>> = input.echoes.iter().map(|z| vec![false; z.len()]).collect();
-    let mut mark = |heard: &mut dyn Iterator<Item = (usize, usize)>| {
-        let heard: Vec<(usize, usize)> = heard.collect();
-        let Some(first) = heard.iter().map(|h| h.0).min() else { return };
-        for &(pose, echo) in heard.iter().filter(|h| h.0 != first) {
-            explained[pose][echo] = true;
-        }
-    };
-    for t in &solved.tracks {
-        mark(&mut t.observations.iter().map(|o| (o.pose, o.echo)));
-    }
-    for (_, obs) in &solved.statics {
-        mark(&mut obs.iter().copied());
-    }
+    let explained = explained_echoes(input, solved, false);
     let per_pose: Vec<f64> =
         explained.iter().map(|e| (e.iter().filter(|&&v| !v).count().max(1) as f64 / input.range_m).max(1e-3)).collect();
     per_pose.iter().sum::<f64>() / per_pose.len().max(1) as f64
+}
+
+/// Per pose and echo, whether a path of `solved` (a point track or a static) explains it; the
+/// echoes a path took at the first pose it was heard at (its birth) count only when `births`.
+fn explained_echoes(input: &Input, solved: &batch::Solved, births: bool) -> Vec<Vec<bool>> {
+    let mut explained: Vec<Vec<bool>> = input.echoes.iter().map(|z| vec![false; z.len()]).collect();
+    let paths = solved
+        .tracks
+        .iter()
+        .map(|t| t.observations.iter().map(|o| (o.pose, o.echo)).collect::<Vec<_>>())
+        .chain(solved.statics.iter().map(|(_, obs)| obs.clone()));
+    for heard in paths {
+        let first = heard.iter().map(|h| h.0).min();
+        for &(pose, echo) in heard.iter().filter(|h| births || Some(h.0) != first) {
+            explained[pose][echo] = true;
+        }
+    }
+    explained
 }
 
 /// The range of the fitted survival rate.
@@ -423,17 +428,7 @@ const STRONG_ECHO: f64 = 0.25;
 
 /// Per pose, the share of its strong echoes that the solved map explains.
 fn explained_share(input: &Input, solved: &batch::Solved) -> Vec<f64> {
-    let mut used: Vec<Vec<bool>> = input.echoes.iter().map(|z| vec![false; z.len()]).collect();
-    for t in &solved.tracks {
-        for o in &t.observations {
-            used[o.pose][o.echo] = true;
-        }
-    }
-    for (_, obs) in &solved.statics {
-        for &(p, i) in obs {
-            used[p][i] = true;
-        }
-    }
+    let used = explained_echoes(input, solved, true);
     input
         .amplitudes
         .iter()
