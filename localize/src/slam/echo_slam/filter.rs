@@ -37,8 +37,11 @@
 //! adds vanish, and a lateral's far end jumps to the other side ([`Track::mirror`]). The
 //! points beyond a crossed reflector may therefore retire unheard at no cost, and each that
 //! was heard at the last pose leaves a mirror, which takes its echo at once (see [`mirrors`]).
+//! A crossed manhole, nearly opaque, replaces the whole acoustic world instead: a crossing is
+//! scored as a mixture over the reflector being opaque or transparent ([`opacity_mixture`]).
 
 use super::EchoSlamSettings;
+use super::detection::Detection;
 use super::tracks::{Track, TrackKind};
 use crate::slam::Input;
 
@@ -92,6 +95,8 @@ struct Step {
     assignments: Vec<Assignment>,
     /// The reflector the step crossed, if any ([`crossed`]).
     crossing: Option<Crossing>,
+    /// Whether the crossed reflector is taken as opaque ([`opaque`]).
+    opaque: bool,
     /// The mirrors the step's crossing creates ([`mirrors`]).
     mirrors: Vec<MirrorBirth>,
     score: f64,
@@ -118,6 +123,15 @@ struct Echoes<'a> {
     lambda: f64,
     /// Echo-distance noise σz, m.
     sigma_z: f64,
+    /// The survey's detection curve, once a solution has shown it.
+    detection: Option<Detection>,
+    /// The prior probability that a crossed reflector is opaque: [`OPAQUE_PRIOR`], but 0 in a
+    /// lenient pass before any solution. There every hit is weighed against all the pose's
+    /// echoes (λ = n/range), which on echo sets dense enough for a lenient pass undervalues it
+    /// by some 3 nats: the old world's hits then fail to outweigh its misses, and a prior of
+    /// one half wiped the tracks at crossings of transparent reflectors (the measurement
+    /// model's 7.5 km route of the localize bench: error rate 0.000 → 0.999).
+    opacity: f64,
 }
 
 /// Per-track quantities of one step at the pose's predicted position.
@@ -143,12 +157,21 @@ pub const KNOWN_START_ID: u32 = 0;
 pub const BLANK_M: f64 = 0.4;
 
 /// A track's chance of being heard when predicted in range: its prior existence
-/// ([`Track::prior_existence`]) times the prior detection probability. The probability is the same for every
-/// track: estimated from a track's own hits, it would reward a hypothesis for retiring the
-/// tracks that miss.
-fn pred(t: &Track, x: f64, s: &EchoSlamSettings, sigma_z: f64) -> Pred {
-    let q = t.prior_existence(s.track_survival) * s.detection_probability;
-    Pred { q, sigma: (sigma_z * sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt(), ln_miss: (1.0 - q).ln() }
+/// ([`Track::prior_existence`]) times its detection probability, which depends on the track's
+/// amplitude through the survey's curve, not on the track's own hits (estimated from those, it
+/// would reward a hypothesis for retiring the tracks that miss).
+fn pred(t: &Track, x: f64, s: &EchoSlamSettings, e: &Echoes) -> Pred {
+    let q = t.prior_existence(s.track_survival) * detection(t, e.detection, s);
+    Pred { q, sigma: (e.sigma_z * e.sigma_z + t.variance_from(x, s.reflector_width_sigma_m)).sqrt(), ln_miss: (1.0 - q).ln() }
+}
+
+/// The chance that track `t`, if its path still exists, is heard: the survey's detection curve
+/// at the track's amplitude once one is fitted and the amplitude known, else the prior constant.
+fn detection(t: &Track, curve: Option<Detection>, s: &EchoSlamSettings) -> f64 {
+    match curve {
+        Some(c) if t.amplitude_samples > 0 => c.probability(t.log_amplitude),
+        _ => s.detection_probability,
+    }
 }
 
 /// The odometry prior's log-density at `x`, up to a constant: N(x; x_pred, σ²).
@@ -401,21 +424,27 @@ struct Crossing {
     at_m: f64,
     /// Its index in the hypothesis' tracks.
     track: usize,
+    /// The prior probability that it is opaque ([`opacity_mixture`]).
+    opacity: f64,
 }
 
-/// The reflector the robot crossed first moving from `from` to `to`: of the confirmed point
-/// tracks of `live` between the two that it was heard approaching (last heard within a step
-/// or two of them; a track merely lying between two poses was not crossed), the nearest.
-fn crossed(live: &Live, from: f64, to: f64, s: &EchoSlamSettings) -> Option<Crossing> {
+/// The reflector the robot crossed first moving from `from` to `to`: of the point tracks of
+/// `live` heard at two poses at least (confirmed or not: past an opaque manhole the next one is
+/// often reached within three poses) between the two that it was heard approaching (last
+/// heard within a step or two of them; a track merely lying between two poses was not
+/// crossed), the nearest.
+fn crossed(live: &Live, from: f64, to: f64, opacity: f64, s: &EchoSlamSettings) -> Option<Crossing> {
     let (lo, hi) = if from <= to { (from, to) } else { (to, from) };
     let approach = s.crossing_approach_m.max(2.0 * (to - from).abs());
     let (track, c) = live
         .tracks
         .iter()
         .enumerate()
-        .filter(|(_, c)| c.confirmed() && c.kind == TrackKind::Point && c.value > lo && c.value < hi && c.last_distance_m <= approach)
+        .filter(|(_, c)| {
+            (c.confirmed() || c.hits >= 2) && c.kind == TrackKind::Point && c.value > lo && c.value < hi && c.last_distance_m <= approach
+        })
         .min_by(|a, b| (a.1.value - from).abs().total_cmp(&(b.1.value - from).abs()))?;
-    Some(Crossing { direction: (to - from).signum(), at_m: c.value, track })
+    Some(Crossing { direction: (to - from).signum(), at_m: c.value, track, opacity })
 }
 
 /// Whether point track `t` may have vanished because the robot crossed a reflector: it lies
@@ -427,42 +456,49 @@ fn may_vanish(t: &Track, crossing: Option<Crossing>) -> bool {
     crossing.is_some_and(|c| t.kind == TrackKind::Point && (t.value - c.at_m) * c.direction > 1e-9)
 }
 
-/// Whether track `k` is a confirmed point behind the reflector the robot crossed (on the
-/// side it came from), other than that reflector.
-fn behind_crossed(t: &Track, k: usize, c: Crossing) -> bool {
-    k != c.track && t.confirmed() && t.kind == TrackKind::Point && (t.value - c.at_m) * c.direction < -1e-9
+/// Whether track `k` of `live` belongs to the world a crossing may replace: confirmed, and
+/// not the crossed reflector. Tentative tracks are young enough to be of the new one (the
+/// crossed reflector's far face, heard from the pose before, is one).
+fn old_world(live: &Live, k: usize, crossing: Option<Crossing>) -> bool {
+    crossing.is_some_and(|c| k != c.track && live.tracks[k].confirmed())
 }
 
-/// Whether the reflector crossed is opaque: none of the confirmed points behind it is `heard`
-/// at `x`, though one could be (in range). Past a crossing, the echoes of what lies behind the
-/// crossed reflector travel through it twice: a junction's round-trip transmission, (2/3)² for
-/// a T of equal pipes, keeps them audible; a manhole's, a few thousandths, hides them all. The points behind an opaque reflector retire
-/// (see [`advance`]): left in place, one that a shifted trajectory lines up with a new echo
-/// would explain it as a confirmed track.
-fn opaque(tracks: &[Track], heard: &[bool], x: f64, range_m: f64, c: Crossing) -> bool {
-    let mut observable = false;
-    for (k, t) in tracks.iter().enumerate() {
-        if behind_crossed(t, k, c) {
-            if heard[k] {
-                return false;
-            }
-            observable |= in_range(t.predict(x).0, range_m);
-        }
-    }
-    observable
-}
-
-/// A priori probability that a crossed reflector is opaque ([`opaque`]): junctions and
-/// manholes alike.
+/// A priori probability that a crossed reflector is opaque: junctions and manholes alike.
 const OPAQUE_PRIOR: f64 = 0.5;
+
+/// The crossing's term of a step's score, ln(p + (1 − p)·e^W), given the prior probability p
+/// that the crossed reflector is opaque ([`OPAQUE_PRIOR`]) and W, the log-likelihood
+/// ratio of the old world, every confirmed track but the crossed reflector's ([`old_world`]:
+/// their hits and misses, the misses of the
+/// points beyond it excepted: those may vanish either way, [`may_vanish`]). It is the mixture
+/// over the reflector being opaque or not. A T junction of equal pipes passes (2/3)² = 0.44 of
+/// an echo's amplitude on the round trip through it, and what the robot heard stays audible;
+/// a manhole passes a few thousandths, and crossing it replaces the whole acoustic world: what
+/// lay behind is hidden, what lay beyond it was heard only by way of its near face (images in
+/// it, statics bracketing the robot between it and the reflectors behind) and is gone, and the
+/// robot now hears a new cavity. So the opaque branch keeps of the old world only the crossed
+/// reflector, its far face, and takes the echoes the rest took as births or clutter
+/// (likelihood ratio 1); the
+/// transparent one scores the tracks as usual. Choosing a branch by whether any old point is
+/// heard would charge every miss behind a manhole as soon as one new echo lies where an old
+/// point predicts; keeping the old world past an opaque crossing gave a shifted trajectory
+/// its cheapest explanation of the new cavity's echoes, old confirmed tracks.
+fn opacity_mixture(world: f64, opacity: f64) -> f64 {
+    (opacity + (1.0 - opacity) * world.exp()).ln()
+}
+
+/// Whether the opaque branch of [`opacity_mixture`] is the likelier: the old world's tracks
+/// then retire (see [`advance`]) and their echoes are born again.
+fn opaque(world: f64, opacity: f64) -> bool {
+    opacity > (1.0 - opacity) * world.exp()
+}
 
 /// The step's log-likelihood ratio at `x` given an assignment: the odometry prior, the
 /// assigned echoes (ln(q·N/λ) and the amplitude ratio each), and for the other tracks
 /// predicted in range the probability of their miss, ln(1 − q) — except those a
-/// crossing may have removed ([`may_vanish`]), which retire at no cost. A crossing adds the
-/// mixture over the crossed reflector being opaque or not: ln(p + (1 − p)·Π(1 − q)) over the
-/// points behind it when none of them is heard ([`opaque`]), ln(1 − p) + their terms when one
-/// is.
+/// crossing may have removed ([`may_vanish`]), which retire at no cost. With a crossing, the
+/// terms of the old world ([`old_world`]) enter the mixture over the crossed reflector being
+/// opaque or not ([`opacity_mixture`]). Also whether the opaque branch is the likelier.
 #[allow(clippy::too_many_arguments)]
 fn step_score(
     live: &Live,
@@ -473,30 +509,39 @@ fn step_score(
     preds: &[Pred],
     range_m: f64,
     cross: Option<Crossing>,
-) -> f64 {
+) -> (f64, bool) {
     let mut score = odometry_prior(x, x_pred, sigma_pred);
     let mut assigned = vec![false; live.tracks.len()];
     for p in pairs {
         assigned[p.0] = true;
     }
     let silent = |k: usize, t: &Track| !assigned[k] && in_range(t.predict(x).0, range_m) && !may_vanish(t, cross);
-    let mut behind = 0.0;
+    // With a crossing, every confirmed track but the crossed reflector's belongs to the world
+    // it may have replaced: its terms enter the opacity mixture.
+    let replaceable = |k: usize| old_world(live, k, cross);
+    let mut world = 0.0;
     for (k, (t, p)) in live.tracks.iter().zip(preds).enumerate() {
         if silent(k, t) {
-            if cross.is_some_and(|c| behind_crossed(t, k, c)) {
-                behind += p.ln_miss;
+            if replaceable(k) {
+                world += p.ln_miss;
             } else {
                 score += p.ln_miss;
             }
         }
     }
-    score += match cross {
-        Some(c) if opaque(&live.tracks, &assigned, x, range_m, c) => (OPAQUE_PRIOR + (1.0 - OPAQUE_PRIOR) * behind.exp()).ln(),
-        Some(_) => (1.0 - OPAQUE_PRIOR).ln() + behind,
-        None => behind,
-    };
     // Each pair's gain is over a miss: its hit term is the gain plus ln(1 − q).
-    score + pairs.iter().map(|p| p.2 + preds[p.0].ln_miss).sum::<f64>()
+    for p in pairs {
+        let hit = p.2 + preds[p.0].ln_miss;
+        if replaceable(p.0) {
+            world += hit;
+        } else {
+            score += hit;
+        }
+    }
+    match cross {
+        Some(c) => (score + opacity_mixture(world, c.opacity), opaque(world, c.opacity)),
+        None => (score, false),
+    }
 }
 
 /// Refines a candidate position known to `resolution`: assign at that resolution, least
@@ -533,9 +578,18 @@ fn refine(
             pairs = assign(live, x, e, preds, range_m, s, 0.0, lenient);
         }
     }
-    let crossing = crossed(live, live.x, x, s);
-    let (mirrors, mirror_gain) = mirrors(live, x, crossing, e, &pairs, range_m, s);
-    let score = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, crossing) + mirror_gain;
+    let crossing = crossed(live, live.x, x, e.opacity, s);
+    let (score, opaque) = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, crossing);
+    // Past an opaque reflector the echoes the old world's tracks took are births or clutter,
+    // and there is no lateral to leave mirrors.
+    let (mirrors, mirror_gain) = match crossing {
+        Some(c) if opaque => {
+            pairs.retain(|p| !old_world(live, p.0, Some(c)));
+            (Vec::new(), 0.0)
+        }
+        _ => mirrors(live, x, crossing, e, &pairs, range_m, s),
+    };
+    let score = score + mirror_gain;
     let assignments = pairs
         .iter()
         .map(|&(k, i, _)| {
@@ -543,7 +597,7 @@ fn refine(
             Assignment { echo: i, track: tr.id, kind: tr.kind, side: tr.predict(x).1 }
         })
         .collect();
-    Step { x, assignments, crossing, mirrors, score }
+    Step { x, assignments, crossing, opaque, mirrors, score }
 }
 
 /// The mirrors ([`Track::mirror`]) a step to `x` creates, and the log-likelihood ratio their
@@ -583,7 +637,7 @@ fn mirrors(
         if !in_range(mu, range_m) {
             continue;
         }
-        let p = pred(&m, x, s, e.sigma_z);
+        let p = pred(&m, x, s, e);
         let reach = s.gate_sigmas * p.sigma;
         let best = within(e.d, mu - reach, mu + reach)
             .filter(|&i| !used[i])
@@ -677,10 +731,13 @@ fn advance(
         }
     }
     let cross = step.crossing;
-    let opaque_now = cross.is_some_and(|c| opaque(&tracks, &heard, x, range_m, c));
     let mut keep = Vec::with_capacity(tracks.len() + 3 * e.d.len());
     for (k, mut tr) in tracks.into_iter().enumerate() {
         if tr.group.is_some_and(|g| confirmed_groups.contains(&g)) {
+            continue;
+        }
+        // Past an opaque reflector only the reflector itself is left of the old world.
+        if step.opaque && old_world(live, k, cross) {
             continue;
         }
         if !heard[k] {
@@ -696,12 +753,12 @@ fn advance(
             }
             // A point the crossing may have removed goes, even when the robot now lies so close
             // to it that its echo would be blanked; heard at the last pose, it leaves its
-            // mirror. So do the points behind an opaque reflector.
-            if mu <= range_m && may_vanish(&tr, cross) || opaque_now && cross.is_some_and(|c| behind_crossed(&tr, k, c)) {
+            // mirror.
+            if mu <= range_m && may_vanish(&tr, cross) {
                 continue;
             }
             if in_range(mu, range_m) {
-                tr.miss(s.detection_probability, s.track_survival);
+                tr.miss(detection(&tr, e.detection, s), s.track_survival);
                 if tr.misses_in_row > s.max_misses {
                     continue;
                 }
@@ -778,9 +835,19 @@ pub struct Search<'a> {
     /// (needed to confirm any track in dense echo sets, where a tentative's ratio never
     /// exceeds its miss). Either way the hypotheses are scored by the same likelihood.
     pub lenient: bool,
+    /// What a first solution showed of the survey; `None` before any: every echo of a pose
+    /// is weighed as clutter (n/range) and every track has the prior detection probability.
+    pub shown: Option<Shown>,
+}
+
+/// What a solution shows of the survey that the pass's likelihood needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shown {
     /// The density of echoes no track explains (clutter and births) that a hit is weighed
-    /// against, per metre; `None` before any solution: every echo of the pose, n/range.
-    pub new_echoes_per_m: Option<f64>,
+    /// against, per metre (`echo_slam::new_echo_density`).
+    pub new_echoes_per_m: f64,
+    /// The detection curve (`echo_slam::detection`), when the solution has enough tracks.
+    pub detection: Option<Detection>,
 }
 
 /// Where the pass looks for each new pose.
@@ -812,8 +879,10 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
         d: &input.echoes[t],
         a: &input.amplitudes[t],
         ln_clutter_amplitude: &ln_clutter_amplitude[t],
-        lambda: search.new_echoes_per_m.unwrap_or((input.echoes[t].len().max(1) as f64 / range).max(1e-3)),
+        lambda: search.shown.map_or((input.echoes[t].len().max(1) as f64 / range).max(1e-3), |f| f.new_echoes_per_m),
         sigma_z,
+        detection: search.shown.and_then(|f| f.detection),
+        opacity: if search.lenient && search.shown.is_none() { 0.0 } else { OPAQUE_PRIOR },
     };
     // Pose 0 is the known start, beside the reflector the robot entered at when it is known;
     // the start's echoes are assigned to it or born.
@@ -821,7 +890,7 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
         input.start_reflector_m.map(|p| Track::known(KNOWN_START_ID, p, s.start_reflector_sigma_m)).into_iter().collect();
     let root = Live { node: 0, x: input.start_m, tracks: known, score: 0.0 };
     let e0 = echoes_at(0);
-    let preds0: Vec<Pred> = root.tracks.iter().map(|tr| pred(tr, input.start_m, s, sigma_z)).collect();
+    let preds0: Vec<Pred> = root.tracks.iter().map(|tr| pred(tr, input.start_m, s, &e0)).collect();
     let step0 = refine(&root, input.start_m, 0.0, input.start_m, sigma_u, &e0, &preds0, range, s, true, search.lenient);
     let forget_m = forget_distance(input, search, sigma_u, sigma_z, s);
     let first = advance(&root, &step0, 0, &e0, range, forget_m, sigma_z, s, &mut ids);
@@ -836,7 +905,7 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
         let mut children: Vec<(f64, usize, Step)> = Vec::new();
         for (h, live) in beam.iter().enumerate() {
             let x_pred = live.x + input.odometry[t - 1];
-            let preds: Vec<Pred> = live.tracks.iter().map(|tr| pred(tr, x_pred, s, sigma_z)).collect();
+            let preds: Vec<Pred> = live.tracks.iter().map(|tr| pred(tr, x_pred, s, &e)).collect();
             if let (true, Some(end)) = (last, input.end_m) {
                 let st = refine(live, end, 0.0, x_pred, sigma_u, &e, &preds, range, s, true, search.lenient);
                 children.push((live.score + st.score, h, st));
@@ -904,6 +973,11 @@ mod tests {
         vec![(0..4000).map(|k| (-4.0 * (k as f64 + 0.5) / 4000.0).exp()).collect()]
     }
 
+    /// A pose without echoes at noise `sigma_z`, for predictions.
+    fn no_echoes(sigma_z: f64) -> Echoes<'static> {
+        Echoes { d: &[], a: &[], ln_clutter_amplitude: &[], lambda: 1.0, sigma_z, detection: None, opacity: 0.5 }
+    }
+
     #[test]
     fn the_clutter_density_of_log_amplitudes_is_a_density() {
         let a = spread_amplitudes();
@@ -933,7 +1007,7 @@ mod tests {
     fn an_echo_as_strong_as_its_track_is_likelier_than_clutter() {
         let a = spread_amplitudes();
         let ln_p = clutter_amplitude_density(&a);
-        let e = Echoes { d: &[], a: &a[0], ln_clutter_amplitude: &ln_p[0], lambda: 1.0, sigma_z: 0.02 };
+        let e = Echoes { d: &[], a: &a[0], ln_clutter_amplitude: &ln_p[0], lambda: 1.0, sigma_z: 0.02, detection: None, opacity: 0.5 };
         let s = EchoSlamSettings::default();
         let track = heard(1, 10.0, 0.3, 5);
         let index_of = |amp: f64| a[0].iter().position(|v| (v.ln() - amp.ln()).abs() < 1e-3).unwrap();
@@ -957,9 +1031,9 @@ mod tests {
         let amplitudes = [0.03, 0.5];
         let survey = vec![[0.5, 0.03, 0.2, 0.1, 0.05, 0.01, 0.3, 0.02].to_vec(), amplitudes.to_vec()];
         let ln_p = clutter_amplitude_density(&survey);
-        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, 0.02)).collect();
+        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, &no_echoes(0.02))).collect();
         let pairs = |ln_clutter_amplitude: &[f64]| {
-            let e = Echoes { d: &d, a: &amplitudes, ln_clutter_amplitude, lambda: 0.5, sigma_z: 0.02 };
+            let e = Echoes { d: &d, a: &amplitudes, ln_clutter_amplitude, lambda: 0.5, sigma_z: 0.02, detection: None, opacity: 0.5 };
             let mut p: Vec<(usize, usize)> = assign(&live, 5.0, &e, &preds, 40.0, &s, 0.0, false).iter().map(|p| (p.0, p.1)).collect();
             p.sort_unstable();
             p
@@ -973,19 +1047,18 @@ mod tests {
         // Range 20 m; odometry steps of 2.5 m, σu 0.5: reach 20 + 2.5 + 4·0.5 = 24.5 m.
         let s = EchoSlamSettings::default();
         let input = Input::without_amplitudes(vec![vec![]; 3], vec![2.5, 2.5], 0.1, 0.5, 0.0, None, 20.0);
-        let odometry = Search { around: Around::Odometry, lenient: false, new_echoes_per_m: None };
+        let odometry = Search { around: Around::Odometry, lenient: false, shown: None };
         let forget_m = forget_distance(&input, odometry, 0.5, 0.1, &s);
         assert!((forget_m - 24.5).abs() < 1e-12, "{forget_m}");
         // Guided by a reference with 3 m steps, σ 0.3: 20 + 3 + 4·0.3.
-        let guided =
-            Search { around: Around::Guided { reference: &[0.0, 3.0, 5.0], sigma_m: 0.3 }, lenient: false, new_echoes_per_m: None };
+        let guided = Search { around: Around::Guided { reference: &[0.0, 3.0, 5.0], sigma_m: 0.3 }, lenient: false, shown: None };
         assert!((forget_distance(&input, guided, 0.5, 0.1, &s) - 24.2).abs() < 1e-12);
         // From x = 30: one track 22 m behind (out of range, back in range after one step
         // backwards), one 25 m behind, and one heard now 10 m ahead is missed.
         let live =
             Live { node: 0, x: 27.5, tracks: vec![heard(1, 8.0, 0.3, 3), heard(2, 5.0, 0.3, 3), heard(3, 40.0, 0.3, 3)], score: 0.0 };
-        let step = Step { x: 30.0, assignments: Vec::new(), crossing: None, mirrors: Vec::new(), score: 0.0 };
-        let e = Echoes { d: &[], a: &[], ln_clutter_amplitude: &[], lambda: 0.1, sigma_z: 0.1 };
+        let step = Step { x: 30.0, assignments: Vec::new(), crossing: None, opaque: false, mirrors: Vec::new(), score: 0.0 };
+        let e = Echoes { d: &[], a: &[], ln_clutter_amplitude: &[], lambda: 0.1, sigma_z: 0.1, detection: None, opacity: 0.5 };
         let mut ids = Ids { track: 10, group: 0 };
         let out = advance(&live, &step, 2, &e, 20.0, forget_m, 0.1, &s, &mut ids);
         let kept: Vec<u32> = out.tracks.iter().map(|t| t.id).collect();
@@ -1010,11 +1083,11 @@ mod tests {
         // Tracks at 10 and 20, robot at 5: the echo of the first is heard, the second missed.
         let live = Live { node: 0, x: 3.0, tracks: vec![heard(1, 10.0, 0.5, 3), heard(2, 20.0, 0.5, 3)], score: 0.0 };
         let d = [5.02];
-        let e = Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.05 };
-        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, 0.05)).collect();
+        let e = Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.05, detection: None, opacity: 0.5 };
+        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, &no_echoes(0.05))).collect();
         let pairs = assign(&live, 5.0, &e, &preds, 30.0, &s, 0.0, false);
         assert_eq!(pairs.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(), vec![(0, 0)]);
-        let score = step_score(&live, 5.0, 5.0, 0.5, &pairs, &preds, 30.0, None);
+        let (score, _) = step_score(&live, 5.0, 5.0, 0.5, &pairs, &preds, 30.0, None);
         // Computed from the model's densities: q·N(ξ; μ, σ²)/λ for the hit, 1 − q for the miss.
         let (a, b) = (&preds[0], &preds[1]);
         let normal = (-0.5 * (0.02 / a.sigma).powi(2)).exp() / ((2.0 * std::f64::consts::PI).sqrt() * a.sigma);
@@ -1031,11 +1104,12 @@ mod tests {
         let audible = Track::tentative(4, 8, TrackKind::Point, 1.0, 0, 3.0, 5.0, 0.5, 0.02, 0.3);
         let live = Live { node: 0, x: 3.0, tracks: vec![heard(1, 10.0, 0.5, 3), blanked, audible], score: 0.0 };
         let d = [5.0];
-        let e = Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02 };
+        let e = Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, detection: None, opacity: 0.5 };
         let step = Step {
             x: 5.0,
             assignments: vec![Assignment { echo: 0, track: 1, kind: TrackKind::Point, side: 1.0 }],
             crossing: None,
+            opaque: false,
             mirrors: Vec::new(),
             score: 0.0,
         };
@@ -1053,10 +1127,10 @@ mod tests {
         let start = heard_from(1, -0.1, [0.5, 1.5, 2.5]);
         let manhole = heard_from(2, 5.0, [2.5, 3.5, 4.5]);
         let live = Live { node: 0, x: 4.5, tracks: vec![start, manhole], score: 0.0 };
-        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 6.0, &s, 0.02)).collect();
+        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 6.0, &s, &no_echoes(0.02))).collect();
         let after = |d: &[f64]| {
             let ones = vec![1.0; d.len()];
-            let e = Echoes { d, a: &ones, ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02 };
+            let e = Echoes { d, a: &ones, ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, detection: None, opacity: 0.5 };
             let step = refine(&live, 6.0, 0.0, 6.0, 0.5, &e, &preds, 30.0, &s, true, false);
             assert!(step.crossing.is_some_and(|c| c.track == 1), "the manhole is crossed");
             let mut ids = Ids { track: 10, group: 10 };
@@ -1068,13 +1142,47 @@ mod tests {
         let (kept, step) = after(&[1.0]);
         assert!(!kept);
         let pairs: Vec<(usize, usize, f64)> = step.assignments.iter().map(|a| (1, a.echo, 0.0)).collect();
-        let with = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, 30.0, step.crossing);
-        let without = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, 30.0, None);
+        let (with, _) = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, 30.0, step.crossing);
+        let (without, _) = step_score(&live, 6.0, 6.0, 0.5, &pairs, &preds, 30.0, None);
         let q = preds[0].q;
-        assert!((with - without - ((OPAQUE_PRIOR + (1.0 - OPAQUE_PRIOR) * (1.0 - q)).ln() - (1.0 - q).ln())).abs() < 1e-9);
+        assert!((with - without - ((0.5 + 0.5 * (1.0 - q)).ln() - (1.0 - q).ln())).abs() < 1e-9);
         // The start heard through it as well: transparent, and the start stays.
         let (kept, _) = after(&[1.0, 6.1]);
         assert!(kept);
+    }
+
+    #[test]
+    fn past_an_opaque_reflector_an_old_point_explains_no_new_echo() {
+        let s = EchoSlamSettings::default();
+        // Five reflectors behind a manhole at 5 and an image of one of them in it at 8, all
+        // heard approaching; the robot steps from 4.5 to 6 across the manhole.
+        let mut tracks: Vec<Track> =
+            [-0.1, 0.6, 1.3, 2.0, 2.7].iter().enumerate().map(|(k, &p)| heard_from(k as u32 + 1, p, [3.5, 4.0, 4.5])).collect();
+        tracks.push(heard_from(6, 5.0, [2.5, 3.5, 4.5]));
+        tracks.push(heard_from(7, 8.0, [2.5, 3.5, 4.5]));
+        let live = Live { node: 0, x: 4.5, tracks, score: 0.0 };
+        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 6.0, &s, &no_echoes(0.02))).collect();
+        let after = |d: &[f64]| {
+            let ones = vec![1.0; d.len()];
+            let e = Echoes { d, a: &ones, ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, detection: None, opacity: 0.5 };
+            let step = refine(&live, 6.0, 0.0, 6.0, 0.5, &e, &preds, 30.0, &s, true, false);
+            let mut ids = Ids { track: 10, group: 10 };
+            let out = advance(&live, &step, 1, &e, 30.0, 40.0, 0.02, &s, &mut ids);
+            (step, out)
+        };
+        // The manhole's far face, and one new echo where the image predicts (2 m ahead): the
+        // five silences outweigh that hit, the manhole is opaque, the image goes with the rest
+        // of the old world, and the echo is born.
+        let (step, out) = after(&[1.0, 2.0]);
+        assert!(step.opaque);
+        assert!(step.assignments.iter().all(|a| a.track == 6), "{:?}", step.assignments);
+        assert_eq!(out.tracks.iter().filter(|t| t.confirmed()).map(|t| t.id).collect::<Vec<_>>(), vec![6]);
+        assert!(out.births.iter().any(|b| b.echo == 1));
+        // The old world heard through it as well: transparent, and the image keeps its echo.
+        let (step, out) = after(&[1.0, 2.0, 3.3, 4.0, 4.7, 5.4, 6.1]);
+        assert!(!step.opaque);
+        assert!(step.assignments.iter().any(|a| a.track == 7 && a.echo == 1));
+        assert_eq!(out.tracks.iter().filter(|t| t.confirmed()).count(), 7);
     }
 
     #[test]

@@ -48,6 +48,7 @@
 //! model's: both are echo sets, and the model above covers both.
 
 pub mod batch;
+pub mod detection;
 pub mod filter;
 pub mod interpret;
 pub mod tracks;
@@ -92,7 +93,9 @@ pub struct EchoSlamSettings {
     /// Share of a track's echoes whose amplitude is as random as clutter's: arrivals that
     /// interfere (default 0.1).
     pub amplitude_outlier: f64,
-    /// Probability that a track predicted in range is heard (default 0.8).
+    /// Probability that a track predicted in range is heard, as the first pass assumes it and
+    /// for a track whose amplitude is not known yet (default 0.8); the later passes take it
+    /// from the detection curve the first pass's solution shows ([`detection`]).
     pub detection_probability: f64,
     /// Probability that a confirmed track's echo path survives from one pose to the next, as
     /// the first pass assumes it (default 0.9; see [`tracks::Track::miss`]); the later passes
@@ -254,12 +257,15 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     let sigma_z = first_solved.sigma_z_m;
     let fitted = EchoSlamSettings { track_survival: survival(input, &first_solved, s.track_survival), ..*s };
     let s = &fitted;
-    let new_echoes = new_echo_density(input, &first_solved);
+    let shown = filter::Shown {
+        new_echoes_per_m: new_echo_density(input, &first_solved),
+        detection: detection::Detection::fit(&detection_trials(input, &first_solved)),
+    };
     // Candidates with them: a pass around the odometry and one around the first solution;
     // the most likely wins (the likelihood, not the search, decides between them).
-    let mut hyps = positions_only_but_best(pass(input, sigma_z, filter::Around::Odometry, Some(new_echoes), s));
+    let mut hyps = positions_only_but_best(pass(input, sigma_z, filter::Around::Odometry, Some(shown), s));
     let guided = filter::Around::Guided { reference: &first_solved.x, sigma_m: GUIDE_SIGMA_M };
-    hyps.extend(positions_only_but_best(pass(input, sigma_z, guided, Some(new_echoes), s)));
+    hyps.extend(positions_only_but_best(pass(input, sigma_z, guided, Some(shown), s)));
     hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
     let best = &hyps[0];
     let Some(solved) = batch::solve(input, best, sigma_z, s) else {
@@ -329,19 +335,24 @@ fn positions_only_but_best(mut hyps: Vec<filter::Hypothesis>) -> Vec<filter::Hyp
 /// The survival of echo paths from pose to pose that a solution shows: of the poses at which
 /// a solved track (point or static, two echoes or more) was heard, the share after which it
 /// was never heard again although still predicted in range. Tracks end where the robot
-/// crosses what hides or creates them (manholes, junctions); how often depends on the network,
-/// and on the measurement model's echo sets they hardly end. Bounded to [`SURVIVAL_BOUNDS`];
+/// crosses what hides or creates them (manholes, junctions); those ends, where the robot
+/// crossed a solved reflector, are the crossing model's to explain (the opacity mixture, the
+/// points that may vanish; `filter`) and are not counted: counted here as well, they made
+/// every miss between crossings cheap. Bounded to [`SURVIVAL_BOUNDS`];
 /// `prior` when the solution has too few tracks to tell.
 fn survival(input: &Input, solved: &batch::Solved, prior: f64) -> f64 {
     let n = input.echoes.len();
     let (mut heard, mut ended) = (0usize, 0usize);
+    // Whether the robot crossed a solved reflector (a point heard from both sides) between
+    // poses t and t + 1.
+    let crossed = |t: usize| solved.tracks.iter().any(|c| c.width_m.is_some() && (c.p - solved.x[t]) * (c.p - solved.x[t + 1]) <= 0.0);
     let mut count = |poses: Vec<usize>, predicted: &dyn Fn(usize) -> f64| {
         let (Some(&first), Some(&last)) = (poses.iter().min(), poses.iter().max()) else { return };
         if poses.len() < 2 {
             return;
         }
         heard += last - first + 1;
-        if last + 1 < n && predicted(last + 1) > filter::BLANK_M && predicted(last + 1) <= input.range_m {
+        if last + 1 < n && !crossed(last) && predicted(last + 1) > filter::BLANK_M && predicted(last + 1) <= input.range_m {
             ended += 1;
         }
     };
@@ -355,6 +366,38 @@ fn survival(input: &Input, solved: &batch::Solved, prior: f64) -> f64 {
         return prior;
     }
     (1.0 - ended as f64 / heard as f64).clamp(SURVIVAL_BOUNDS.0, SURVIVAL_BOUNDS.1)
+}
+
+/// Per path of `solved` (point track or static), how often it was heard at the poses between
+/// its first and last echo where it could have been (predicted beyond the blanked zone and
+/// within range), at the mean log-amplitude of its echoes: the trials a detection curve is
+/// fitted to. The first and last echo are left out, since a path's span is cut at its hits.
+fn detection_trials(input: &Input, solved: &batch::Solved) -> Vec<detection::Trials> {
+    let paths = solved
+        .tracks
+        .iter()
+        .map(|t| (Some(t.p), t.observations.iter().map(|o| (o.pose, o.echo)).collect::<Vec<_>>()))
+        .chain(solved.statics.iter().map(|(_, obs)| (None, obs.clone())));
+    let mut out = Vec::new();
+    for (p, mut obs) in paths {
+        obs.sort_unstable();
+        obs.dedup_by_key(|o| o.0);
+        let (Some(&(first, _)), Some(&(last, _))) = (obs.first(), obs.last()) else { continue };
+        if obs.len() < 2 {
+            continue;
+        }
+        let log_amplitude = obs.iter().map(|&(t, i)| input.amplitudes[t][i].max(1e-6).ln()).sum::<f64>() / obs.len() as f64;
+        let audible = |t: usize| {
+            p.is_none_or(|p| {
+                let d = (p - solved.x[t]).abs();
+                d > filter::BLANK_M && d <= input.range_m
+            })
+        };
+        let trials = (first + 1..last).filter(|&t| audible(t)).count() as u32;
+        let hits = obs[1..obs.len() - 1].iter().filter(|o| audible(o.0)).count() as u32;
+        out.push(detection::Trials { log_amplitude, hits, trials });
+    }
+    out
 }
 
 /// The density of the echoes that no track heard at an earlier pose explains in a solution —
@@ -404,10 +447,10 @@ fn pass(
     input: &Input,
     sigma_z: f64,
     around: filter::Around,
-    new_echoes_per_m: Option<f64>,
+    shown: Option<filter::Shown>,
     s: &EchoSlamSettings,
 ) -> Vec<filter::Hypothesis> {
-    let strict = filter::Search { around, lenient: false, new_echoes_per_m };
+    let strict = filter::Search { around, lenient: false, shown };
     let mut hyps = filter::run(input, sigma_z, strict, s);
     if hyps.first().is_none_or(|h| explained(h, input) < s.bootstrap_share) {
         hyps.extend(filter::run(input, sigma_z, filter::Search { lenient: true, ..strict }, s));
@@ -601,7 +644,7 @@ mod tests {
         let s = EchoSlamSettings::default();
         let around = filter::Around::Guided { reference: &x, sigma_m: GUIDE_SIGMA_M };
         // The premise: strict assignment explains almost nothing here.
-        let strict = filter::run(&input, 0.1, filter::Search { around, lenient: false, new_echoes_per_m: None }, &s);
+        let strict = filter::run(&input, 0.1, filter::Search { around, lenient: false, shown: None }, &s);
         assert!(explained(&strict[0], &input) < s.bootstrap_share, "{}", explained(&strict[0], &input));
         let best = &pass(&input, 0.1, around, None, &s)[0];
         let worst = |h: &filter::Hypothesis| h.x.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
@@ -615,7 +658,7 @@ mod tests {
     #[test]
     fn no_lineage_far_behind_the_best_is_carried_to_the_end() {
         let (input, _) = dense_route(60, 12);
-        let lenient = filter::Search { around: filter::Around::Odometry, lenient: true, new_echoes_per_m: None };
+        let lenient = filter::Search { around: filter::Around::Odometry, lenient: true, shown: None };
         let behind = |s: &EchoSlamSettings| {
             let hyps = filter::run(&input, 0.1, lenient, s);
             hyps.iter().map(|h| hyps[0].score - h.score).fold(0.0, f64::max)
@@ -657,6 +700,39 @@ mod tests {
         // Too little to tell: the prior.
         let few = batch::Solved { tracks: solved.tracks[..1].to_vec(), ..solved.clone() };
         assert_eq!(survival(&input, &few, 0.5), 0.5);
+        // A reflector at 9.5 heard from both sides: the five paths end where the robot crosses
+        // it (what the crossing model charges), not at a rate per pose; none ends otherwise.
+        let mut crossed = solved.clone();
+        crossed.tracks.push(batch::SolvedTrack { width_m: Some(0.0), ..track(9.5, 5..15) });
+        assert_eq!(survival(&input, &crossed, 0.5), SURVIVAL_BOUNDS.1);
+    }
+
+    #[test]
+    fn a_detection_trial_is_a_pose_inside_a_paths_span_where_it_could_be_heard() {
+        // A point at 10 heard at poses 0, 1, 3 and 5 of six, the robot at 0, 2, 4, 6, 9.8, 12:
+        // the poses strictly inside its span are 1–4, of which pose 4 (0.2 m away) is blanked.
+        // Trials 3 (poses 1, 2, 3), hits 2 (poses 1, 3), at the mean log-amplitude.
+        let x = vec![0.0, 2.0, 4.0, 6.0, 9.8, 12.0];
+        let poses = [0, 1, 3, 5];
+        let amplitudes: Vec<Vec<f64>> = (0..6).map(|t| vec![0.1 * (t + 1) as f64]).collect();
+        let mut input = Input::without_amplitudes(vec![vec![1.0]; 6], vec![2.0; 5], 0.02, 0.5, 0.0, None, 30.0);
+        input.amplitudes = amplitudes.clone();
+        let observations = poses.iter().map(|&pose| batch::Observation { pose, echo: 0, side: 1.0 }).collect();
+        let solved = batch::Solved {
+            x,
+            sigma: vec![0.1; 6],
+            tracks: vec![batch::SolvedTrack { p: 10.0, sigma: 0.01, width_m: None, observations }],
+            statics: Vec::new(),
+            sigma_z_m: 0.02,
+            used: 0,
+            rejected: 0,
+            thinned: 0,
+        };
+        let trials = detection_trials(&input, &solved);
+        let mean = poses.iter().map(|&t| amplitudes[t][0].ln()).sum::<f64>() / 4.0;
+        assert_eq!(trials.len(), 1);
+        assert_eq!((trials[0].hits, trials[0].trials), (2, 3));
+        assert!((trials[0].log_amplitude - mean).abs() < 1e-12);
     }
 
     #[test]
