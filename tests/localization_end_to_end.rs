@@ -50,8 +50,8 @@ fn lab_run(seed: u64) -> (f64, f64, f64) {
 /// On the lab network at its default noise (σu = 0.5 m, 20 dB), from the WAVs, with both ends
 /// known: over eight surveys echo-slam's mean error rate is at most 0.03, at most one survey
 /// exceeds 0.05, and every survey is better than odometry. (Over the 72 surveys of
-/// docs/results.md 7 exceed 0.05, one in ten: eight surveys expect 0.8 such, and the bench,
-/// not this test, measures the rate.)
+/// docs/results.md 12 exceed 0.05, one in six: eight surveys expect 1.3 such, and the bench,
+/// not this test, measures the rate; seeds 1–8 give at most one.)
 #[test]
 fn lab_surveys_from_wavs_localize_with_a_low_error_rate() {
     let runs: Vec<(f64, f64, f64)> = (1..=8).map(lab_run).collect();
