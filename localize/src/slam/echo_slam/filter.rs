@@ -125,13 +125,6 @@ struct Echoes<'a> {
     sigma_z: f64,
     /// The survey's detection curve, once a solution has shown it.
     detection: Option<Detection>,
-    /// The prior probability that a crossed reflector is opaque: [`OPAQUE_PRIOR`], but 0 in a
-    /// lenient pass before any solution. There every hit is weighed against all the pose's
-    /// echoes (λ = n/range), which on echo sets dense enough for a lenient pass undervalues it
-    /// by some 3 nats: the old world's hits then fail to outweigh its misses, and a prior of
-    /// one half wiped the tracks at crossings of transparent reflectors (the measurement
-    /// model's 7.5 km route of the localize bench: error rate 0.000 → 0.999).
-    opacity: f64,
 }
 
 /// Per-track quantities of one step at the pose's predicted position.
@@ -424,8 +417,6 @@ struct Crossing {
     at_m: f64,
     /// Its index in the hypothesis' tracks.
     track: usize,
-    /// The prior probability that it is opaque ([`opacity_mixture`]).
-    opacity: f64,
 }
 
 /// The reflector the robot crossed first moving from `from` to `to`: of the point tracks of
@@ -433,7 +424,7 @@ struct Crossing {
 /// often reached within three poses) between the two that it was heard approaching (last
 /// heard within a step or two of them; a track merely lying between two poses was not
 /// crossed), the nearest.
-fn crossed(live: &Live, from: f64, to: f64, opacity: f64, s: &EchoSlamSettings) -> Option<Crossing> {
+fn crossed(live: &Live, from: f64, to: f64, s: &EchoSlamSettings) -> Option<Crossing> {
     let (lo, hi) = if from <= to { (from, to) } else { (to, from) };
     let approach = s.crossing_approach_m.max(2.0 * (to - from).abs());
     let (track, c) = live
@@ -444,7 +435,7 @@ fn crossed(live: &Live, from: f64, to: f64, opacity: f64, s: &EchoSlamSettings) 
             (c.confirmed() || c.hits >= 2) && c.kind == TrackKind::Point && c.value > lo && c.value < hi && c.last_distance_m <= approach
         })
         .min_by(|a, b| (a.1.value - from).abs().total_cmp(&(b.1.value - from).abs()))?;
-    Some(Crossing { direction: (to - from).signum(), at_m: c.value, track, opacity })
+    Some(Crossing { direction: (to - from).signum(), at_m: c.value, track })
 }
 
 /// Whether point track `t` may have vanished because the robot crossed a reflector: it lies
@@ -483,14 +474,14 @@ const OPAQUE_PRIOR: f64 = 0.5;
 /// heard would charge every miss behind a manhole as soon as one new echo lies where an old
 /// point predicts; keeping the old world past an opaque crossing gave a shifted trajectory
 /// its cheapest explanation of the new cavity's echoes, old confirmed tracks.
-fn opacity_mixture(world: f64, opacity: f64) -> f64 {
-    (opacity + (1.0 - opacity) * world.exp()).ln()
+fn opacity_mixture(world: f64) -> f64 {
+    (OPAQUE_PRIOR + (1.0 - OPAQUE_PRIOR) * world.exp()).ln()
 }
 
 /// Whether the opaque branch of [`opacity_mixture`] is the likelier: the old world's tracks
 /// then retire (see [`advance`]) and their echoes are born again.
-fn opaque(world: f64, opacity: f64) -> bool {
-    opacity > (1.0 - opacity) * world.exp()
+fn opaque(world: f64) -> bool {
+    OPAQUE_PRIOR > (1.0 - OPAQUE_PRIOR) * world.exp()
 }
 
 /// The step's log-likelihood ratio at `x` given an assignment: the odometry prior, the
@@ -539,7 +530,7 @@ fn step_score(
         }
     }
     match cross {
-        Some(c) => (score + opacity_mixture(world, c.opacity), opaque(world, c.opacity)),
+        Some(_) => (score + opacity_mixture(world), opaque(world)),
         None => (score, false),
     }
 }
@@ -578,7 +569,7 @@ fn refine(
             pairs = assign(live, x, e, preds, range_m, s, 0.0, lenient);
         }
     }
-    let crossing = crossed(live, live.x, x, e.opacity, s);
+    let crossing = crossed(live, live.x, x, s);
     let (score, opaque) = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, crossing);
     // Past an opaque reflector the echoes the old world's tracks took are births or clutter,
     // and there is no lateral to leave mirrors.
@@ -882,7 +873,6 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
         lambda: search.shown.map_or((input.echoes[t].len().max(1) as f64 / range).max(1e-3), |f| f.new_echoes_per_m),
         sigma_z,
         detection: search.shown.and_then(|f| f.detection),
-        opacity: if search.lenient && search.shown.is_none() { 0.0 } else { OPAQUE_PRIOR },
     };
     // Pose 0 is the known start, beside the reflector the robot entered at when it is known;
     // the start's echoes are assigned to it or born.
@@ -975,7 +965,7 @@ mod tests {
 
     /// A pose without echoes at noise `sigma_z`, for predictions.
     fn no_echoes(sigma_z: f64) -> Echoes<'static> {
-        Echoes { d: &[], a: &[], ln_clutter_amplitude: &[], lambda: 1.0, sigma_z, detection: None, opacity: 0.5 }
+        Echoes { d: &[], a: &[], ln_clutter_amplitude: &[], lambda: 1.0, sigma_z, detection: None }
     }
 
     #[test]
@@ -1007,7 +997,7 @@ mod tests {
     fn an_echo_as_strong_as_its_track_is_likelier_than_clutter() {
         let a = spread_amplitudes();
         let ln_p = clutter_amplitude_density(&a);
-        let e = Echoes { d: &[], a: &a[0], ln_clutter_amplitude: &ln_p[0], lambda: 1.0, sigma_z: 0.02, detection: None, opacity: 0.5 };
+        let e = Echoes { d: &[], a: &a[0], ln_clutter_amplitude: &ln_p[0], lambda: 1.0, sigma_z: 0.02, detection: None };
         let s = EchoSlamSettings::default();
         let track = heard(1, 10.0, 0.3, 5);
         let index_of = |amp: f64| a[0].iter().position(|v| (v.ln() - amp.ln()).abs() < 1e-3).unwrap();
@@ -1033,7 +1023,7 @@ mod tests {
         let ln_p = clutter_amplitude_density(&survey);
         let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, &no_echoes(0.02))).collect();
         let pairs = |ln_clutter_amplitude: &[f64]| {
-            let e = Echoes { d: &d, a: &amplitudes, ln_clutter_amplitude, lambda: 0.5, sigma_z: 0.02, detection: None, opacity: 0.5 };
+            let e = Echoes { d: &d, a: &amplitudes, ln_clutter_amplitude, lambda: 0.5, sigma_z: 0.02, detection: None };
             let mut p: Vec<(usize, usize)> = assign(&live, 5.0, &e, &preds, 40.0, &s, 0.0, false).iter().map(|p| (p.0, p.1)).collect();
             p.sort_unstable();
             p
@@ -1058,7 +1048,7 @@ mod tests {
         let live =
             Live { node: 0, x: 27.5, tracks: vec![heard(1, 8.0, 0.3, 3), heard(2, 5.0, 0.3, 3), heard(3, 40.0, 0.3, 3)], score: 0.0 };
         let step = Step { x: 30.0, assignments: Vec::new(), crossing: None, opaque: false, mirrors: Vec::new(), score: 0.0 };
-        let e = Echoes { d: &[], a: &[], ln_clutter_amplitude: &[], lambda: 0.1, sigma_z: 0.1, detection: None, opacity: 0.5 };
+        let e = Echoes { d: &[], a: &[], ln_clutter_amplitude: &[], lambda: 0.1, sigma_z: 0.1, detection: None };
         let mut ids = Ids { track: 10, group: 0 };
         let out = advance(&live, &step, 2, &e, 20.0, forget_m, 0.1, &s, &mut ids);
         let kept: Vec<u32> = out.tracks.iter().map(|t| t.id).collect();
@@ -1083,7 +1073,7 @@ mod tests {
         // Tracks at 10 and 20, robot at 5: the echo of the first is heard, the second missed.
         let live = Live { node: 0, x: 3.0, tracks: vec![heard(1, 10.0, 0.5, 3), heard(2, 20.0, 0.5, 3)], score: 0.0 };
         let d = [5.02];
-        let e = Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.05, detection: None, opacity: 0.5 };
+        let e = Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.05, detection: None };
         let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 5.0, &s, &no_echoes(0.05))).collect();
         let pairs = assign(&live, 5.0, &e, &preds, 30.0, &s, 0.0, false);
         assert_eq!(pairs.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(), vec![(0, 0)]);
@@ -1104,7 +1094,7 @@ mod tests {
         let audible = Track::tentative(4, 8, TrackKind::Point, 1.0, 0, 3.0, 5.0, 0.5, 0.02, 0.3);
         let live = Live { node: 0, x: 3.0, tracks: vec![heard(1, 10.0, 0.5, 3), blanked, audible], score: 0.0 };
         let d = [5.0];
-        let e = Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, detection: None, opacity: 0.5 };
+        let e = Echoes { d: &d, a: &[1.0], ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, detection: None };
         let step = Step {
             x: 5.0,
             assignments: vec![Assignment { echo: 0, track: 1, kind: TrackKind::Point, side: 1.0 }],
@@ -1130,7 +1120,7 @@ mod tests {
         let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 6.0, &s, &no_echoes(0.02))).collect();
         let after = |d: &[f64]| {
             let ones = vec![1.0; d.len()];
-            let e = Echoes { d, a: &ones, ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, detection: None, opacity: 0.5 };
+            let e = Echoes { d, a: &ones, ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, detection: None };
             let step = refine(&live, 6.0, 0.0, 6.0, 0.5, &e, &preds, 30.0, &s, true, false);
             assert!(step.crossing.is_some_and(|c| c.track == 1), "the manhole is crossed");
             let mut ids = Ids { track: 10, group: 10 };
@@ -1164,7 +1154,7 @@ mod tests {
         let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 6.0, &s, &no_echoes(0.02))).collect();
         let after = |d: &[f64]| {
             let ones = vec![1.0; d.len()];
-            let e = Echoes { d, a: &ones, ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, detection: None, opacity: 0.5 };
+            let e = Echoes { d, a: &ones, ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, detection: None };
             let step = refine(&live, 6.0, 0.0, 6.0, 0.5, &e, &preds, 30.0, &s, true, false);
             let mut ids = Ids { track: 10, group: 10 };
             let out = advance(&live, &step, 1, &e, 30.0, 40.0, 0.02, &s, &mut ids);

@@ -404,7 +404,7 @@ fn detection_trials(input: &Input, solved: &batch::Solved) -> Vec<detection::Tri
 /// clutter, and the first echo of each path (a birth) — per metre of range: the mean over the
 /// poses of their count (at least one) over the range. A hit's likelihood ratio q·N/λ weighs
 /// the echo against what else could have produced it; that is this density, not that of every
-/// echo of the pose (n/range, which the first pass must assume): on the measurement model's
+/// echo of the pose (n/range, which the first pass starts from; see [`pass`]): on the measurement model's
 /// echo sets (~40 echoes a pose over 75 m, one of them false) n/range understates every hit by
 /// ln 20 ≈ 3 nats, the odometry then outweighs the echoes, and a 7.5 km route drifts (error
 /// rate 1.00 at T = 3000 with the step score's sign error mended; see `results.md`). One density
@@ -440,9 +440,15 @@ const SURVIVAL_BOUNDS: (f64, f64) = (0.8, 0.99);
 
 /// The hypotheses of a pass that searches `around` the odometry or a reference. Strict
 /// assignment cannot confirm a track where echoes are so dense that a tentative track's
-/// likelihood ratio never beats its miss: its best hypothesis then explains almost nothing,
-/// and only then a lenient pass joins. The rule is the same for every search: a guided pass
-/// that stayed strict in echoes too dense for it would explain nothing and drift.
+/// likelihood ratio never beats its miss: its best hypothesis then explains almost nothing.
+/// Before any solution (`shown` is `None`) that is first a matter of λ: the pass weighs each
+/// hit against every echo of the pose (n/range, the most the density of new echoes can be),
+/// which on the measurement model's echo sets (~40 a pose over 75 m) undervalues each hit by
+/// some 3 nats; so where strict assignment explains too little, the pass is run again at the
+/// least the density can be, one new echo a pose (1/range), and its hypotheses replace the
+/// first (scores under two values of λ do not compare). Only where strict assignment still
+/// explains too little does a lenient pass join. The rule is the same for every search: a
+/// guided pass that stayed strict in echoes too dense for it would explain nothing and drift.
 fn pass(
     input: &Input,
     sigma_z: f64,
@@ -450,9 +456,14 @@ fn pass(
     shown: Option<filter::Shown>,
     s: &EchoSlamSettings,
 ) -> Vec<filter::Hypothesis> {
-    let strict = filter::Search { around, lenient: false, shown };
+    let explains_too_little = |hyps: &[filter::Hypothesis]| hyps.first().is_none_or(|h| explained(h, input) < s.bootstrap_share);
+    let mut strict = filter::Search { around, lenient: false, shown };
     let mut hyps = filter::run(input, sigma_z, strict, s);
-    if hyps.first().is_none_or(|h| explained(h, input) < s.bootstrap_share) {
+    if shown.is_none() && explains_too_little(&hyps) {
+        strict.shown = Some(filter::Shown { new_echoes_per_m: 1.0 / input.range_m, detection: None });
+        hyps = filter::run(input, sigma_z, strict, s);
+    }
+    if explains_too_little(&hyps) {
         hyps.extend(filter::run(input, sigma_z, filter::Search { lenient: true, ..strict }, s));
         hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
     }
@@ -639,28 +650,32 @@ mod tests {
     }
 
     #[test]
-    fn a_guided_pass_turns_lenient_where_echoes_are_too_dense_for_strict_assignment() {
+    fn a_guided_pass_where_every_echo_counts_as_new_is_run_again_at_one_new_echo_a_pose() {
         let (input, x) = dense_route(120, 11);
         let s = EchoSlamSettings::default();
         let around = filter::Around::Guided { reference: &x, sigma_m: GUIDE_SIGMA_M };
-        // The premise: strict assignment explains almost nothing here.
+        // The premise: strict assignment weighing each hit against every echo of the pose
+        // explains almost nothing here.
         let strict = filter::run(&input, 0.1, filter::Search { around, lenient: false, shown: None }, &s);
         assert!(explained(&strict[0], &input) < s.bootstrap_share, "{}", explained(&strict[0], &input));
         let best = &pass(&input, 0.1, around, None, &s)[0];
         let worst = |h: &filter::Hypothesis| h.x.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        // Strict, the guided pass explained a tenth of the echoes and drifted 3.5 m off. The
-        // lenient one follows the truth but for a rigid shift of up to the guide's window that
-        // this test does not rule out (the start's weak anchoring; docs/localization.md).
+        // So, the guided pass explained a tenth of the echoes and drifted 3.5 m off. Run again
+        // at one new echo a pose, it follows the truth but for a rigid shift of up to the
+        // guide's window that this test does not rule out (the start's weak anchoring;
+        // docs/localization.md).
         assert!(explained(best, &input) > 0.5, "{}", explained(best, &input));
         assert!(worst(best) < 2.0, "{}", worst(best));
     }
 
     #[test]
     fn no_lineage_far_behind_the_best_is_carried_to_the_end() {
-        let (input, _) = dense_route(60, 12);
-        let lenient = filter::Search { around: filter::Around::Odometry, lenient: true, shown: None };
+        // The search the first pass runs on these echo sets: strict, at one new echo a pose.
+        let (input, _) = dense_route(120, 12);
+        let floor = filter::Shown { new_echoes_per_m: 1.0 / input.range_m, detection: None };
+        let search = filter::Search { around: filter::Around::Odometry, lenient: false, shown: Some(floor) };
         let behind = |s: &EchoSlamSettings| {
-            let hyps = filter::run(&input, 0.1, lenient, s);
+            let hyps = filter::run(&input, 0.1, search, s);
             hyps.iter().map(|h| hyps[0].score - h.score).fold(0.0, f64::max)
         };
         // Without the bound the beam carries lineages far behind the best; with it, none.
