@@ -48,7 +48,7 @@ pub struct Detection {
 impl Detection {
     /// P_d at log-amplitude `log_amplitude`, within [`BOUNDS`].
     pub fn probability(&self, log_amplitude: f64) -> f64 {
-        (1.0 / (1.0 + (-(self.intercept + self.slope * log_amplitude)).exp())).clamp(BOUNDS.0, BOUNDS.1)
+        logistic(self.intercept + self.slope * log_amplitude).clamp(BOUNDS.0, BOUNDS.1)
     }
 
     /// The maximum-likelihood curve for `records` (Newton's method on the binomial
@@ -65,6 +65,10 @@ impl Detection {
     }
 }
 
+fn logistic(z: f64) -> f64 {
+    1.0 / (1.0 + (-z).exp())
+}
+
 /// Newton's method for the ridge-penalised logistic fit; `with_slope` false fits α alone.
 fn newton(records: &[Trials], with_slope: bool) -> Detection {
     let (mut a, mut b) = (0.0_f64, 0.0_f64);
@@ -72,7 +76,7 @@ fn newton(records: &[Trials], with_slope: bool) -> Detection {
         // Gradient g and Hessian H of the negative log-likelihood plus the ridge.
         let (mut ga, mut gb, mut haa, mut hab, mut hbb) = (RIDGE * a, RIDGE * b, RIDGE, 0.0, RIDGE);
         for r in records {
-            let p = 1.0 / (1.0 + (-(a + b * r.log_amplitude)).exp());
+            let p = logistic(a + b * r.log_amplitude);
             let (k, m, l) = (r.hits as f64, r.trials as f64, r.log_amplitude);
             let w = m * p * (1.0 - p);
             ga += m * p - k;

@@ -172,7 +172,9 @@ fn odometry_prior(x: f64, x_pred: f64, sigma: f64) -> f64 {
     -(x - x_pred).powi(2) / (2.0 * sigma * sigma)
 }
 
-fn in_range(mu: f64, range_m: f64) -> bool {
+/// Whether an echo predicted at `mu` could be reported: beyond the blanked zone and within
+/// the sensing range.
+pub(super) fn in_range(mu: f64, range_m: f64) -> bool {
     mu > BLANK_M && mu <= range_m
 }
 
@@ -460,17 +462,16 @@ const OPAQUE_PRIOR: f64 = 0.5;
 /// The crossing's term of a step's score, ln(p + (1 − p)·e^W), given the prior probability p
 /// that the crossed reflector is opaque ([`OPAQUE_PRIOR`]) and W, the log-likelihood
 /// ratio of the old world, every confirmed track but the crossed reflector's ([`old_world`]:
-/// their hits and misses, the misses of the
-/// points beyond it excepted: those may vanish either way, [`may_vanish`]). It is the mixture
-/// over the reflector being opaque or not. A T junction of equal pipes passes (2/3)² = 0.44 of
-/// an echo's amplitude on the round trip through it, and what the robot heard stays audible;
-/// a manhole passes a few thousandths, and crossing it replaces the whole acoustic world: what
-/// lay behind is hidden, what lay beyond it was heard only by way of its near face (images in
-/// it, statics bracketing the robot between it and the reflectors behind) and is gone, and the
-/// robot now hears a new cavity. So the opaque branch keeps of the old world only the crossed
-/// reflector, its far face, and takes the echoes the rest took as births or clutter
-/// (likelihood ratio 1); the
-/// transparent one scores the tracks as usual. Choosing a branch by whether any old point is
+/// their hits and misses, the misses of the points beyond it excepted: those may vanish either
+/// way, [`may_vanish`]). It is the mixture over the reflector being opaque or not. A T junction
+/// of equal pipes passes (2/3)² = 0.44 of an echo's amplitude on the round trip through it,
+/// and what the robot heard stays audible; a manhole passes a few thousandths, and crossing it
+/// replaces the whole acoustic world: what lay behind is hidden, what lay beyond it was heard
+/// only by way of its near face (images in it, statics bracketing the robot between it and the
+/// reflectors behind) and is gone, and the robot now hears a new cavity. So the opaque branch
+/// keeps of the old world only the crossed reflector, its far face, and takes the echoes the
+/// rest took as births or clutter (likelihood ratio 1); the transparent one scores the tracks
+/// as usual. Choosing a branch by whether any old point is
 /// heard would charge every miss behind a manhole as soon as one new echo lies where an old
 /// point predicts; keeping the old world past an opaque crossing gave a shifted trajectory
 /// its cheapest explanation of the new cavity's echoes, old confirmed tracks.

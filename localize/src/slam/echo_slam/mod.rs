@@ -332,6 +332,33 @@ fn positions_only_but_best(mut hyps: Vec<filter::Hypothesis>) -> Vec<filter::Hyp
     hyps
 }
 
+/// One echo path of a solution, a point track or a static: the (pose, echo) pairs it explains
+/// and where it lies.
+struct SolvedPath {
+    heard: Vec<(usize, usize)>,
+    /// A point's position, m; `None` for a static.
+    point: Option<f64>,
+    /// A static's distance, m (unused for a point).
+    distance: f64,
+}
+
+impl SolvedPath {
+    /// Its echo's distance from a robot at `x`: |p − x| for a point, the constant for a static.
+    fn distance_from(&self, x: f64) -> f64 {
+        self.point.map_or(self.distance, |p| (p - x).abs())
+    }
+}
+
+/// The echo paths of `solved`: its point tracks, then its statics.
+fn solved_paths(solved: &batch::Solved) -> impl Iterator<Item = SolvedPath> + '_ {
+    let points = solved.tracks.iter().map(|t| SolvedPath {
+        heard: t.observations.iter().map(|o| (o.pose, o.echo)).collect(),
+        point: Some(t.p),
+        distance: 0.0,
+    });
+    points.chain(solved.statics.iter().map(|(c, obs)| SolvedPath { heard: obs.clone(), point: None, distance: *c }))
+}
+
 /// The survival of echo paths from pose to pose that a solution shows: of the poses at which
 /// a solved track (point or static, two echoes or more) was heard, the share after which it
 /// was never heard again although still predicted in range. Tracks end where the robot
@@ -346,21 +373,16 @@ fn survival(input: &Input, solved: &batch::Solved, prior: f64) -> f64 {
     // Whether the robot crossed a solved reflector (a point heard from both sides) between
     // poses t and t + 1.
     let crossed = |t: usize| solved.tracks.iter().any(|c| c.width_m.is_some() && (c.p - solved.x[t]) * (c.p - solved.x[t + 1]) <= 0.0);
-    let mut count = |poses: Vec<usize>, predicted: &dyn Fn(usize) -> f64| {
-        let (Some(&first), Some(&last)) = (poses.iter().min(), poses.iter().max()) else { return };
-        if poses.len() < 2 {
-            return;
+    for path in solved_paths(solved) {
+        let poses = path.heard.iter().map(|h| h.0);
+        let (Some(first), Some(last)) = (poses.clone().min(), poses.max()) else { continue };
+        if path.heard.len() < 2 {
+            continue;
         }
         heard += last - first + 1;
-        if last + 1 < n && !crossed(last) && predicted(last + 1) > filter::BLANK_M && predicted(last + 1) <= input.range_m {
+        if last + 1 < n && !crossed(last) && filter::in_range(path.distance_from(solved.x[last + 1]), input.range_m) {
             ended += 1;
         }
-    };
-    for t in &solved.tracks {
-        count(t.observations.iter().map(|o| o.pose).collect(), &|k| (t.p - solved.x[k]).abs());
-    }
-    for (c, obs) in &solved.statics {
-        count(obs.iter().map(|o| o.0).collect(), &|_| *c);
     }
     if heard < 20 {
         return prior;
@@ -373,13 +395,9 @@ fn survival(input: &Input, solved: &batch::Solved, prior: f64) -> f64 {
 /// within range), at the mean log-amplitude of its echoes: the trials a detection curve is
 /// fitted to. The first and last echo are left out, since a path's span is cut at its hits.
 fn detection_trials(input: &Input, solved: &batch::Solved) -> Vec<detection::Trials> {
-    let paths = solved
-        .tracks
-        .iter()
-        .map(|t| (Some(t.p), t.observations.iter().map(|o| (o.pose, o.echo)).collect::<Vec<_>>()))
-        .chain(solved.statics.iter().map(|(_, obs)| (None, obs.clone())));
     let mut out = Vec::new();
-    for (p, mut obs) in paths {
+    for path in solved_paths(solved) {
+        let mut obs = path.heard.clone();
         obs.sort_unstable();
         obs.dedup_by_key(|o| o.0);
         let (Some(&(first, _)), Some(&(last, _))) = (obs.first(), obs.last()) else { continue };
@@ -387,12 +405,8 @@ fn detection_trials(input: &Input, solved: &batch::Solved) -> Vec<detection::Tri
             continue;
         }
         let log_amplitude = obs.iter().map(|&(t, i)| input.amplitudes[t][i].max(1e-6).ln()).sum::<f64>() / obs.len() as f64;
-        let audible = |t: usize| {
-            p.is_none_or(|p| {
-                let d = (p - solved.x[t]).abs();
-                d > filter::BLANK_M && d <= input.range_m
-            })
-        };
+        // A static is taken as audible wherever its span runs (its distance does not change).
+        let audible = |t: usize| path.point.is_none() || filter::in_range(path.distance_from(solved.x[t]), input.range_m);
         let trials = (first + 1..last).filter(|&t| audible(t)).count() as u32;
         let hits = obs[1..obs.len() - 1].iter().filter(|o| audible(o.0)).count() as u32;
         out.push(detection::Trials { log_amplitude, hits, trials });
@@ -421,14 +435,9 @@ fn new_echo_density(input: &Input, solved: &batch::Solved) -> f64 {
 /// echoes a path took at the first pose it was heard at (its birth) count only when `births`.
 fn explained_echoes(input: &Input, solved: &batch::Solved, births: bool) -> Vec<Vec<bool>> {
     let mut explained: Vec<Vec<bool>> = input.echoes.iter().map(|z| vec![false; z.len()]).collect();
-    let paths = solved
-        .tracks
-        .iter()
-        .map(|t| t.observations.iter().map(|o| (o.pose, o.echo)).collect::<Vec<_>>())
-        .chain(solved.statics.iter().map(|(_, obs)| obs.clone()));
-    for heard in paths {
-        let first = heard.iter().map(|h| h.0).min();
-        for &(pose, echo) in heard.iter().filter(|h| births || Some(h.0) != first) {
+    for path in solved_paths(solved) {
+        let first = path.heard.iter().map(|h| h.0).min();
+        for &(pose, echo) in path.heard.iter().filter(|h| births || Some(h.0) != first) {
             explained[pose][echo] = true;
         }
     }
