@@ -221,12 +221,20 @@ fn reassociate(
     // there only (none when it was never heard).
     let spans: Vec<Option<std::ops::RangeInclusive<usize>>> =
         statics.iter().map(|(_, heard)| heard.first().zip(heard.last()).map(|(a, b)| a.0..=b.0)).collect();
+    // The sides by position, so that each pose looks only at those within reach of its echoes.
+    let mut by_position: Vec<usize> = (0..n_sides).collect();
+    by_position.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
+    let sorted_p: Vec<f64> = by_position.iter().map(|&k| p[k]).collect();
     for (t, z) in input.echoes.iter().enumerate() {
+        let Some(&farthest) = z.last() else { continue };
+        let reach = farthest + gate * sigma_z;
+        let near = sorted_p.partition_point(|&v| v < x[t] - reach)..sorted_p.partition_point(|&v| v <= x[t] + reach);
         // (|residual|, side or static, echo)
         let mut cands: Vec<(f64, usize, usize)> = Vec::new();
-        let predictions = sides.iter().zip(p).map(|(s, &v)| s.side * (v - x[t])).chain(stat.iter().map(|s| s.0));
-        for (k, mu) in predictions.enumerate() {
-            if mu <= 0.0 || (k >= n_sides && !spans[k - n_sides].as_ref().is_some_and(|r| r.contains(&t))) {
+        let near_sides = by_position[near].iter().map(|&k| (k, sides[k].side * (p[k] - x[t])));
+        let heard_statics = stat.iter().enumerate().filter(|(j, _)| spans[*j].as_ref().is_some_and(|r| r.contains(&t)));
+        for (k, mu) in near_sides.chain(heard_statics.map(|(j, s)| (n_sides + j, s.0))) {
+            if mu <= 0.0 {
                 continue;
             }
             let lo = z.partition_point(|&d| d < mu - gate * sigma_z);

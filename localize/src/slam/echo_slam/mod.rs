@@ -262,10 +262,14 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
         detection: detection::Detection::fit(&detection_trials(input, &first_solved)),
     };
     // Candidates with them: a pass around the odometry and one around the first solution;
-    // the most likely wins (the likelihood, not the search, decides between them).
-    let mut hyps = positions_only_but_best(pass(input, sigma_z, filter::Around::Odometry, Some(shown), s));
+    // the most likely wins (the likelihood, not the search, decides between them). The two
+    // are independent, so they run side by side.
     let guided = filter::Around::Guided { reference: &first_solved.x, sigma_m: GUIDE_SIGMA_M };
-    hyps.extend(positions_only_but_best(pass(input, sigma_z, guided, Some(shown), s)));
+    let (mut hyps, guided) = rayon::join(
+        || positions_only_but_best(pass(input, sigma_z, filter::Around::Odometry, Some(shown), s)),
+        || positions_only_but_best(pass(input, sigma_z, guided, Some(shown), s)),
+    );
+    hyps.extend(guided);
     hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
     let best = &hyps[0];
     let Some(solved) = batch::solve(input, best, sigma_z, s) else {
@@ -453,11 +457,15 @@ const SURVIVAL_BOUNDS: (f64, f64) = (0.8, 0.99);
 /// Before any solution (`shown` is `None`) that is first a matter of λ: the pass weighs each
 /// hit against every echo of the pose (n/range, the most the density of new echoes can be),
 /// which on the measurement model's echo sets (~40 a pose over 75 m) undervalues each hit by
-/// some 3 nats; so where strict assignment explains too little, the pass is run again at the
-/// least the density can be, one new echo a pose (1/range), and its hypotheses replace the
-/// first (scores under two values of λ do not compare). Only where strict assignment still
-/// explains too little does a lenient pass join. The rule is the same for every search: a
-/// guided pass that stayed strict in echoes too dense for it would explain nothing and drift.
+/// some 3 nats; so where strict assignment explains too little, the pass is run at the
+/// least the density can be, one new echo a pose (1/range), instead (scores under two values
+/// of λ do not compare). On a survey longer than [`PILOT_POSES`] its first poses decide
+/// ([`too_dense_for_every_echo_as_new`]): the density of echoes is a property of the network
+/// and the front end, not of where along the route the robot is, and a strict pass that
+/// explains nothing costs several times one that follows the echoes. Only where strict
+/// assignment still explains too little does a lenient pass join. The rule is the same for
+/// every search: a guided pass that stayed strict in echoes too dense for it would explain
+/// nothing and drift.
 fn pass(
     input: &Input,
     sigma_z: f64,
@@ -465,18 +473,53 @@ fn pass(
     shown: Option<filter::Shown>,
     s: &EchoSlamSettings,
 ) -> Vec<filter::Hypothesis> {
-    let explains_too_little = |hyps: &[filter::Hypothesis]| hyps.first().is_none_or(|h| explained(h, input) < s.bootstrap_share);
+    let floor = filter::Shown { new_echoes_per_m: 1.0 / input.range_m, detection: None };
     let mut strict = filter::Search { around, lenient: false, shown };
+    if shown.is_none() && too_dense_for_every_echo_as_new(input, around, s) {
+        strict.shown = Some(floor);
+    }
     let mut hyps = filter::run(input, sigma_z, strict, s);
-    if shown.is_none() && explains_too_little(&hyps) {
-        strict.shown = Some(filter::Shown { new_echoes_per_m: 1.0 / input.range_m, detection: None });
+    if strict.shown.is_none() && explains_too_little(&hyps, input, s) {
+        strict.shown = Some(floor);
         hyps = filter::run(input, sigma_z, strict, s);
     }
-    if explains_too_little(&hyps) {
+    if explains_too_little(&hyps, input, s) {
         hyps.extend(filter::run(input, sigma_z, filter::Search { lenient: true, ..strict }, s));
         hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
     }
     hyps
+}
+
+/// Poses of the pilot pass that decides, on a long survey, whether its echoes are too dense to
+/// weigh each against all the echoes of its pose (see [`pass`]).
+const PILOT_POSES: usize = 100;
+
+/// Whether a strict pass over the first [`PILOT_POSES`] poses, weighing each hit against every
+/// echo of its pose, explains too little; `false` for a survey no longer than that (its own
+/// pass decides).
+fn too_dense_for_every_echo_as_new(input: &Input, around: filter::Around, s: &EchoSlamSettings) -> bool {
+    let k = PILOT_POSES;
+    if input.echoes.len() <= k {
+        return false;
+    }
+    let pilot = Input {
+        echoes: input.echoes[..k].to_vec(),
+        amplitudes: input.amplitudes[..k].to_vec(),
+        odometry: input.odometry[..k - 1].to_vec(),
+        end_m: None,
+        ..*input
+    };
+    let around = match around {
+        filter::Around::Guided { reference, sigma_m } => filter::Around::Guided { reference: &reference[..k], sigma_m },
+        filter::Around::Odometry => filter::Around::Odometry,
+    };
+    let hyps = filter::run(&pilot, pilot.sigma_z_m, filter::Search { around, lenient: false, shown: None }, s);
+    explains_too_little(&hyps, &pilot, s)
+}
+
+/// Whether the best of `hyps` explains less than the bootstrap share of the echoes.
+fn explains_too_little(hyps: &[filter::Hypothesis], input: &Input, s: &EchoSlamSettings) -> bool {
+    hyps.first().is_none_or(|h| explained(h, input) < s.bootstrap_share)
 }
 
 /// The share of all echoes a hypothesis assigns to the tracks it confirmed.
@@ -675,6 +718,29 @@ mod tests {
         // docs/localization.md).
         assert!(explained(best, &input) > 0.5, "{}", explained(best, &input));
         assert!(worst(best) < 2.0, "{}", worst(best));
+    }
+
+    #[test]
+    fn on_a_long_survey_the_first_poses_tell_whether_its_echoes_are_too_dense_for_every_echo_as_new() {
+        let s = EchoSlamSettings::default();
+        let every_echo_new = |input: &Input| {
+            let search = filter::Search { around: filter::Around::Odometry, lenient: false, shown: None };
+            explains_too_little(&filter::run(input, input.sigma_z_m, search, &s), input, &s)
+        };
+        // The long route's echo sets: the pilot says too dense, as the whole survey's pass does.
+        let (dense, _) = dense_route(PILOT_POSES + 60, 13);
+        assert!(too_dense_for_every_echo_as_new(&dense, filter::Around::Odometry, &s));
+        assert!(every_echo_new(&dense));
+        // A pipe with a lateral and its detour copies, 0.19 m a step: not too dense, either way.
+        let x: Vec<f64> = (0..PILOT_POSES + 60).map(|t| 0.5 + 0.18 * t as f64).collect();
+        let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + [0.05, -0.04][t % 2]).collect();
+        let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, 17.0, 2.2)).collect();
+        let sparse = Input::without_amplitudes(echoes, u, 0.02, 0.1, x[0], None, 40.0);
+        assert!(!too_dense_for_every_echo_as_new(&sparse, filter::Around::Odometry, &s));
+        assert!(!every_echo_new(&sparse));
+        // A survey no longer than the pilot decides by its own pass.
+        let (short, _) = dense_route(PILOT_POSES, 13);
+        assert!(!too_dense_for_every_echo_as_new(&short, filter::Around::Odometry, &s));
     }
 
     #[test]
