@@ -4,9 +4,16 @@
 //! p it shows from each side it was heard from. Each echo assigned to a point track is one
 //! factor p − x_t = s·ξ (s = +1 ahead, −1 behind; σz), each odometry step one factor, and the
 //! priors fix x₀ (and the end). A reflector the robot crossed has a point on each side, tied by
-//! p_behind − p_ahead = 0 with the width's σ (a blockage echoes from its near face, a manhole
-//! with its end correction, so the two differ by a few tenths of a metre). The known start
-//! reflector, when heard, has its prior. The problem is linear; it is solved robustly (GNC with
+//! p_behind − p_ahead = w with the width's σ (a blockage echoes from its near face, a manhole
+//! with its end correction on each side, so the two differ by a few tenths of a metre). Where
+//! other echo paths run on across the crossing they place the robot and w = 0 is only a loose
+//! prior; where none does (the old world ended: a manhole's chamber transmits little), the tie
+//! alone carries the position across, and its mean matters: w = −2δ, δ the end correction the
+//! start reflector showed at pose 0 ([`start_end_correction`]; a pipe's end correction into a
+//! manhole is 0.82 times its radius, and the robot's pipe is the one measure of it the survey
+//! gives). Taken as 0 there, every manhole moved the rest of the route on by up to 2δ (two
+//! manholes between 150 and 300 mm pipes: 0.37 m). The known start reflector, when heard, has
+//! its prior. The problem is linear; it is solved robustly (GNC with
 //! a truncated least-squares loss, so that a wrong assignment is dropped rather than bending
 //! the trajectory), on the envelope of the normal equations with the variables ordered by
 //! position, so time and memory grow linearly with the survey. With the solution, every echo is
@@ -137,19 +144,50 @@ fn graph(input: &Input, sides: &[Side], x: &[f64], p: &[f64], sigma_z: f64, s: &
     let mut g = input.base_graph();
     g.n = n + sides.len();
     g.order_by = Some(x.iter().chain(p).copied().collect());
+    let end_correction = start_end_correction(input, sides);
+    let spans: Vec<(usize, usize)> = sides.iter().map(|side| pose_span(&side.obs)).collect();
     for (k, side) in sides.iter().enumerate() {
         if let (true, Some(start)) = (side.known, input.start_reflector_m) {
             g.priors.push(Prior { t: n + k, value: start, sigma: s.start_reflector_sigma_m });
         }
         // The two sides of a crossed reflector: the ahead side is listed first.
         if k > 0 && sides[k - 1].track == side.track {
-            g.fixed.push(Edge { i: n + k - 1, j: n + k, value: 0.0, sigma: s.reflector_width_sigma_m });
+            let width = if crossed_opaquely(&spans, k - 1, k) { -2.0 * end_correction } else { 0.0 };
+            g.fixed.push(Edge { i: n + k - 1, j: n + k, value: width, sigma: s.reflector_width_sigma_m });
         }
         for b in &side.obs {
             g.robust.push(Edge { i: b.pose, j: n + k, value: b.side * input.echoes[b.pose][b.echo], sigma: sigma_z });
         }
     }
     g
+}
+
+/// The first and last pose of a side's echoes.
+fn pose_span(obs: &[Observation]) -> (usize, usize) {
+    obs.iter().fold((usize::MAX, 0), |(lo, hi), b| (lo.min(b.pose), hi.max(b.pose)))
+}
+
+/// Whether the robot crossed the reflector of sides `ahead` and `behind` (one track's, by
+/// their pose `spans`) with no other echo path heard on both sides of the crossing: the old
+/// world ended there, as behind a manhole's chamber, which transmits little.
+fn crossed_opaquely(spans: &[(usize, usize)], ahead: usize, behind: usize) -> bool {
+    let (last_ahead, first_behind) = (spans[ahead].1, spans[behind].0);
+    !spans.iter().enumerate().any(|(k, &(lo, hi))| k != ahead && k != behind && lo <= last_ahead && hi >= first_behind)
+}
+
+/// The end correction the start reflector shows: at pose 0, where the robot's distance from
+/// it is known, its echo less that distance, m (0 when it was not heard there; never
+/// negative). A closed end shows none, a manhole 0.82 times the pipe's radius.
+fn start_end_correction(input: &Input, sides: &[Side]) -> f64 {
+    let (Some(start), Some(side)) = (input.start_reflector_m, sides.iter().find(|side| side.known)) else {
+        return 0.0;
+    };
+    let excess: Vec<f64> =
+        side.obs.iter().filter(|b| b.pose == 0).map(|b| input.echoes[0][b.echo] - (input.start_m - start).abs()).collect();
+    if excess.is_empty() {
+        return 0.0;
+    }
+    (excess.iter().sum::<f64>() / excess.len() as f64).max(0.0)
 }
 
 /// Most factorisation cost per variable (Σᵢ wᵢ² / n over the envelope's row widths): a mean

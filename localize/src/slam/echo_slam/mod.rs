@@ -656,6 +656,31 @@ mod tests {
     }
 
     #[test]
+    fn a_manholes_end_corrections_do_not_shift_the_robot_past_it() {
+        // A route through a manhole at 15 m whose chamber hides what lies beyond it: the robot
+        // hears the start manhole and the intermediate one before it, the intermediate one and
+        // the end manhole at 30 m after. Every manhole echoes with the pipe's end correction δ
+        // on the robot's side, so the intermediate one's two faces lie 2δ apart as the echoes
+        // see them. Odometry is exact but declared 0.5 m a step: a width taken as 0 would move
+        // every pose past the manhole by some 0.7 × 2δ.
+        let delta = 0.12;
+        let x: Vec<f64> = (0..20).map(|t| 0.5 + 1.5 * t as f64).collect();
+        let echoes: Vec<Vec<f64>> = x
+            .iter()
+            .map(|&p| {
+                let mut z = if p < 15.0 { vec![p + delta, 15.0 - p + delta] } else { vec![p - 15.0 + delta, 30.0 - p + delta] };
+                z.sort_by(f64::total_cmp);
+                z
+            })
+            .collect();
+        let u: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+        let est = run(&Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], None, 40.0));
+        for (t, (a, b)) in est.x.iter().zip(&x).enumerate() {
+            assert!((a - b).abs() < 0.06, "pose {t}: {a:.3} vs {b:.3}");
+        }
+    }
+
+    #[test]
     fn a_lateral_whose_far_end_is_blanked_at_the_crossing_is_followed() {
         // The pose after the junction lands 0.1 m before the lateral's far end seen from
         // before it (m + l), so the far end's echo is blanked there: the track of m + l cannot
