@@ -251,19 +251,9 @@ impl Track {
 
     /// The probability that the track exists at the next pose, before it is heard or missed:
     /// a confirmed track's existence times the survival `survival` of echo paths from pose to
-    /// pose; a tentative track's prior. The known start reflector does not end at that rate:
-    /// the robot entered there, so the reflector exists, and its direct echo path ends only
-    /// where the robot crosses what hides it, which the crossing model charges (the opaque
-    /// world, `filter`). Its misses therefore stay as costly as its detection probability
-    /// says until it retires. At the survival rate a lineage shifted from the first step on
-    /// could drop it for the price of about one miss and explain its echoes by a new point
-    /// beside it; the start reflector is what ties the trajectory to the known start.
+    /// pose; a tentative track's prior.
     pub fn prior_existence(&self, survival: f64) -> f64 {
-        match self.origin {
-            Origin::Known => self.existence,
-            _ if self.confirmed() => self.existence * survival,
-            _ => self.existence,
-        }
+        if self.confirmed() { self.existence * survival } else { self.existence }
     }
 
     /// Records a miss of a confirmed track: predicted within range but not heard. The
@@ -327,8 +317,8 @@ mod tests {
         // over the step after which it died (or never), must equal the product of the
         // predictive miss probabilities 1 − ps·e·pd the filter charges, e updated by Bayes.
         let (pd, ps) = (0.8, 0.9);
-        let mut t = Track::tentative(1, 1, TrackKind::Point, 1.0, 0, 0.0, 5.0, 0.2, 0.02, 0.3);
-        t.confirm();
+        let mut t = Track::known(1, 5.0, 0.1);
+        t.observe(0.0, 5.0, 0.2, 0.02, 0.3);
         assert_eq!(t.existence, 1.0);
         let mut product = 1.0;
         for k in 1..=6_i32 {
@@ -342,21 +332,6 @@ mod tests {
         // Heard again, it exists.
         t.observe(1.0, 4.0, 0.2, 0.02, 0.3);
         assert_eq!(t.existence, 1.0);
-    }
-
-    #[test]
-    fn the_known_start_reflector_exists_however_often_it_is_missed() {
-        // Its path does not end at the survival rate: each miss costs 1 − pd, not 1 − ps·e·pd
-        // with e shrinking.
-        let (pd, ps) = (0.8, 0.9);
-        let mut t = Track::known(0, 0.0, 0.3);
-        t.observe(0.5, 0.5, 1.0, 0.02, 0.3);
-        for _ in 0..3 {
-            assert!((1.0 - t.prior_existence(ps) * pd - (1.0 - pd)).abs() < 1e-12);
-            t.miss(pd, ps);
-            assert_eq!(t.existence, 1.0);
-        }
-        assert_eq!(t.misses_in_row, 3);
     }
 
     #[test]
