@@ -9,7 +9,7 @@
 //! other echo paths run on across the crossing they place the robot and w = 0 is only a loose
 //! prior; where none does (the old world ended: a manhole's chamber transmits little), the tie
 //! alone carries the position across, and its mean matters: w = −2δ, δ the end correction the
-//! start reflector showed at pose 0 ([`start_end_correction`]; a pipe's end correction into a
+//! start reflector showed at pose 0 (`start_end_correction`; a pipe's end correction into a
 //! manhole is 0.82 times its radius, and the robot's pipe is the one measure of it the survey
 //! gives). Taken as 0 there, every manhole moved the rest of the route on by up to 2δ (two
 //! manholes between 150 and 300 mm pipes: 0.37 m). The known start reflector, when heard, has

@@ -114,8 +114,9 @@ pub struct EchoSlamSettings {
     /// Uncertainty of the start reflector's position, m (default 0.3: the end corrections of manholes
     /// and open ends move their echoes by a few tenths of a metre).
     pub start_reflector_sigma_m: f64,
-    /// How far the virtual points a crossed reflector shows from its two sides may differ, m
-    /// (default 0.3): a blockage echoes from its near face, a manhole with its end correction.
+    /// How far the virtual points a crossed reflector shows from its two sides may differ from
+    /// their expected separation, m (default 0.3): a blockage echoes from its near face, a
+    /// manhole with its end correction (the expected separation: [`batch`]).
     pub reflector_width_sigma_m: f64,
     /// Most tracks one hypothesis holds (default 600): a bound for pathological echo sets.
     pub max_tracks: usize,
