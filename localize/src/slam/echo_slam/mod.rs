@@ -476,7 +476,7 @@ fn pass(
 ) -> Vec<filter::Hypothesis> {
     let floor = filter::Shown { new_echoes_per_m: 1.0 / input.range_m, detection: None };
     let mut strict = filter::Search { around, lenient: false, shown };
-    if shown.is_none() && too_dense_for_every_echo_as_new(input, around, s) {
+    if shown.is_none() && too_dense_for_every_echo_as_new(input, sigma_z, around, s) {
         strict.shown = Some(floor);
     }
     let mut hyps = filter::run(input, sigma_z, strict, s);
@@ -495,10 +495,10 @@ fn pass(
 /// weigh each against all the echoes of its pose (see [`pass`]).
 const PILOT_POSES: usize = 100;
 
-/// Whether a strict pass over the first [`PILOT_POSES`] poses, weighing each hit against every
-/// echo of its pose, explains too little; `false` for a survey no longer than that (its own
-/// pass decides).
-fn too_dense_for_every_echo_as_new(input: &Input, around: filter::Around, s: &EchoSlamSettings) -> bool {
+/// Whether a strict pass over the first [`PILOT_POSES`] poses with echo noise `sigma_z`,
+/// weighing each hit against every echo of its pose, explains too little; `false` for a survey
+/// no longer than that (its own pass decides).
+fn too_dense_for_every_echo_as_new(input: &Input, sigma_z: f64, around: filter::Around, s: &EchoSlamSettings) -> bool {
     let k = PILOT_POSES;
     if input.echoes.len() <= k {
         return false;
@@ -514,7 +514,7 @@ fn too_dense_for_every_echo_as_new(input: &Input, around: filter::Around, s: &Ec
         filter::Around::Guided { reference, sigma_m } => filter::Around::Guided { reference: &reference[..k], sigma_m },
         filter::Around::Odometry => filter::Around::Odometry,
     };
-    let hyps = filter::run(&pilot, pilot.sigma_z_m, filter::Search { around, lenient: false, shown: None }, s);
+    let hyps = filter::run(&pilot, sigma_z, filter::Search { around, lenient: false, shown: None }, s);
     explains_too_little(&hyps, &pilot, s)
 }
 
@@ -755,18 +755,18 @@ mod tests {
         };
         // The long route's echo sets: the pilot says too dense, as the whole survey's pass does.
         let (dense, _) = dense_route(PILOT_POSES + 60, 13);
-        assert!(too_dense_for_every_echo_as_new(&dense, filter::Around::Odometry, &s));
+        assert!(too_dense_for_every_echo_as_new(&dense, dense.sigma_z_m, filter::Around::Odometry, &s));
         assert!(every_echo_new(&dense));
         // A pipe with a lateral and its detour copies, 0.19 m a step: not too dense, either way.
         let x: Vec<f64> = (0..PILOT_POSES + 60).map(|t| 0.5 + 0.18 * t as f64).collect();
         let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + [0.05, -0.04][t % 2]).collect();
         let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, 17.0, 2.2)).collect();
         let sparse = Input::without_amplitudes(echoes, u, 0.02, 0.1, x[0], None, 40.0);
-        assert!(!too_dense_for_every_echo_as_new(&sparse, filter::Around::Odometry, &s));
+        assert!(!too_dense_for_every_echo_as_new(&sparse, sparse.sigma_z_m, filter::Around::Odometry, &s));
         assert!(!every_echo_new(&sparse));
         // A survey no longer than the pilot decides by its own pass.
         let (short, _) = dense_route(PILOT_POSES, 13);
-        assert!(!too_dense_for_every_echo_as_new(&short, filter::Around::Odometry, &s));
+        assert!(!too_dense_for_every_echo_as_new(&short, short.sigma_z_m, filter::Around::Odometry, &s));
     }
 
     #[test]
