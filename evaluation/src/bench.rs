@@ -167,7 +167,7 @@ pub struct Job {
 }
 
 /// One row of `bench.csv`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct BenchRow {
     /// Job index (survey) in the whole run.
     pub job: usize,
@@ -217,6 +217,12 @@ pub struct BenchRow {
     pub detection_recall: Option<f64>,
     /// Warnings the algorithm gave.
     pub warnings: usize,
+    /// For an echo-slam survey with an error rate above 0.05: whether a trajectory following
+    /// the truth is likelier under echo-slam's own model than its estimate (true: the search
+    /// lost it; false: the model prefers the wrong one; empty when no lineage could follow the
+    /// truth, see `localize::slam::echo_slam::check_against`).
+    #[serde(default)]
+    pub search_failure: Option<bool>,
     /// Why the row has no metrics (a layout that does not load, a failed simulation or
     /// localization); empty when it has them.
     pub error: String,
@@ -353,6 +359,7 @@ impl CheckedBench {
             detection_precision: None,
             detection_recall: None,
             warnings: 0,
+            search_failure: None,
             error: String::new(),
         };
         let failed = |e: String| {
@@ -440,6 +447,13 @@ impl CheckedBench {
                             r.lateral_recall = lateral_recall(&mapped, &map.positions_m, &map.lateral_lengths_m, &far_ends);
                         }
                         r.warnings = est.warnings.len();
+                        if alg == Algorithm::EchoSlam && m.error_rate > SEARCH_CHECK_ERROR_RATE {
+                            r.search_failure = input
+                                .as_ref()
+                                .ok()
+                                .and_then(|i| localizer.check_echo_slam(i, &truth_x).ok().flatten())
+                                .and_then(|c| c.search_failed());
+                        }
                     }
                     Err(e) => r.error = e,
                 }
@@ -567,6 +581,9 @@ fn distinct(rows: &[BenchRow], f: impl Fn(&BenchRow) -> &str) -> Vec<String> {
     out
 }
 
+/// Error rate above which an echo-slam survey's failure is diagnosed (`search_failure`).
+const SEARCH_CHECK_ERROR_RATE: f64 = 0.05;
+
 /// Statistics of one family and algorithm in one block.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellStats {
@@ -660,6 +677,24 @@ pub fn summary(rows: &[BenchRow], header: &str) -> String {
             }
             out.push('\n');
         }
+        let diagnosed: Vec<&BenchRow> = in_block
+            .iter()
+            .copied()
+            .filter(|r| r.algorithm == Algorithm::EchoSlam.name() && r.error_rate.is_some_and(|e| e > SEARCH_CHECK_ERROR_RATE))
+            .collect();
+        if !diagnosed.is_empty() {
+            let _ = write!(
+                out,
+                "\nEcho-slam surveys above error rate {SEARCH_CHECK_ERROR_RATE}, by cause (*search*: a trajectory following the truth is likelier under its model than its estimate; *model*: the estimate is likelier; *unresolved*: no lineage followed the truth):\n\n| family | surveys | search | model | unresolved |\n|---|---|---|---|---|\n"
+            );
+            for f in &families {
+                let sel: Vec<&&BenchRow> = diagnosed.iter().filter(|r| &r.family == f).collect();
+                if !sel.is_empty() {
+                    let count = |v: Option<bool>| sel.iter().filter(|r| r.search_failure == v).count();
+                    let _ = writeln!(out, "| {f} | {} | {} | {} | {} |", sel.len(), count(Some(true)), count(Some(false)), count(None));
+                }
+            }
+        }
     }
     let failed: Vec<&BenchRow> = rows.iter().filter(|r| !r.error.is_empty()).collect();
     if !failed.is_empty() {
@@ -724,6 +759,24 @@ mod tests {
         assert_eq!(odo.baseline_error_rate, odo.error_rate);
         let text = summary(&rows.into_iter().cloned().collect::<Vec<_>>(), "test");
         assert!(text.contains("## Failures") && text.contains("broken / echo-slam"), "{text}");
+    }
+
+    #[test]
+    fn the_summary_counts_echo_slams_failures_by_cause() {
+        let r = |error_rate: f64, search_failure: Option<bool>| BenchRow {
+            family: "main".into(),
+            priors: "x0".into(),
+            sigma_u_m: 0.5,
+            algorithm: Algorithm::EchoSlam.name().into(),
+            error_rate: Some(error_rate),
+            search_failure,
+            ..BenchRow::default()
+        };
+        let rows = [r(0.2, Some(true)), r(0.3, Some(true)), r(0.1, Some(false)), r(0.5, None), r(0.0, None)];
+        let text = summary(&rows, "test");
+        assert!(text.contains("| main | 4 | 2 | 1 | 1 |"), "{text}");
+        // A run where every survey passes has no such table.
+        assert!(!summary(&rows[4..], "test").contains("by cause"));
     }
 
     #[test]

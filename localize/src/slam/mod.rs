@@ -597,6 +597,18 @@ impl Localizer {
         }
         Ok(est)
     }
+
+    /// Whether echo-slam's model finds the trajectory `reference` (the truth, in a benchmark)
+    /// likelier than its estimate on `input` ([`echo_slam::check_against`]); `None` for a
+    /// survey of one pose or one whose first pass finds nothing to solve.
+    pub fn check_echo_slam(&self, input: &Input, reference: &[f64]) -> Result<Option<echo_slam::LikelihoodCheck>> {
+        input.check()?;
+        let (bounded, _) = input.bounded();
+        if bounded.echoes.len() < 2 {
+            return Ok(None);
+        }
+        Ok(echo_slam::check_against(&bounded, &self.settings.echo_slam, reference))
+    }
 }
 
 #[cfg(test)]

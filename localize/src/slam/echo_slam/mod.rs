@@ -243,35 +243,53 @@ fn sorted(input: &Input) -> Input {
 /// Per-step uncertainty of a guided search around a reference trajectory, m.
 const GUIDE_SIGMA_M: f64 = 0.3;
 
-/// Runs echo-slam on `input` into `est`.
-pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
-    let input = &sorted(input);
-    // The echo noise: the survey's nominal σz, then what the first solution's association shows.
+/// What the first solution shows of the model's parameters: the echo noise, the rate at
+/// which echo paths end, and the density of echoes no existing track explains; the later
+/// passes score with them.
+struct Fitted {
+    first: batch::Solved,
+    sigma_z: f64,
+    settings: EchoSlamSettings,
+    shown: filter::Shown,
+}
+
+/// The first pass, at the survey's nominal σz, and its solution's parameters; `None` when it
+/// finds nothing to solve.
+fn fit(input: &Input, s: &EchoSlamSettings) -> Option<Fitted> {
     let sz0 = input.sigma_z_m;
-    let Some(first_solved) = pass(input, sz0, filter::Around::Odometry, None, s).first().and_then(|best| batch::solve(input, best, sz0, s))
-    else {
-        fallback(input, est);
-        return;
-    };
-    // What the first solution shows of the model's parameters: the echo noise, the rate at
-    // which echo paths end, and the density of echoes no existing track explains.
-    let sigma_z = first_solved.sigma_z_m;
-    let fitted = EchoSlamSettings { track_survival: survival(input, &first_solved, s.track_survival), ..*s };
-    let s = &fitted;
+    let first = pass(input, sz0, filter::Around::Odometry, None, s).first().and_then(|best| batch::solve(input, best, sz0, s))?;
+    let settings = EchoSlamSettings { track_survival: survival(input, &first, s.track_survival), ..*s };
     let shown = filter::Shown {
-        new_echoes_per_m: new_echo_density(input, &first_solved),
-        detection: detection::Detection::fit(&detection_trials(input, &first_solved)),
+        new_echoes_per_m: new_echo_density(input, &first),
+        detection: detection::Detection::fit(&detection_trials(input, &first)),
     };
-    // Candidates with them: a pass around the odometry and one around the first solution;
-    // the most likely wins (the likelihood, not the search, decides between them). The two
-    // are independent, so they run side by side.
-    let guided = filter::Around::Guided { reference: &first_solved.x, sigma_m: GUIDE_SIGMA_M };
+    Some(Fitted { sigma_z: first.sigma_z_m, settings, shown, first })
+}
+
+/// The candidates under the fitted parameters, best first: a pass around the odometry and one
+/// around the first solution; the most likely wins (the likelihood, not the search, decides
+/// between them). The two are independent, so they run side by side.
+fn candidates(input: &Input, f: &Fitted) -> Vec<filter::Hypothesis> {
+    let (sigma_z, shown, s) = (f.sigma_z, Some(f.shown), &f.settings);
+    let guided = filter::Around::Guided { reference: &f.first.x, sigma_m: GUIDE_SIGMA_M };
     let (mut hyps, guided) = rayon::join(
-        || positions_only_but_best(pass(input, sigma_z, filter::Around::Odometry, Some(shown), s)),
-        || positions_only_but_best(pass(input, sigma_z, guided, Some(shown), s)),
+        || positions_only_but_best(pass(input, sigma_z, filter::Around::Odometry, shown, s)),
+        || positions_only_but_best(pass(input, sigma_z, guided, shown, s)),
     );
     hyps.extend(guided);
     hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
+    hyps
+}
+
+/// Runs echo-slam on `input` into `est`.
+pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
+    let input = &sorted(input);
+    let Some(fitted) = fit(input, s) else {
+        fallback(input, est);
+        return;
+    };
+    let hyps = candidates(input, &fitted);
+    let (sigma_z, s) = (fitted.sigma_z, &fitted.settings);
     let best = &hyps[0];
     let Some(solved) = batch::solve(input, best, sigma_z, s) else {
         fallback(input, est);
@@ -336,6 +354,55 @@ fn positions_only_but_best(mut hyps: Vec<filter::Hypothesis>) -> Vec<filter::Hyp
     }
     hyps
 }
+
+/// Why an estimate went wrong, as far as the model can tell: whether a trajectory that follows
+/// a reference (the truth, in a benchmark) is likelier under echo-slam's own model than the
+/// estimate.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LikelihoodCheck {
+    /// Log-likelihood ratio of the estimate's lineage against all-clutter, nats.
+    pub estimate_nats: f64,
+    /// The same for the likeliest lineage that follows the reference, nats.
+    pub reference_nats: f64,
+    /// Whether that lineage stayed within the error threshold (0.5 m) of the reference at
+    /// all poses but a twentieth; when not, the reference has no lineage to score and the
+    /// check says nothing.
+    pub followed: bool,
+}
+
+impl LikelihoodCheck {
+    /// The search lost a likelier trajectory: the reference was followed and scores higher.
+    pub fn search_failed(&self) -> Option<bool> {
+        self.followed.then_some(self.reference_nats > self.estimate_nats)
+    }
+}
+
+/// Scores the trajectory `reference` against echo-slam's estimate under the model the estimate
+/// was made with (the same first pass and fitted parameters): a pass guided along the
+/// reference, each pose searched within ±`window_sigmas`·σz of the reference's step, against
+/// the best candidate. A reference likelier than the estimate is a failure of the search; an
+/// estimate likelier than the truth, one of the model. `None` when the first pass finds
+/// nothing to solve or `reference` is not one position per pose.
+pub fn check_against(input: &Input, s: &EchoSlamSettings, reference: &[f64]) -> Option<LikelihoodCheck> {
+    if reference.len() != input.echoes.len() {
+        return None;
+    }
+    let input = &sorted(input);
+    let fitted = fit(input, s)?;
+    let best = candidates(input, &fitted).into_iter().next()?;
+    let along = filter::Around::Guided { reference, sigma_m: 0.0 };
+    let traced = pass(input, fitted.sigma_z, along, Some(fitted.shown), &fitted.settings).into_iter().next()?;
+    let off = traced.x.iter().zip(reference).filter(|(a, b)| (*a - *b).abs() > ERROR_THRESHOLD_M).count();
+    Some(LikelihoodCheck {
+        estimate_nats: best.score,
+        reference_nats: traced.score,
+        followed: off as f64 <= FOLLOWED_SHARE * reference.len() as f64,
+    })
+}
+
+/// Share of poses a reference-guided lineage may lie off its reference and still have followed
+/// it ([`LikelihoodCheck::followed`]): the benchmark's threshold for a failed survey.
+const FOLLOWED_SHARE: f64 = 0.05;
 
 /// One echo path of a solution, a point track or a static: the (pose, echo) pairs it explains
 /// and where it lies.
@@ -638,6 +705,31 @@ mod tests {
         // 3, 1, 1, 1 echoes over 10 m.
         let density = new_echo_density(&input, &solved);
         assert!((density - 0.15).abs() < 1e-12, "{density}");
+    }
+
+    #[test]
+    fn the_truth_scores_as_the_estimate_that_found_it_and_the_ghost_shift_lower() {
+        let (m, l) = (17.0, 2.2);
+        let x: Vec<f64> = (0..14).map(|t| 0.5 + 2.1 * t as f64).collect();
+        let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + [0.3, -0.25, 0.1, -0.4][t % 4]).collect();
+        let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, m, l)).collect();
+        let input = Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], None, 40.0);
+        let s = EchoSlamSettings::default();
+        // The estimate is the truth (the ghost test below): a lineage along the truth is the
+        // estimate's own, and scores the same.
+        let c = check_against(&input, &s, &x).unwrap();
+        assert!(c.followed && (c.reference_nats - c.estimate_nats).abs() < 1.0, "{c:?}");
+        // Shifted on by l past the junction, every echo still has a track to take (the ghost),
+        // but the odometry and the lateral's far end say otherwise: the model prefers the
+        // estimate, so a benchmark would call a survey that ended there a model failure.
+        let ghost: Vec<f64> = x.iter().map(|&p| if p > m { p + l } else { p }).collect();
+        let g = check_against(&input, &s, &ghost).unwrap();
+        assert_eq!(g.search_failed(), Some(false), "{g:?}");
+        assert!(g.reference_nats < c.estimate_nats - 5.0, "{g:?} vs {c:?}");
+        // A reference that is not one position per pose has nothing to score.
+        assert!(check_against(&input, &s, &x[1..]).is_none());
+        let one = Input::without_amplitudes(vec![vec![1.0]], vec![], 0.02, 0.5, 0.5, None, 40.0);
+        assert_eq!(Localizer::default().check_echo_slam(&one, &[0.5]).unwrap(), None);
     }
 
     #[test]
