@@ -382,9 +382,9 @@ impl LikelihoodCheck {
 /// reference, each pose searched within ±`window_sigmas`·σz of the reference's step, against
 /// the best candidate. A reference likelier than the estimate is a failure of the search; an
 /// estimate likelier than the truth, one of the model. `None` when the first pass finds
-/// nothing to solve or `reference` is not one position per pose.
+/// nothing to solve or `reference` is not one finite position per pose.
 pub fn check_against(input: &Input, s: &EchoSlamSettings, reference: &[f64]) -> Option<LikelihoodCheck> {
-    if reference.len() != input.echoes.len() {
+    if reference.len() != input.echoes.len() || !reference.iter().all(|v| v.is_finite()) {
         return None;
     }
     let input = &sorted(input);
@@ -726,8 +726,11 @@ mod tests {
         let g = check_against(&input, &s, &ghost).unwrap();
         assert_eq!(g.search_failed(), Some(false), "{g:?}");
         assert!(g.reference_nats < c.estimate_nats - 5.0, "{g:?} vs {c:?}");
-        // A reference that is not one position per pose has nothing to score.
+        // A reference that is not one finite position per pose has nothing to score.
         assert!(check_against(&input, &s, &x[1..]).is_none());
+        let mut broken = x.clone();
+        broken[3] = f64::NAN;
+        assert!(check_against(&input, &s, &broken).is_none());
         let one = Input::without_amplitudes(vec![vec![1.0]], vec![], 0.02, 0.5, 0.5, None, 40.0);
         assert_eq!(Localizer::default().check_echo_slam(&one, &[0.5]).unwrap(), None);
     }
