@@ -16,7 +16,7 @@ use localize::dataset::truth::Truth;
 use localize::scoring::{ScoreSettings, far_ends_heard, score_dataset};
 use localize::sensing::{CheckedFrontEnd, detect};
 use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
-use localize::slam::metrics::{lateral_recall, map_score, metrics, within_sigmas};
+use localize::slam::metrics::{FAILED_SURVEY_ERROR_RATE, lateral_recall, map_score, metrics, within_sigmas};
 use localize::slam::{Algorithm, Input, Localizer, Priors};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -447,7 +447,7 @@ impl CheckedBench {
                             r.lateral_recall = lateral_recall(&mapped, &map.positions_m, &map.lateral_lengths_m, &far_ends);
                         }
                         r.warnings = est.warnings.len();
-                        if alg == Algorithm::EchoSlam && m.error_rate > SEARCH_CHECK_ERROR_RATE {
+                        if diagnosed(&r) {
                             r.search_failure = input
                                 .as_ref()
                                 .ok()
@@ -581,8 +581,11 @@ fn distinct(rows: &[BenchRow], f: impl Fn(&BenchRow) -> &str) -> Vec<String> {
     out
 }
 
-/// Error rate above which an echo-slam survey's failure is diagnosed (`search_failure`).
-const SEARCH_CHECK_ERROR_RATE: f64 = 0.05;
+/// Whether the row is an echo-slam survey that failed, whose cause the benchmark diagnoses
+/// (`search_failure`).
+fn diagnosed(r: &BenchRow) -> bool {
+    r.algorithm == Algorithm::EchoSlam.name() && r.error_rate.is_some_and(|e| e > FAILED_SURVEY_ERROR_RATE)
+}
 
 /// Statistics of one family and algorithm in one block.
 #[derive(Debug, Clone, PartialEq)]
@@ -677,18 +680,14 @@ pub fn summary(rows: &[BenchRow], header: &str) -> String {
             }
             out.push('\n');
         }
-        let diagnosed: Vec<&BenchRow> = in_block
-            .iter()
-            .copied()
-            .filter(|r| r.algorithm == Algorithm::EchoSlam.name() && r.error_rate.is_some_and(|e| e > SEARCH_CHECK_ERROR_RATE))
-            .collect();
-        if !diagnosed.is_empty() {
+        let failed_here: Vec<&BenchRow> = in_block.iter().copied().filter(|r| diagnosed(r)).collect();
+        if !failed_here.is_empty() {
             let _ = write!(
                 out,
-                "\nEcho-slam surveys above error rate {SEARCH_CHECK_ERROR_RATE}, by cause (*search*: a trajectory following the truth is likelier under its model than its estimate; *model*: the estimate is likelier; *unresolved*: no lineage followed the truth):\n\n| family | surveys | search | model | unresolved |\n|---|---|---|---|---|\n"
+                "\nEcho-slam surveys above error rate {FAILED_SURVEY_ERROR_RATE}, by cause (*search*: a trajectory following the truth is likelier under its model than its estimate; *model*: the estimate is likelier; *unresolved*: no lineage followed the truth):\n\n| family | surveys | search | model | unresolved |\n|---|---|---|---|---|\n"
             );
             for f in &families {
-                let sel: Vec<&&BenchRow> = diagnosed.iter().filter(|r| &r.family == f).collect();
+                let sel: Vec<&&BenchRow> = failed_here.iter().filter(|r| &r.family == f).collect();
                 if !sel.is_empty() {
                     let count = |v: Option<bool>| sel.iter().filter(|r| r.search_failure == v).count();
                     let _ = writeln!(out, "| {f} | {} | {} | {} | {} |", sel.len(), count(Some(true)), count(Some(false)), count(None));

@@ -6,6 +6,11 @@ use serde::{Deserialize, Serialize};
 /// The error threshold of the error rate, m (the industry precision the paper cites).
 pub const ERROR_THRESHOLD_M: f64 = 0.5;
 
+/// A survey whose error rate exceeds this has failed: the benchmark diagnoses it, and a
+/// lineage off its reference at no more than this share of the poses has followed it
+/// (`echo_slam::check_against`).
+pub const FAILED_SURVEY_ERROR_RATE: f64 = 0.05;
+
 /// Error statistics of one estimated trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {

@@ -53,7 +53,7 @@ pub mod filter;
 pub mod interpret;
 pub mod tracks;
 
-use super::metrics::ERROR_THRESHOLD_M;
+use super::metrics::{ERROR_THRESHOLD_M, FAILED_SURVEY_ERROR_RATE};
 use super::{Constraints, Estimate, Input, Warning};
 
 /// Settings of echo-slam.
@@ -358,7 +358,7 @@ fn positions_only_but_best(mut hyps: Vec<filter::Hypothesis>) -> Vec<filter::Hyp
 /// Why an estimate went wrong, as far as the model can tell: whether a trajectory that follows
 /// a reference (the truth, in a benchmark) is likelier under echo-slam's own model than the
 /// estimate.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LikelihoodCheck {
     /// Log-likelihood ratio of the estimate's lineage against all-clutter, nats.
     pub estimate_nats: f64,
@@ -396,13 +396,9 @@ pub fn check_against(input: &Input, s: &EchoSlamSettings, reference: &[f64]) -> 
     Some(LikelihoodCheck {
         estimate_nats: best.score,
         reference_nats: traced.score,
-        followed: off as f64 <= FOLLOWED_SHARE * reference.len() as f64,
+        followed: off as f64 <= FAILED_SURVEY_ERROR_RATE * reference.len() as f64,
     })
 }
-
-/// Share of poses a reference-guided lineage may lie off its reference and still have followed
-/// it ([`LikelihoodCheck::followed`]): the benchmark's threshold for a failed survey.
-const FOLLOWED_SHARE: f64 = 0.05;
 
 /// One echo path of a solution, a point track or a static: the (pose, echo) pairs it explains
 /// and where it lies.
