@@ -16,7 +16,7 @@ use localize::dataset::truth::Truth;
 use localize::scoring::{ScoreSettings, far_ends_heard, score_dataset};
 use localize::sensing::{CheckedFrontEnd, detect};
 use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
-use localize::slam::metrics::{FAILED_SURVEY_ERROR_RATE, lateral_recall, map_score, metrics, within_sigmas};
+use localize::slam::metrics::{FAILED_SURVEY_ERROR_RATE, TrueMap, lateral_recall, map_score, metrics, within_sigmas};
 use localize::slam::{Algorithm, Input, Localizer, Priors};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -441,10 +441,10 @@ impl CheckedBench {
                         r.within_2sigma = Some(within_sigmas(&est.x, &est.sigma, &truth_x, 2.0));
                         if est.maps() {
                             let mapped: Vec<(f64, f64)> = est.features.iter().map(|f| (f.x_m, f.l_m)).collect();
-                            let map = &sim.truth.map;
-                            let ms = map_score(&mapped, &map.positions_m, &map.lateral_lengths_m);
+                            let map = TrueMap::of(&sim.truth);
+                            let ms = map_score(&mapped, &map);
                             (r.feature_recall, r.phantoms) = (Some(ms.recall()), Some(ms.phantoms));
-                            r.lateral_recall = lateral_recall(&mapped, &map.positions_m, &map.lateral_lengths_m, &far_ends);
+                            r.lateral_recall = lateral_recall(&mapped, &map, &far_ends);
                         }
                         r.warnings = est.warnings.len();
                         if diagnosed(&r) {

@@ -255,6 +255,7 @@ mod tests {
         let truth = Truth {
             route_length_m: 30.0,
             map,
+            minor_reflectors_m: Vec::new(),
             poses: vec![
                 pose(
                     4.0,

@@ -153,8 +153,8 @@ class Survey:
 
     @property
     def truth(self) -> Optional[dict]:
-        """The truth when known: ``x_m``, ``map_positions_m``, ``map_lateral_lengths_m`` (float64)
-        and ``arrivals``, per pose the columns truth.json lists (delay_s, distance_m, amplitude,
+        """The truth when known: ``x_m``, ``map_positions_m``, ``map_lateral_lengths_m``,
+        ``minor_reflectors_m`` (joints and bends; float64) and ``arrivals``, per pose the columns truth.json lists (delay_s, distance_m, amplitude,
         order, kind, static)."""
         return self._native.truth
 

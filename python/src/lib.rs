@@ -262,6 +262,7 @@ impl NativeSurvey {
         d.set_item("x_m", t.poses.iter().map(|p| p.x_m).collect::<Vec<_>>().into_pyarray(py))?;
         d.set_item("map_positions_m", t.map.positions_m.clone().into_pyarray(py))?;
         d.set_item("map_lateral_lengths_m", t.map.lateral_lengths_m.clone().into_pyarray(py))?;
+        d.set_item("minor_reflectors_m", t.minor_reflectors_m.clone().into_pyarray(py))?;
         let poses = PyList::empty(py);
         for p in &t.poses {
             poses.append(arrival_columns(py, &p.arrivals)?)?;

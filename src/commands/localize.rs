@@ -7,7 +7,7 @@ use localize::dataset::truth::Truth;
 use localize::files::{csv_bytes, write_bytes_atomic, write_json_atomic};
 use localize::slam::baselines::{DEFAULT_RECOGNITION_RANGE_M, LoopClosureTruth};
 use localize::slam::map::{FeatureKind, MappedFeature};
-use localize::slam::metrics::{Metrics, metrics};
+use localize::slam::metrics::{Metrics, TrueMap, metrics};
 use localize::slam::{Algorithm, Estimate, Input, Localizer, Priors, Settings};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -147,10 +147,9 @@ pub fn write_run(run: &Run, out: &Path, echo_source: &str) -> anyhow::Result<()>
     super::ensure_dir(out)?;
     let mut features = run.estimate.features.clone();
     if let Some(t) = &run.truth {
+        let map = TrueMap::of(t);
         for f in &mut features {
-            f.matched = Some(
-                t.map.positions_m.iter().zip(&t.map.lateral_lengths_m).any(|(&x, &l)| (f.x_m - x).abs() <= 0.5 && (f.l_m - l).abs() <= 0.5),
-            );
+            f.matched = Some(map.explains((f.x_m, f.l_m)));
         }
     }
     let truth_at = |t: usize| run.truth.as_ref().and_then(|tr| tr.poses.get(t)).map(|p| p.x_m);

@@ -222,6 +222,10 @@ pub struct Truth {
     pub route_length_m: f64,
     /// The map.
     pub map: PipeMap,
+    /// Positions of the route's minor reflectors (joints, bends), m: physical echoes a map may
+    /// show but need not (absent from truth files that predate it: none).
+    #[serde(default)]
+    pub minor_reflectors_m: Vec<f64>,
     /// The poses, in recording order.
     pub poses: Vec<TruthPose>,
     /// Seed of the run that made the dataset.

@@ -41,7 +41,9 @@ pub struct MappedFeature {
     /// Confidence in [0, 1]: the map value at the peak (advanced), the share of the poses that
     /// should hear it that did (echo-slam).
     pub probability: f64,
-    /// Whether it lies within 0.5 m (in x and l) of a true feature; absent without truth.
+    /// Whether it is a true feature by the benchmark's matching rule (within 0.5 m in x and l of
+    /// a true feature, or a reflector at a lateral's junction, a joint or a bend:
+    /// [`super::metrics::TrueMap::explains`]); absent without truth.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub matched: Option<bool>,
 }

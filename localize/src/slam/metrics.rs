@@ -1,6 +1,7 @@
 //! The paper's metrics: error rate (share of poses whose |error| exceeds 0.5 m) and error
 //! statistics of one trajectory.
 
+use crate::dataset::truth::Truth;
 use serde::{Deserialize, Serialize};
 
 /// The error threshold of the error rate, m (the industry precision the paper cites).
@@ -79,18 +80,47 @@ impl MapScore {
     }
 }
 
-/// Scores mapped features `(x, l)` against the true map `(positions, lateral lengths)`.
+/// The true map a mapped one is scored against: its features, and the route's minor
+/// reflectors (joints, bends), which echo weakly, so that a map may show them but need not.
+#[derive(Debug, Clone, Copy)]
+pub struct TrueMap<'a> {
+    /// Feature positions, m.
+    pub positions_m: &'a [f64],
+    /// Their lateral lengths (0 for a reflector), m.
+    pub lateral_lengths_m: &'a [f64],
+    /// Minor reflectors' positions, m.
+    pub minor_m: &'a [f64],
+}
+
+impl<'a> TrueMap<'a> {
+    /// The map of a truth file.
+    pub fn of(truth: &'a Truth) -> Self {
+        Self { positions_m: &truth.map.positions_m, lateral_lengths_m: &truth.map.lateral_lengths_m, minor_m: &truth.minor_reflectors_m }
+    }
+
+    fn features(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.positions_m.iter().copied().zip(self.lateral_lengths_m.iter().copied())
+    }
+
+    /// Whether mapped feature `f` = (x, l) is a true one by [`map_score`]'s rule: it matches a
+    /// feature, a lateral's junction or a minor reflector (else it is a phantom).
+    pub fn explains(&self, f: (f64, f64)) -> bool {
+        self.features().any(|(m, l)| near(f, m, l) || (l > 0.0 && near(f, m, 0.0))) || self.minor_m.iter().any(|&m| near(f, m, 0.0))
+    }
+}
+
+/// Scores mapped features `(x, l)` against the true map.
 ///
 /// The matching rule: a true feature at (m, l) is recalled when a mapped feature lies within
 /// [`MAP_MATCH_M`] of it in both x and l — a manhole, route end or blockage at (m, 0), a
-/// lateral at (m, l). A lateral's junction also reflects at (m, 0): a mapped feature there is
-/// neither a recall of the lateral nor a phantom. Every other mapped feature is a phantom. One
-/// mapped feature may match more than one true feature when they lie closer than the tolerance.
-pub fn map_score(mapped: &[(f64, f64)], true_positions_m: &[f64], true_lateral_lengths_m: &[f64]) -> MapScore {
-    let truth: Vec<(f64, f64)> = true_positions_m.iter().copied().zip(true_lateral_lengths_m.iter().copied()).collect();
-    let recalled = truth.iter().filter(|&&(m, l)| mapped.iter().any(|&f| near(f, m, l))).count();
-    let phantoms = mapped.iter().filter(|&&f| !truth.iter().any(|&(m, l)| near(f, m, l) || (l > 0.0 && near(f, m, 0.0)))).count();
-    MapScore { true_features: truth.len(), recalled, phantoms }
+/// lateral at (m, l). A lateral's junction also reflects at (m, 0), and a joint or a bend at
+/// its position: a mapped reflector there is neither a recall nor a phantom. Every other mapped
+/// feature is a phantom. One mapped feature may match more than one true feature when they lie
+/// closer than the tolerance.
+pub fn map_score(mapped: &[(f64, f64)], truth: &TrueMap) -> MapScore {
+    let recalled = truth.features().filter(|&(m, l)| mapped.iter().any(|&f| near(f, m, l))).count();
+    let phantoms = mapped.iter().filter(|&&f| !truth.explains(f)).count();
+    MapScore { true_features: truth.positions_m.len(), recalled, phantoms }
 }
 
 /// Whether mapped feature `(x, l)` matches a true one at `(m, lm)` ([`map_score`]'s rule).
@@ -105,11 +135,8 @@ pub const LATERAL_RECALL_MIN_M: f64 = 1.0;
 /// end heard (`heard`, per true feature: `scoring::far_ends_heard`) that a mapped feature
 /// matches by [`map_score`]'s rule; None when there is no such lateral. What a map can be asked
 /// to recall: a lateral whose far end no detection shows leaves only its junction's echo.
-pub fn lateral_recall(mapped: &[(f64, f64)], true_positions_m: &[f64], true_lateral_lengths_m: &[f64], heard: &[bool]) -> Option<f64> {
-    let due: Vec<(f64, f64)> = (0..true_positions_m.len())
-        .filter(|&k| heard[k] && true_lateral_lengths_m[k] >= LATERAL_RECALL_MIN_M)
-        .map(|k| (true_positions_m[k], true_lateral_lengths_m[k]))
-        .collect();
+pub fn lateral_recall(mapped: &[(f64, f64)], truth: &TrueMap, heard: &[bool]) -> Option<f64> {
+    let due: Vec<(f64, f64)> = truth.features().zip(heard).filter(|&((_, l), &h)| h && l >= LATERAL_RECALL_MIN_M).map(|(f, _)| f).collect();
     if due.is_empty() {
         return None;
     }
@@ -126,18 +153,25 @@ mod tests {
         let (x, s, t) = ([0.0, 1.0, 2.0, 3.0], [0.1, 0.1, 1.0, 0.0], [0.05, 1.15, 4.5, 3.0]);
         assert_eq!(within_sigmas(&x, &s, &t, 1.0), 0.5);
         assert_eq!(within_sigmas(&x, &s, &t, 2.0), 0.75);
-        // Truth: manholes at 0 and 30, a 2.2 m lateral at 21.6.
-        let (m, l) = ([0.0, 21.6, 30.0], [0.0, 2.2, 0.0]);
-        // The lateral's junction at (21.6, 0) is allowed; (10, 0) is a phantom; the far manhole is missed.
-        let score = map_score(&[(0.2, 0.0), (21.5, 2.4), (21.7, 0.1), (10.0, 0.0)], &m, &l);
-        assert_eq!(score, MapScore { true_features: 3, recalled: 2, phantoms: 1 });
+        // Truth: manholes at 0 and 30, a 2.2 m lateral at 21.6, a bend at 12.
+        let (m, l, minor) = ([0.0, 21.6, 30.0], [0.0, 2.2, 0.0], [12.0]);
+        let truth = TrueMap { positions_m: &m, lateral_lengths_m: &l, minor_m: &minor };
+        // The lateral's junction at (21.6, 0) and the bend at (12.3, 0) are allowed; (10, 0),
+        // and a lateral at the bend, are phantoms; the far manhole is missed.
+        let score = map_score(&[(0.2, 0.0), (21.5, 2.4), (21.7, 0.1), (10.0, 0.0), (12.3, 0.0), (12.0, 3.0)], &truth);
+        assert_eq!(score, MapScore { true_features: 3, recalled: 2, phantoms: 2 });
         assert!((score.recall() - 2.0 / 3.0).abs() < 1e-12);
+        // Without the bend on the list, a reflector there is a phantom too.
+        let bare = TrueMap { minor_m: &[], ..truth };
+        assert_eq!(map_score(&[(12.3, 0.0)], &bare).phantoms, 1);
+        assert_eq!(map_score(&[(12.3, 0.0)], &truth).phantoms, 0);
         // Laterals of 2.2 m (heard, recalled), 3 m at 10 (heard, missed) and 0.8 m at 15 (too
         // short to count), and one of 2 m at 25 whose far end was never heard.
         let (m, l) = ([0.0, 10.0, 15.0, 21.6, 25.0], [0.0, 3.0, 0.8, 2.2, 2.0]);
         let heard = [false, true, true, true, false];
-        assert_eq!(lateral_recall(&[(21.5, 2.4), (15.0, 0.8), (25.0, 2.0)], &m, &l, &heard), Some(0.5));
-        assert_eq!(lateral_recall(&[], &m, &l, &[false; 5]), None);
+        let truth = TrueMap { positions_m: &m, lateral_lengths_m: &l, minor_m: &[] };
+        assert_eq!(lateral_recall(&[(21.5, 2.4), (15.0, 0.8), (25.0, 2.0)], &truth, &heard), Some(0.5));
+        assert_eq!(lateral_recall(&[], &truth, &[false; 5]), None);
     }
 
     #[test]

@@ -549,7 +549,7 @@ fn end_node(id: &str, kind: NodeKind, pos: [f64; 2]) -> NodeSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::network::Network;
+    use crate::network::{DEFAULT_JOINT_LENGTH_M, Network};
     use std::path::Path;
 
     fn load(g: &Generated) -> Network {
@@ -561,6 +561,7 @@ mod tests {
     /// START and END whose map holds what the generator placed.
     #[test]
     fn generated_layouts_load_and_their_maps_hold_what_was_placed() {
+        let (mut bends, mut joints) = (0, 0);
         for family in Family::ALL {
             let g = GeneratorSettings { family, ..GeneratorSettings::default() }.check().unwrap();
             for index in 0..40 {
@@ -575,8 +576,33 @@ mod tests {
                 if gen_.family == Family::Main {
                     assert!(laterals <= 6);
                 }
+                // The minor reflectors are the route's bends, at the main pipes' summed lengths up to
+                // them, and its joints, a whole number of spacings into their pipe; none is a feature.
+                let (mut start, mut expected, mut bends_here) = (0.0, Vec::new(), 0);
+                for p in gen_.layout.pipes.iter().filter(|p| p.id.starts_with("main")) {
+                    if let Some(s) = p.joint_spacing_m {
+                        expected.extend(
+                            (1..).map(|k| k as f64 * s).take_while(|&a| a + DEFAULT_JOINT_LENGTH_M / 2.0 < p.length_m).map(|a| start + a),
+                        );
+                    }
+                    start += p.length_m;
+                    if gen_.layout.nodes.iter().any(|n| n.id == p.to && n.kind == NodeKind::Bend) {
+                        expected.push(start);
+                        bends_here += 1;
+                    }
+                }
+                (bends, joints) = (bends + bends_here, joints + expected.len() - bends_here);
+                expected.sort_by(f64::total_cmp);
+                assert_eq!(map.minor_m.len(), expected.len(), "{}: {:?} vs {expected:?}", gen_.layout.name, map.minor_m);
+                for (a, b) in map.minor_m.iter().zip(&expected) {
+                    assert!((a - b).abs() < 1e-9, "{}: {:?} vs {expected:?}", gen_.layout.name, map.minor_m);
+                }
+                assert!(
+                    !map.features.iter().any(|f| map.minor_m.iter().any(|&m| (f.position_m - m).abs() < 1e-9 && f.lateral_length_m == 0.0))
+                );
             }
         }
+        assert!(bends >= 10 && joints >= 10, "{bends} bends and {joints} joints: the check above needs both");
     }
 
     /// Same seed and index, same text; another index, another layout; the text round-trips

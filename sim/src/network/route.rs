@@ -51,6 +51,9 @@ pub struct RouteMap {
     pub route_length_m: f64,
     /// Features sorted by position.
     pub features: Vec<MapFeature>,
+    /// Positions of the route's minor reflectors, sorted, m: joints and bends. They echo
+    /// weakly, so a map may show them but need not; they are not features.
+    pub minor_m: Vec<f64>,
 }
 
 impl RouteMap {
@@ -212,16 +215,21 @@ impl Route {
     /// The map along the route: the end nodes and manholes on the route (lateral length 0), each
     /// pipe that branches off at a junction on the route (at the junction, with the branch
     /// pipe's length as lateral length: the far end is the branch's next node), and blockages.
-    /// Pipes beyond a manhole are hidden by it (it reflects about 97 %) and are not mapped. Joints and bends are weak reflectors and
-    /// are left out of the map, as the paper's maps leave them out.
+    /// Pipes beyond a manhole are hidden by it (it reflects about 97 %) and are not mapped.
+    /// Joints and bends are weak reflectors and are left out of the features, as the paper's
+    /// maps leave them out; they are listed apart (`minor_m`), so that a map that shows one is
+    /// not charged with a phantom.
     pub fn map(&self, net: &Network) -> RouteMap {
         let mut features = Vec::new();
+        let mut minor_m = Vec::new();
         for (k, &n) in self.nodes.iter().enumerate() {
             let node = &net.graph[n];
             let pos = if k == 0 { 0.0 } else { self.legs[k - 1].start_m + self.legs[k - 1].length_m };
             let branches: Vec<_> = net.graph.edges(n).filter(|e| !self.contains(e.id())).collect();
             let is_end = k == 0 || k == self.nodes.len() - 1;
-            if is_end || node.kind == NodeKind::Manhole || (branches.is_empty() && node.kind != NodeKind::Bend) {
+            if !is_end && branches.is_empty() && node.kind == NodeKind::Bend {
+                minor_m.push(pos);
+            } else if is_end || node.kind == NodeKind::Manhole || (branches.is_empty() && node.kind != NodeKind::Bend) {
                 features.push(MapFeature { id: node.id.clone(), position_m: pos, lateral_length_m: 0.0 });
             } else {
                 for e in branches {
@@ -234,13 +242,16 @@ impl Route {
             }
         }
         for leg in &self.legs {
-            for f in net.graph[leg.pipe].features.iter().filter(|f| f.kind == FeatureKind::Blockage) {
-                if let Some(p) = self.position_of(net, leg.pipe, f.at_m) {
-                    features.push(MapFeature { id: f.id.clone(), position_m: p, lateral_length_m: 0.0 });
+            for f in &net.graph[leg.pipe].features {
+                let Some(p) = self.position_of(net, leg.pipe, f.at_m) else { continue };
+                match f.kind {
+                    FeatureKind::Blockage => features.push(MapFeature { id: f.id.clone(), position_m: p, lateral_length_m: 0.0 }),
+                    FeatureKind::Joint | FeatureKind::Bend => minor_m.push(p),
                 }
             }
         }
         features.sort_by(|a, b| a.position_m.total_cmp(&b.position_m).then(a.lateral_length_m.total_cmp(&b.lateral_length_m)));
-        RouteMap { route_length_m: self.length_m, features }
+        minor_m.sort_by(f64::total_cmp);
+        RouteMap { route_length_m: self.length_m, features, minor_m }
     }
 }

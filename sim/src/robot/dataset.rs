@@ -317,6 +317,7 @@ fn simulate_checked(
     let truth = Truth {
         route_length_m: map.route_length_m,
         map: map.pipe_map(),
+        minor_reflectors_m: map.minor_m.clone(),
         poses: results
             .into_iter()
             .enumerate()
@@ -404,6 +405,8 @@ pub fn write_measurements(
     let truth = Truth {
         route_length_m,
         map: run.map.clone(),
+        // The measurement model knows no weak reflectors.
+        minor_reflectors_m: Vec::new(),
         poses: run
             .trajectory
             .positions_m
