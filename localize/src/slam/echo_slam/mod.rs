@@ -32,6 +32,9 @@
 //!    track's (a reflector's echo keeps its strength from pose to pose; see
 //!    [`filter`]), and a confirmed track that is missed becomes likelier to be gone (its
 //!    existence; [`tracks::Track::miss`]), at the rate of ending the first solution shows.
+//!    The candidates are the passes around the odometry and around the first solution and,
+//!    with both ends known, one that drives the survey backwards from its end (the forward
+//!    passes meet the end only at the last pose); the likeliest wins.
 //! 2. **Joint solve** ([`batch`]): the best hypothesis' poses and point tracks as one sparse
 //!    linear least-squares problem, one factor per echo, solved robustly (GNC-TLS), then every
 //!    echo re-assigned to the solved map and solved again; the echo noise is estimated from how
@@ -267,18 +270,43 @@ fn fit(input: &Input, s: &EchoSlamSettings) -> Option<Fitted> {
 }
 
 /// The candidates under the fitted parameters, best first: a pass around the odometry and one
-/// around the first solution; the most likely wins (the likelihood, not the search, decides
-/// between them). The two are independent, so they run side by side.
+/// around the first solution, and with both ends known the trajectory a pass finds driving the
+/// survey backwards from its known end, traced forwards; the most likely wins (the likelihood,
+/// not the search, decides between them). They are independent, so they run side by side.
 fn candidates(input: &Input, f: &Fitted) -> Vec<filter::Hypothesis> {
     let (sigma_z, shown, s) = (f.sigma_z, Some(f.shown), &f.settings);
     let guided = filter::Around::Guided { reference: &f.first.x, sigma_m: GUIDE_SIGMA_M };
-    let (mut hyps, guided) = rayon::join(
-        || positions_only_but_best(pass(input, sigma_z, filter::Around::Odometry, shown, s)),
-        || positions_only_but_best(pass(input, sigma_z, guided, shown, s)),
+    let ((mut hyps, guided), backwards) = rayon::join(
+        || {
+            rayon::join(
+                || positions_only_but_best(pass(input, sigma_z, filter::Around::Odometry, shown, s)),
+                || positions_only_but_best(pass(input, sigma_z, guided, shown, s)),
+            )
+        },
+        || from_the_end(input, sigma_z, shown, s),
     );
     hyps.extend(guided);
+    hyps.extend(backwards);
     hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
     hyps
+}
+
+/// With both ends known, the best trajectory of a pass over the survey driven backwards (poses
+/// in reverse order at −x, so that the pass starts from the known end: forwards, the end enters
+/// only at the last pose, after the beam has chosen), scored as every candidate is: by a pass
+/// forwards that follows it (each pose within ±`window_sigmas`·σz of its step). `None` with
+/// the end unknown. Backwards, no reflector is known at the start: the end pose is known, the
+/// manhole beyond it is not.
+fn from_the_end(input: &Input, sigma_z: f64, shown: Option<filter::Shown>, s: &EchoSlamSettings) -> Option<filter::Hypothesis> {
+    let end = input.end_m?;
+    let mut reversed = input.clone();
+    reversed.echoes.reverse();
+    reversed.amplitudes.reverse();
+    reversed.odometry.reverse();
+    (reversed.start_m, reversed.end_m, reversed.start_reflector_m) = (-end, Some(-input.start_m), None);
+    let back = pass(&reversed, sigma_z, filter::Around::Odometry, shown, s).into_iter().next()?;
+    let reference: Vec<f64> = back.x.iter().rev().map(|v| -v).collect();
+    pass(input, sigma_z, filter::Around::Guided { reference: &reference, sigma_m: 0.0 }, shown, s).into_iter().next()
 }
 
 /// Runs echo-slam on `input` into `est`.
@@ -729,6 +757,28 @@ mod tests {
         assert!(check_against(&input, &s, &broken).is_none());
         let one = Input::without_amplitudes(vec![vec![1.0]], vec![], 0.02, 0.5, 0.5, None, 40.0);
         assert_eq!(Localizer::default().check_echo_slam(&one, &[0.5]).unwrap(), None);
+    }
+
+    #[test]
+    fn driven_backwards_from_the_known_end_the_pass_finds_the_trajectory_the_forward_pass_does() {
+        // The lateral survey with both ends known, its echoes noise-free: reversing the poses
+        // and mirroring x must give back the true trajectory, scored forwards as the forward
+        // pass scores its own (one trajectory, one likelihood).
+        let (m, l) = (17.0, 2.2);
+        let x: Vec<f64> = (0..14).map(|t| 0.5 + 2.1 * t as f64).collect();
+        let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + [0.3, -0.25, 0.1, -0.4][t % 4]).collect();
+        let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, m, l)).collect();
+        let input = sorted(&Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], Some(x[13]), 40.0));
+        let f = fit(&input, &EchoSlamSettings::default()).unwrap();
+        let back = from_the_end(&input, f.sigma_z, Some(f.shown), &f.settings).unwrap();
+        for (t, (a, b)) in back.x.iter().zip(&x).enumerate() {
+            assert!((a - b).abs() < 0.1, "pose {t}: {a:.2} vs {b:.2}");
+        }
+        let forward = pass(&input, f.sigma_z, filter::Around::Odometry, Some(f.shown), &f.settings).remove(0);
+        assert!((back.score - forward.score).abs() < 1.0, "{} vs {}", back.score, forward.score);
+        // With the end unknown there is nowhere to start backwards from.
+        let open = Input { end_m: None, ..input };
+        assert!(from_the_end(&open, f.sigma_z, Some(f.shown), &f.settings).is_none());
     }
 
     #[test]
