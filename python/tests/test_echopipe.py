@@ -66,6 +66,7 @@ def test_simulate_detect_localize_equal_the_command_line(lab_cli, tmp_path):
     truth = json.loads((lab_cli / "truth.json").read_text())
     assert survey.truth["x_m"].tolist() == [p["x_m"] for p in truth["poses"]]
     assert survey.truth["map_positions_m"].tolist() == truth["map"]["positions_m"]
+    assert survey.truth["minor_reflectors_m"].tolist() == truth["minor_reflectors_m"]
     for mine, theirs in zip(survey.truth["arrivals"], truth["poses"]):
         assert np.allclose(mine["distance_m"], theirs["arrivals"]["distance_m"], rtol=0, atol=1e-6)
         assert mine["kind"] == theirs["arrivals"]["kind"]
