@@ -229,7 +229,7 @@ impl Route {
             let is_end = k == 0 || k == self.nodes.len() - 1;
             if !is_end && branches.is_empty() && node.kind == NodeKind::Bend {
                 minor_m.push(pos);
-            } else if is_end || node.kind == NodeKind::Manhole || (branches.is_empty() && node.kind != NodeKind::Bend) {
+            } else if is_end || node.kind == NodeKind::Manhole || branches.is_empty() {
                 features.push(MapFeature { id: node.id.clone(), position_m: pos, lateral_length_m: 0.0 });
             } else {
                 for e in branches {
