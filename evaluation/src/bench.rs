@@ -428,10 +428,10 @@ impl CheckedBench {
                 let est = input
                     .as_ref()
                     .map_err(|e| e.to_string())
-                    .and_then(|i| localizer.localize(i, alg, Some(&lc)).map_err(|e| e.to_string()));
+                    .and_then(|i| localizer.localize_with_model(i, alg, Some(&lc)).map_err(|e| e.to_string()));
                 let localize_s = started.elapsed().as_secs_f64();
                 match est {
-                    Ok(est) => {
+                    Ok((est, model)) => {
                         let m = metrics(&est.x, &truth_x);
                         r.error_rate = Some(m.error_rate);
                         r.median_error_m = Some(m.median_error_m);
@@ -451,7 +451,8 @@ impl CheckedBench {
                             r.search_failure = input
                                 .as_ref()
                                 .ok()
-                                .and_then(|i| localizer.check_echo_slam(i, &truth_x).ok().flatten())
+                                .zip(model.as_ref())
+                                .and_then(|(i, m)| localizer.check_echo_slam(i, m, &truth_x).ok().flatten())
                                 .and_then(|c| c.search_failed());
                         }
                     }

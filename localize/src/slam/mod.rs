@@ -559,6 +559,18 @@ impl Localizer {
     /// Runs `algorithm` on `input`. `truth` (true positions and feature positions) is needed
     /// only by the loop-closure baseline.
     pub fn localize(&self, input: &Input, algorithm: Algorithm, truth: Option<&baselines::LoopClosureTruth>) -> Result<Estimate> {
+        Ok(self.localize_with_model(input, algorithm, truth)?.0)
+    }
+
+    /// [`Localizer::localize`], and for echo-slam the model the estimate was made with, for a
+    /// later check against a reference ([`Localizer::check_echo_slam`]); `None` for the other
+    /// algorithms and for a survey echo-slam had nothing to solve in.
+    pub fn localize_with_model(
+        &self,
+        input: &Input,
+        algorithm: Algorithm,
+        truth: Option<&baselines::LoopClosureTruth>,
+    ) -> Result<(Estimate, Option<echo_slam::Model>)> {
         input.check()?;
         let (bounded, capped) = input.bounded();
         let input = &bounded;
@@ -571,9 +583,10 @@ impl Localizer {
             est.x = vec![input.start_m];
             est.sigma = vec![PRIOR_SIGMA_M];
             est.warnings.push(Warning::SinglePose);
-            return Ok(est);
+            return Ok((est, None));
         }
         let s = &self.settings;
+        let mut model = None;
         match algorithm {
             Algorithm::Odometry => {
                 est.x = input.dead_reckoning();
@@ -593,21 +606,23 @@ impl Localizer {
             }
             Algorithm::Simple => simple::run(input, &s.paper, &mut est),
             Algorithm::Advanced => advanced::run(input, &s.paper, &mut est),
-            Algorithm::EchoSlam => echo_slam::run(input, &s.echo_slam, &mut est),
+            Algorithm::EchoSlam => model = echo_slam::run(input, &s.echo_slam, &mut est),
         }
-        Ok(est)
+        Ok((est, model))
     }
 
-    /// Whether echo-slam's model finds the trajectory `reference` (the truth, in a benchmark)
-    /// likelier than its estimate on `input` ([`echo_slam::check_against`]); `None` for a
-    /// survey of one pose or one whose first pass finds nothing to solve.
-    pub fn check_echo_slam(&self, input: &Input, reference: &[f64]) -> Result<Option<echo_slam::LikelihoodCheck>> {
+    /// Whether echo-slam's `model` of `input` (from [`Localizer::localize_with_model`]) finds
+    /// the trajectory `reference` (the truth, in a benchmark) likelier than its estimate
+    /// ([`echo_slam::check_against`]); `None` when `reference` is not one finite position per
+    /// pose.
+    pub fn check_echo_slam(
+        &self,
+        input: &Input,
+        model: &echo_slam::Model,
+        reference: &[f64],
+    ) -> Result<Option<echo_slam::LikelihoodCheck>> {
         input.check()?;
-        let (bounded, _) = input.bounded();
-        if bounded.echoes.len() < 2 {
-            return Ok(None);
-        }
-        Ok(echo_slam::check_against(&bounded, &self.settings.echo_slam, reference))
+        Ok(echo_slam::check_against(&input.bounded().0, model, reference))
     }
 }
 

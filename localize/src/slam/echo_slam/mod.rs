@@ -309,19 +309,32 @@ fn from_the_end(input: &Input, sigma_z: f64, shown: Option<filter::Shown>, s: &E
     pass(input, sigma_z, filter::Around::Guided { reference: &reference, sigma_m: 0.0 }, shown, s).into_iter().next()
 }
 
-/// Runs echo-slam on `input` into `est`.
-pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
+/// The model an estimate was made with, kept for a check against a reference
+/// ([`check_against`]): the parameters the first pass's solution showed, and the winning
+/// candidate's log-likelihood ratio.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Model {
+    sigma_z: f64,
+    settings: EchoSlamSettings,
+    shown: filter::Shown,
+    best_nats: f64,
+}
+
+/// Runs echo-slam on `input` into `est`; the model it was made with, `None` when the first
+/// pass finds nothing to solve (the estimate is then odometry's).
+pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) -> Option<Model> {
     let input = &sorted(input);
     let Some(fitted) = fit(input, s) else {
         fallback(input, est);
-        return;
+        return None;
     };
     let hyps = candidates(input, &fitted);
     let (sigma_z, s) = (fitted.sigma_z, &fitted.settings);
     let best = &hyps[0];
+    let model = Model { sigma_z, settings: *s, shown: fitted.shown, best_nats: best.score };
     let Some(solved) = batch::solve(input, best, sigma_z, s) else {
         fallback(input, est);
-        return;
+        return Some(model);
     };
     let n = input.echoes.len();
     let mut var: Vec<f64> = solved.sigma.iter().map(|v| v * v).collect();
@@ -370,6 +383,7 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) {
     est.sigma = var.iter().map(|v| v.sqrt()).collect();
     est.x = solved.x;
     est.constraints = Constraints { used: solved.used, rejected: solved.rejected };
+    Some(model)
 }
 
 /// A pass's hypotheses, best first, with the association dropped from all but the best: the
@@ -405,24 +419,22 @@ impl LikelihoodCheck {
     }
 }
 
-/// Scores the trajectory `reference` against echo-slam's estimate under the model the estimate
-/// was made with (the same first pass and fitted parameters): a pass guided along the
+/// Scores the trajectory `reference` against echo-slam's estimate of `input` under the `model`
+/// the estimate was made with ([`run`]'s: the same fitted parameters): a pass guided along the
 /// reference, each pose searched within ±`window_sigmas`·σz of the reference's step, against
-/// the best candidate. A reference likelier than the estimate is a failure of the search; an
-/// estimate likelier than the truth, one of the model. `None` when the first pass finds
-/// nothing to solve or `reference` is not one finite position per pose.
-pub fn check_against(input: &Input, s: &EchoSlamSettings, reference: &[f64]) -> Option<LikelihoodCheck> {
+/// the winning candidate. A reference likelier than the estimate is a failure of the search;
+/// an estimate likelier than the truth, one of the model. `None` when `reference` is not one
+/// finite position per pose.
+pub fn check_against(input: &Input, model: &Model, reference: &[f64]) -> Option<LikelihoodCheck> {
     if reference.len() != input.echoes.len() || !reference.iter().all(|v| v.is_finite()) {
         return None;
     }
     let input = &sorted(input);
-    let fitted = fit(input, s)?;
-    let best = candidates(input, &fitted).into_iter().next()?;
     let along = filter::Around::Guided { reference, sigma_m: 0.0 };
-    let traced = pass(input, fitted.sigma_z, along, Some(fitted.shown), &fitted.settings).into_iter().next()?;
+    let traced = pass(input, model.sigma_z, along, Some(model.shown), &model.settings).into_iter().next()?;
     let off = traced.x.iter().zip(reference).filter(|(a, b)| (*a - *b).abs() > ERROR_THRESHOLD_M).count();
     Some(LikelihoodCheck {
-        estimate_nats: best.score,
+        estimate_nats: model.best_nats,
         reference_nats: traced.score,
         followed: off as f64 <= FAILED_SURVEY_ERROR_RATE * reference.len() as f64,
     })
@@ -738,25 +750,31 @@ mod tests {
         let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + [0.3, -0.25, 0.1, -0.4][t % 4]).collect();
         let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, m, l)).collect();
         let input = Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], None, 40.0);
-        let s = EchoSlamSettings::default();
+        let mut est = Estimate::new(Algorithm::EchoSlam, x.len());
+        let model = super::run(&input, &EchoSlamSettings::default(), &mut est).unwrap();
         // The estimate is the truth (the ghost test below): a lineage along the truth is the
         // estimate's own, and scores the same.
-        let c = check_against(&input, &s, &x).unwrap();
+        let c = check_against(&input, &model, &x).unwrap();
         assert!(c.followed && (c.reference_nats - c.estimate_nats).abs() < 1.0, "{c:?}");
         // Shifted on by l past the junction, every echo still has a track to take (the ghost),
         // but the odometry and the lateral's far end say otherwise: the model prefers the
         // estimate, so a benchmark would call a survey that ended there a model failure.
         let ghost: Vec<f64> = x.iter().map(|&p| if p > m { p + l } else { p }).collect();
-        let g = check_against(&input, &s, &ghost).unwrap();
+        let g = check_against(&input, &model, &ghost).unwrap();
         assert_eq!(g.search_failed(), Some(false), "{g:?}");
         assert!(g.reference_nats < c.estimate_nats - 5.0, "{g:?} vs {c:?}");
         // A reference that is not one finite position per pose has nothing to score.
-        assert!(check_against(&input, &s, &x[1..]).is_none());
+        assert!(check_against(&input, &model, &x[1..]).is_none());
         let mut broken = x.clone();
         broken[3] = f64::NAN;
-        assert!(check_against(&input, &s, &broken).is_none());
+        assert!(check_against(&input, &model, &broken).is_none());
+        // The model kept by the run is the one the check would fit again: same verdicts.
+        let (again, kept) = Localizer::default().localize_with_model(&input, Algorithm::EchoSlam, None).unwrap();
+        assert_eq!(again, est);
+        assert_eq!(Localizer::default().check_echo_slam(&input, &kept.unwrap(), &ghost).unwrap(), Some(g));
+        // A survey of one pose leaves no model to check against.
         let one = Input::without_amplitudes(vec![vec![1.0]], vec![], 0.02, 0.5, 0.5, None, 40.0);
-        assert_eq!(Localizer::default().check_echo_slam(&one, &[0.5]).unwrap(), None);
+        assert_eq!(Localizer::default().localize_with_model(&one, Algorithm::EchoSlam, None).unwrap().1, None);
     }
 
     #[test]
