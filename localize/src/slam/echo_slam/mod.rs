@@ -247,13 +247,29 @@ fn sorted(input: &Input) -> Input {
 const GUIDE_SIGMA_M: f64 = 0.3;
 
 /// What the first solution shows of the model's parameters: the echo noise, the rate at
-/// which echo paths end, and the density of echoes no existing track explains; the later
-/// passes score with them.
-struct Fitted {
-    first: batch::Solved,
+/// which echo paths end (in the settings), and the density of echoes no existing track
+/// explains; the later passes score with them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Parameters {
     sigma_z: f64,
     settings: EchoSlamSettings,
     shown: filter::Shown,
+}
+
+impl Parameters {
+    /// The best lineage of a pass over `input` under these parameters that follows
+    /// `reference`, each pose within ±`window_sigmas`·σz of x_{t−1} plus the reference's step:
+    /// the trajectory scored as every candidate is.
+    fn follow(&self, input: &Input, reference: &[f64]) -> Option<filter::Hypothesis> {
+        let along = filter::Around::Guided { reference, sigma_m: 0.0 };
+        pass(input, self.sigma_z, along, Some(self.shown), &self.settings).into_iter().next()
+    }
+}
+
+/// The first pass's solution and the parameters it shows.
+struct Fitted {
+    first: batch::Solved,
+    params: Parameters,
 }
 
 /// The first pass, at the survey's nominal σz, and its solution's parameters; `None` when it
@@ -266,7 +282,7 @@ fn fit(input: &Input, s: &EchoSlamSettings) -> Option<Fitted> {
         new_echoes_per_m: new_echo_density(input, &first),
         detection: detection::Detection::fit(&detection_trials(input, &first)),
     };
-    Some(Fitted { sigma_z: first.sigma_z_m, settings, shown, first })
+    Some(Fitted { params: Parameters { sigma_z: first.sigma_z_m, settings, shown }, first })
 }
 
 /// The candidates under the fitted parameters, best first: a pass around the odometry and one
@@ -274,7 +290,7 @@ fn fit(input: &Input, s: &EchoSlamSettings) -> Option<Fitted> {
 /// survey backwards from its known end, traced forwards; the most likely wins (the likelihood,
 /// not the search, decides between them). They are independent, so they run side by side.
 fn candidates(input: &Input, f: &Fitted) -> Vec<filter::Hypothesis> {
-    let (sigma_z, shown, s) = (f.sigma_z, Some(f.shown), &f.settings);
+    let (sigma_z, shown, s) = (f.params.sigma_z, Some(f.params.shown), &f.params.settings);
     let guided = filter::Around::Guided { reference: &f.first.x, sigma_m: GUIDE_SIGMA_M };
     let ((mut hyps, guided), backwards) = rayon::join(
         || {
@@ -283,7 +299,7 @@ fn candidates(input: &Input, f: &Fitted) -> Vec<filter::Hypothesis> {
                 || positions_only_but_best(pass(input, sigma_z, guided, shown, s)),
             )
         },
-        || from_the_end(input, sigma_z, shown, s),
+        || from_the_end(input, &f.params),
     );
     hyps.extend(guided);
     hyps.extend(backwards);
@@ -294,19 +310,18 @@ fn candidates(input: &Input, f: &Fitted) -> Vec<filter::Hypothesis> {
 /// With both ends known, the best trajectory of a pass over the survey driven backwards (poses
 /// in reverse order at −x, so that the pass starts from the known end: forwards, the end enters
 /// only at the last pose, after the beam has chosen), scored as every candidate is: by a pass
-/// forwards that follows it (each pose within ±`window_sigmas`·σz of its step). `None` with
-/// the end unknown. Backwards, no reflector is known at the start: the end pose is known, the
-/// manhole beyond it is not.
-fn from_the_end(input: &Input, sigma_z: f64, shown: Option<filter::Shown>, s: &EchoSlamSettings) -> Option<filter::Hypothesis> {
+/// forwards that follows it ([`Parameters::follow`]). `None` with the end unknown. Backwards,
+/// no reflector is known at the start: the end pose is known, the manhole beyond it is not.
+fn from_the_end(input: &Input, params: &Parameters) -> Option<filter::Hypothesis> {
     let end = input.end_m?;
     let mut reversed = input.clone();
     reversed.echoes.reverse();
     reversed.amplitudes.reverse();
     reversed.odometry.reverse();
     (reversed.start_m, reversed.end_m, reversed.start_reflector_m) = (-end, Some(-input.start_m), None);
-    let back = pass(&reversed, sigma_z, filter::Around::Odometry, shown, s).into_iter().next()?;
+    let back = pass(&reversed, params.sigma_z, filter::Around::Odometry, Some(params.shown), &params.settings).into_iter().next()?;
     let reference: Vec<f64> = back.x.iter().rev().map(|v| -v).collect();
-    pass(input, sigma_z, filter::Around::Guided { reference: &reference, sigma_m: 0.0 }, shown, s).into_iter().next()
+    params.follow(input, &reference)
 }
 
 /// The model an estimate was made with, kept for a check against a reference
@@ -314,9 +329,7 @@ fn from_the_end(input: &Input, sigma_z: f64, shown: Option<filter::Shown>, s: &E
 /// candidate's log-likelihood ratio.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Model {
-    sigma_z: f64,
-    settings: EchoSlamSettings,
-    shown: filter::Shown,
+    params: Parameters,
     best_nats: f64,
 }
 
@@ -329,9 +342,9 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) -> Option<Mo
         return None;
     };
     let hyps = candidates(input, &fitted);
-    let (sigma_z, s) = (fitted.sigma_z, &fitted.settings);
+    let (sigma_z, s) = (fitted.params.sigma_z, &fitted.params.settings);
     let best = &hyps[0];
-    let model = Model { sigma_z, settings: *s, shown: fitted.shown, best_nats: best.score };
+    let model = Model { params: fitted.params, best_nats: best.score };
     let Some(solved) = batch::solve(input, best, sigma_z, s) else {
         fallback(input, est);
         return Some(model);
@@ -429,9 +442,7 @@ pub fn check_against(input: &Input, model: &Model, reference: &[f64]) -> Option<
     if reference.len() != input.echoes.len() || !reference.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let input = &sorted(input);
-    let along = filter::Around::Guided { reference, sigma_m: 0.0 };
-    let traced = pass(input, model.sigma_z, along, Some(model.shown), &model.settings).into_iter().next()?;
+    let traced = model.params.follow(&sorted(input), reference)?;
     let off = traced.x.iter().zip(reference).filter(|(a, b)| (*a - *b).abs() > ERROR_THRESHOLD_M).count();
     Some(LikelihoodCheck {
         estimate_nats: model.best_nats,
@@ -705,13 +716,21 @@ mod tests {
     }
 
     /// A survey of 14 poses 2.1 m apart along the pipe of [`lateral_with_detours`], its
-    /// odometry off by `odometry_error` in turn: the true positions and echo-slam's estimate.
-    fn lateral_survey(m: f64, l: f64, odometry_error: [f64; 4]) -> (Vec<f64>, Estimate) {
+    /// odometry off by `odometry_error` in turn, the last pose known when `end_known`: the true
+    /// positions and the input.
+    fn lateral_input(m: f64, l: f64, odometry_error: [f64; 4], end_known: bool) -> (Vec<f64>, Input) {
         let x: Vec<f64> = (0..14).map(|t| 0.5 + 2.1 * t as f64).collect();
         let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + odometry_error[t % 4]).collect();
         let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, m, l)).collect();
-        let est = run(&Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], None, 40.0));
-        (x, est)
+        let end = end_known.then_some(x[13]);
+        let input = Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], end, 40.0);
+        (x, input)
+    }
+
+    /// [`lateral_input`] with x₀ only: the true positions and echo-slam's estimate.
+    fn lateral_survey(m: f64, l: f64, odometry_error: [f64; 4]) -> (Vec<f64>, Estimate) {
+        let (x, input) = lateral_input(m, l, odometry_error, false);
+        (x, run(&input))
     }
 
     #[test]
@@ -746,10 +765,7 @@ mod tests {
     #[test]
     fn the_truth_scores_as_the_estimate_that_found_it_and_the_ghost_shift_lower() {
         let (m, l) = (17.0, 2.2);
-        let x: Vec<f64> = (0..14).map(|t| 0.5 + 2.1 * t as f64).collect();
-        let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + [0.3, -0.25, 0.1, -0.4][t % 4]).collect();
-        let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, m, l)).collect();
-        let input = Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], None, 40.0);
+        let (x, input) = lateral_input(m, l, [0.3, -0.25, 0.1, -0.4], false);
         let mut est = Estimate::new(Algorithm::EchoSlam, x.len());
         let model = super::run(&input, &EchoSlamSettings::default(), &mut est).unwrap();
         // The estimate is the truth (the ghost test below): a lineage along the truth is the
@@ -782,21 +798,18 @@ mod tests {
         // The lateral survey with both ends known, its echoes noise-free: reversing the poses
         // and mirroring x must give back the true trajectory, scored forwards as the forward
         // pass scores its own (one trajectory, one likelihood).
-        let (m, l) = (17.0, 2.2);
-        let x: Vec<f64> = (0..14).map(|t| 0.5 + 2.1 * t as f64).collect();
-        let u: Vec<f64> = x.windows(2).enumerate().map(|(t, w)| w[1] - w[0] + [0.3, -0.25, 0.1, -0.4][t % 4]).collect();
-        let echoes: Vec<Vec<f64>> = x.iter().map(|&p| lateral_with_detours(p, m, l)).collect();
-        let input = sorted(&Input::without_amplitudes(echoes, u, 0.02, 0.5, x[0], Some(x[13]), 40.0));
+        let (x, input) = lateral_input(17.0, 2.2, [0.3, -0.25, 0.1, -0.4], true);
+        let input = sorted(&input);
         let f = fit(&input, &EchoSlamSettings::default()).unwrap();
-        let back = from_the_end(&input, f.sigma_z, Some(f.shown), &f.settings).unwrap();
+        let back = from_the_end(&input, &f.params).unwrap();
         for (t, (a, b)) in back.x.iter().zip(&x).enumerate() {
             assert!((a - b).abs() < 0.1, "pose {t}: {a:.2} vs {b:.2}");
         }
-        let forward = pass(&input, f.sigma_z, filter::Around::Odometry, Some(f.shown), &f.settings).remove(0);
+        let forward = pass(&input, f.params.sigma_z, filter::Around::Odometry, Some(f.params.shown), &f.params.settings).remove(0);
         assert!((back.score - forward.score).abs() < 1.0, "{} vs {}", back.score, forward.score);
         // With the end unknown there is nowhere to start backwards from.
         let open = Input { end_m: None, ..input };
-        assert!(from_the_end(&open, f.sigma_z, Some(f.shown), &f.settings).is_none());
+        assert!(from_the_end(&open, &f.params).is_none());
     }
 
     #[test]
