@@ -8,6 +8,8 @@
 //! * [`bench`]: the end-to-end benchmark: generated or given layouts are surveyed with real
 //!   acoustics, the front end detects echoes in the recordings, and every algorithm localizes
 //!   from them — the figures a user who tests the whole stack cares about;
+//! * [`floor`]: the known-assignment floor, the least-squares estimate with every echo's true
+//!   source, that the journal protocol's median errors are measured against;
 //! * [`study`]: the detection studies (precision and recall of the front end against sensing
 //!   duration, SNR and the sensor's radial position, the trends of the paper's Fig. 4);
 //! * [`shard`]: deterministic shares of either for a batch scheduler, and the checks that let
@@ -21,6 +23,7 @@
 //! kept out of the result tables (see [`bench::TimingRow`]).
 
 pub mod bench;
+pub mod floor;
 pub mod shard;
 pub mod study;
 pub mod sweep;

@@ -139,6 +139,9 @@ pub struct MeasurementRun {
     pub trajectory: Trajectory,
     /// Echo distance sets ξ_t, sorted.
     pub echoes: Vec<Vec<f64>>,
+    /// Per pose and echo (in the order of `echoes`), the noise-free distance of the expected
+    /// echo it is, `None` for a false positive: the true association, for oracles.
+    pub sources: Vec<Vec<Option<f64>>>,
     /// Per pose: true echoes kept.
     pub true_positives: Vec<usize>,
     /// Per pose: false positives added.
@@ -166,13 +169,14 @@ pub fn simulate(map: &PipeMap, s: &CheckedMeasurements, seed: u64, trial: u64) -
     rng.set_stream(trial.wrapping_add(1 << 40));
     let range = s.max_range_m.unwrap_or(route_length_m);
     let noise = Normal::new(0.0, s.sigma_z_m).unwrap_or_else(|_| Normal::new(0.0, 0.0).expect("zero σ is valid"));
-    let (mut echoes, mut tp, mut fp, mut fneg) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut echoes, mut sources, mut tp, mut fp, mut fneg) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for &x in &trajectory.positions_m {
-        let mut z: Vec<f64> = map
+        // Each echo with the expected distance it came from.
+        let mut z: Vec<(f64, Option<f64>)> = map
             .expected(x, s.with_static)
             .into_iter()
             .filter(|&d| d > 0.0 && d <= range)
-            .map(|d| (d + noise.sample(&mut rng)).abs())
+            .map(|d| ((d + noise.sample(&mut rng)).abs(), Some(d)))
             .collect();
         let n_fn = (rng.random_range(0..=s.theta_fn) as usize).min(z.len());
         for _ in 0..n_fn {
@@ -182,15 +186,16 @@ pub fn simulate(map: &PipeMap, s: &CheckedMeasurements, seed: u64, trial: u64) -
         let kept = z.len();
         let n_fp = rng.random_range(0..=s.theta_fp) as usize;
         for _ in 0..n_fp {
-            z.push(rng.random::<f64>() * range);
+            z.push((rng.random::<f64>() * range, None));
         }
-        z.sort_by(f64::total_cmp);
-        echoes.push(z);
+        z.sort_by(|a, b| a.0.total_cmp(&b.0));
+        echoes.push(z.iter().map(|e| e.0).collect());
+        sources.push(z.into_iter().map(|e| e.1).collect());
         tp.push(kept);
         fp.push(n_fp);
         fneg.push(n_fn);
     }
-    MeasurementRun { trajectory, echoes, true_positives: tp, false_positives: fp, false_negatives: fneg, map }
+    MeasurementRun { trajectory, echoes, sources, true_positives: tp, false_positives: fp, false_negatives: fneg, map }
 }
 
 /// Expected precision, eq. 12: N_tp / (N_tp + θfp/2).
@@ -214,6 +219,7 @@ mod tests {
     #[test]
     fn counts_and_precision_follow_the_paper_equations() {
         let s = MeasurementSettings::default();
+        let s_sigma = s.sigma_z_m;
         let (mut tp, mut fp, mut fneg, mut poses, mut expected_true) = (0usize, 0usize, 0usize, 0usize, 0usize);
         for trial in 0..400 {
             let run = simulate(&long_map(), &s.check(75.0, &Limits::default()).unwrap(), 11, trial);
@@ -227,8 +233,11 @@ mod tests {
                 .iter()
                 .map(|&x| run.map.expected(x, true).into_iter().filter(|&d| d > 0.0 && d <= 75.0).count())
                 .sum::<usize>();
-            for (z, (&t, &f)) in run.echoes.iter().zip(run.true_positives.iter().zip(&run.false_positives)) {
+            for ((z, src), (&t, &f)) in run.echoes.iter().zip(&run.sources).zip(run.true_positives.iter().zip(&run.false_positives)) {
                 assert_eq!(z.len(), t + f);
+                // The kept true echoes carry their source, within the noise of it.
+                assert_eq!(src.iter().flatten().count(), t);
+                assert!(z.iter().zip(src).all(|(e, s)| s.is_none_or(|d| (e - d).abs() < 6.0 * s_sigma)));
             }
         }
         let p = poses as f64;
@@ -252,6 +261,9 @@ mod tests {
             let mut e = long_map().expected(*x, true);
             e.sort_by(f64::total_cmp);
             assert_eq!(z, &e);
+        }
+        for (z, src) in run.echoes.iter().zip(&run.sources) {
+            assert!(z.iter().zip(src).all(|(e, s)| *s == Some(*e)), "each noise-free echo is its source");
         }
     }
 
