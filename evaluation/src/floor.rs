@@ -106,6 +106,23 @@ mod tests {
     }
 
     #[test]
+    fn without_echoes_the_estimate_is_dead_reckoning() {
+        let s = MeasurementSettings { sigma_u_m: 1.0, ..MeasurementSettings::default() };
+        let mut run = simulate(&long_map(), &s.check(75.0, &Limits::default()).unwrap(), 5, 1);
+        run.echoes.iter_mut().for_each(Vec::clear);
+        run.sources.iter_mut().for_each(Vec::clear);
+        // No feature is heard, so every feature column is free: the poses are odometry's.
+        let est = known_assignment_estimate(&run, 0.1, 1.0);
+        let mut dead = run.trajectory.positions_m[0];
+        for (t, e) in est.iter().enumerate() {
+            if t > 0 {
+                dead += run.trajectory.odometry_m[t - 1];
+            }
+            assert!((e - dead).abs() < 1e-9, "pose {t}: {e} vs {dead}");
+        }
+    }
+
+    #[test]
     fn each_noise_free_echo_is_traced_to_its_feature_or_left_as_a_static() {
         let map = long_map();
         // At x = 30: the junction at 24.5 lies 5.5 behind, its far end 5.5 + 3.5 = 9.0 away.
