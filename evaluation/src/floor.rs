@@ -15,6 +15,7 @@
 use localize::measurement_model::PipeMap;
 use nalgebra::{DMatrix, DVector};
 use sim::robot::measurements::MeasurementRun;
+use std::collections::BTreeMap;
 
 /// Where a noise-free echo distance `d` heard at `x` comes from on `map`: the feature's index
 /// and whether it is that feature's lateral far end; `None` for a static echo.
@@ -29,15 +30,32 @@ fn source_of(map: &PipeMap, x: f64, d: f64) -> Option<(usize, bool)> {
 
 /// The least-squares estimate of every pose of `run` from its echoes with their true sources
 /// (`MeasurementRun::sources`) and its odometry, weighed with `sigma_z_m` and `sigma_u_m`.
-/// Directions the data leave free (a lateral whose far end was heard but never its junction)
-/// get the minimum-norm solution; they do not touch the poses, which odometry alone fixes.
+/// Only the features and lengths some echo involves are unknowns. The normal equations are
+/// solved by Cholesky; should the data leave a direction free (a lateral whose far end was
+/// heard but never its junction), by the SVD's minimum-norm solution, which leaves the poses
+/// (fixed by odometry alone) as they are.
 pub fn known_assignment_estimate(run: &MeasurementRun, sigma_z_m: f64, sigma_u_m: f64) -> Vec<f64> {
     let truth = &run.trajectory.positions_m;
     let n = truth.len();
-    let k = run.map.positions_m.len();
-    // Columns: x₁…x_{T−1}, then m_k, then l_k.
-    let (pose, feature, length) = (|t: usize| t - 1, |f: usize| n - 1 + f, |f: usize| n - 1 + k + f);
-    let cols = n - 1 + 2 * k;
+    // Each echo with a first-order source: (pose, ξ, feature, far end).
+    let heard: Vec<(usize, f64, usize, bool)> = run
+        .echoes
+        .iter()
+        .zip(&run.sources)
+        .enumerate()
+        .flat_map(|(t, (echoes, sources))| echoes.iter().zip(sources).map(move |(&xi, src)| (t, xi, *src)))
+        .filter_map(|(t, xi, src)| src.and_then(|d| source_of(&run.map, truth[t], d)).map(|(f, far)| (t, xi, f, far)))
+        .collect();
+    // Columns: x₁…x_{T−1}, then each heard feature's m, then each heard far end's l.
+    let mut column: BTreeMap<(usize, bool), usize> = BTreeMap::new();
+    for &(_, _, f, far) in &heard {
+        for key in [(f, false), (f, true)].into_iter().take(if far { 2 } else { 1 }) {
+            let next = n - 1 + column.len();
+            column.entry(key).or_insert(next);
+        }
+    }
+    let cols = n - 1 + column.len();
+    let pose = |t: usize| t - 1;
     let mut normal = DMatrix::<f64>::zeros(cols, cols);
     let mut rhs = DVector::<f64>::zeros(cols);
     // One equation Σ a_j θ_j = b with weight w: its outer product into the normal equations.
@@ -60,24 +78,24 @@ pub fn known_assignment_estimate(run: &MeasurementRun, sigma_z_m: f64, sigma_u_m
         }
         add(&terms, b, wu);
     }
-    for (t, (echoes, sources)) in run.echoes.iter().zip(&run.sources).enumerate() {
-        for (&xi, src) in echoes.iter().zip(sources) {
-            let Some((f, far)) = src.and_then(|d| source_of(&run.map, truth[t], d)) else { continue };
-            let s = (run.map.positions_m[f] - truth[t]).signum();
-            let mut terms = vec![(feature(f), s)];
-            let mut b = xi;
-            if t > 0 {
-                terms.push((pose(t), -s));
-            } else {
-                b += s * truth[0];
-            }
-            if far {
-                terms.push((length(f), 1.0));
-            }
-            add(&terms, b, wz);
+    for &(t, xi, f, far) in &heard {
+        let s = (run.map.positions_m[f] - truth[t]).signum();
+        let mut terms = vec![(column[&(f, false)], s)];
+        let mut b = xi;
+        if t > 0 {
+            terms.push((pose(t), -s));
+        } else {
+            b += s * truth[0];
         }
+        if far {
+            terms.push((column[&(f, true)], 1.0));
+        }
+        add(&terms, b, wz);
     }
-    let theta = normal.svd(true, true).solve(&rhs, 1e-12).expect("the SVD was computed with both factors");
+    let theta = match normal.clone().cholesky() {
+        Some(c) => c.solve(&rhs),
+        None => normal.svd(true, true).solve(&rhs, 1e-12).expect("the SVD was computed with both factors"),
+    };
     std::iter::once(truth[0]).chain((1..n).map(|t| theta[pose(t)])).collect()
 }
 
