@@ -7,7 +7,8 @@
 //! median error ≤ 0.066 m there).
 //!
 //! `cargo run --release -p echopipe-evaluation --example long_route_floor [-- TRIALS [POSES]]`
-//! (defaults: 3 trials of 3000 poses; the floor's dense solve takes some 20 s a trial).
+//! (defaults: 3 trials of 3000 poses; about 11 s a trial on a 2-core machine, most of it the
+//! floor's dense solve).
 
 use evaluation::floor::known_assignment_estimate;
 use localize::measurement_model::PipeMap;
