@@ -2,7 +2,7 @@
 //! x₀ only; the `noise1` and `noise2` sweeps: σz from 0.06 to 0.30 m at σu = 1.0 and 2.0 m)
 //! against echo-slam on the same surveys: per setting, the median over the trials of each
 //! trial's median pose error, for the floor ([`evaluation::floor`]) and for echo-slam, and
-//! their ratio (issue 12 asks for ≤ 1.3 at σz = 0.06 m and ≤ 1.6 at 0.25 m).
+//! their ratio (the targets: ≤ 1.3 at σz = 0.06 m and ≤ 1.6 at 0.25 m).
 //!
 //! `cargo run --release -p echopipe-evaluation --example assignment_floor [-- TRIALS [SEED]]
 //! [--without-statics]` (defaults: 50 trials and seed 1, as `echopipe sweep --figure noise1`

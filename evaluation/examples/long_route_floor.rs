@@ -3,8 +3,8 @@
 //! 2.5 m apart, a lateral of 1–5 m every 8–16 m, echoes within 75 m, σz = 0.1 m, up to four
 //! false positives and one missed echo a pose, σu = 0.5 m, x₀ only) drawn by the measurement
 //! simulator, which keeps each echo's source ([`evaluation::floor`]). Per trial, the median
-//! pose error of the floor and of echo-slam, and their ratio (issue 12 asks echo-slam for a
-//! median error ≤ 0.066 m there).
+//! pose error of the floor and of echo-slam, and their ratio (the target for echo-slam there: a
+//! median error ≤ 0.066 m).
 //!
 //! `cargo run --release -p echopipe-evaluation --example long_route_floor [-- TRIALS [POSES]]`
 //! (defaults: 3 trials of 3000 poses; about 11 s a trial on a 2-core machine, most of it the

@@ -1,6 +1,6 @@
 //! The known-assignment floor: how close to the truth a localizer could come on a
-//! measurement-level survey were the source of every echo known — the yardstick issue 12 sets
-//! the journal protocol's median errors against.
+//! measurement-level survey were the source of every echo known — the yardstick the journal
+//! protocol's median errors are measured against.
 //!
 //! With the association given, the problem is linear. The unknowns are the poses x₁…x_{T−1}
 //! (x₀ is the known start), every feature's position m_k and every lateral's length l_k. Each
