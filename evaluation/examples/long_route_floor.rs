@@ -23,21 +23,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let arg = |i: usize, default: u64| std::env::args().nth(i).map_or(Ok(default), |a| a.parse::<u64>());
     let (trials, poses) = (arg(1, 3)?, arg(2, 3000)?);
     let length = poses as f64 * 2.5 + 1.0;
-    // A lateral every 8–16 m between the two end manholes, as the localize bench draws them.
+    // The localize bench's map: its seed, its draws.
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let (mut m, mut l) = (vec![0.0], vec![0.0]);
-    let mut x = 0.0;
-    loop {
-        x += 8.0 + rng.random::<f64>() * 8.0;
-        if x >= length {
-            break;
-        }
-        m.push(x);
-        l.push(1.0 + rng.random::<f64>() * 4.0);
-    }
-    m.push(length);
-    l.push(0.0);
-    let map = PipeMap::new(m, l);
+    let map = PipeMap::laterals_every_8_to_16_m(length, || rng.random::<f64>());
     let settings = MeasurementSettings {
         sigma_z_m: 0.1,
         sigma_u_m: 0.5,

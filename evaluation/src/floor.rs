@@ -12,7 +12,7 @@
 //! maximum-likelihood estimate under the simulator's Gaussian noise, so no estimator that
 //! must also find the association can do better on average.
 
-use localize::measurement_model::PipeMap;
+use localize::measurement_model::{PipeMap, SAME_M};
 use nalgebra::{DMatrix, DVector};
 use sim::robot::measurements::MeasurementRun;
 use std::collections::BTreeMap;
@@ -20,7 +20,6 @@ use std::collections::BTreeMap;
 /// Where a noise-free echo distance `d` heard at `x` comes from on `map`: the feature's index
 /// and whether it is that feature's lateral far end; `None` for a static echo.
 fn source_of(map: &PipeMap, x: f64, d: f64) -> Option<(usize, bool)> {
-    const SAME_M: f64 = 1e-9;
     let features = || map.positions_m.iter().zip(&map.lateral_lengths_m).enumerate();
     features()
         .find(|(_, (m, _))| ((*m - x).abs() - d).abs() < SAME_M)

@@ -24,29 +24,20 @@ const RANGE_M: f64 = 75.0;
 fn scenario(poses: usize) -> (Input, Vec<f64>) {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let length = poses as f64 * 2.5 + 1.0;
-    let (mut m, mut l) = (vec![0.0], vec![0.0]);
-    let mut x = 0.0;
-    loop {
-        x += 8.0 + rng.random::<f64>() * 8.0;
-        if x >= length {
-            break;
-        }
-        m.push(x);
-        l.push(1.0 + rng.random::<f64>() * 4.0);
-    }
-    m.push(length);
-    l.push(0.0);
+    let map = PipeMap::laterals_every_8_to_16_m(length, || rng.random::<f64>());
     let z = Normal::new(0.0, 0.1).expect("valid σ");
     let u = Normal::new(0.0, 0.5).expect("valid σ");
     let positions: Vec<f64> = (0..poses).map(|t| 0.5 + 2.5 * t as f64 + rng.random::<f64>() * 0.4 - 0.2).collect();
     let echoes = positions
         .iter()
         .map(|&p| {
-            // The features within range, as a local map.
-            let near: Vec<usize> = (0..m.len()).filter(|&k| (m[k] - p).abs() <= RANGE_M).collect();
-            let local = PipeMap::new(near.iter().map(|&k| m[k]).collect(), near.iter().map(|&k| l[k]).collect());
-            let mut e: Vec<f64> =
-                local.expected(p, true).into_iter().filter(|&d| d <= RANGE_M).map(|d| (d + z.sample(&mut rng)).abs()).collect();
+            let mut e: Vec<f64> = map
+                .near(p, RANGE_M)
+                .expected(p, true)
+                .into_iter()
+                .filter(|&d| d <= RANGE_M)
+                .map(|d| (d + z.sample(&mut rng)).abs())
+                .collect();
             if !e.is_empty() {
                 let k = rng.random_range(0..e.len());
                 e.swap_remove(k);

@@ -22,7 +22,7 @@ pub struct PipeMap {
 }
 
 /// Values closer than this (m) count as equal when building the sets.
-const SAME_M: f64 = 1e-9;
+pub const SAME_M: f64 = 1e-9;
 
 fn push_unique(out: &mut Vec<f64>, v: f64) {
     if !out.iter().any(|&u| (u - v).abs() < SAME_M) {
@@ -35,6 +35,35 @@ impl PipeMap {
     pub fn new(positions_m: Vec<f64>, lateral_lengths_m: Vec<f64>) -> Self {
         assert_eq!(positions_m.len(), lateral_lengths_m.len(), "positions and lateral lengths must pair up");
         Self { positions_m, lateral_lengths_m }
+    }
+
+    /// A long route's map, as the localization benchmarks draw it: a manhole at 0 and at
+    /// `length_m`, and between them a lateral every 8–16 m, 1–5 m long, both spans drawn
+    /// uniformly from `uniform` (draws in [0, 1), two per lateral and one for the spacing
+    /// that ends the route), so that a caller's random stream goes on where the map left it.
+    pub fn laterals_every_8_to_16_m(length_m: f64, mut uniform: impl FnMut() -> f64) -> Self {
+        let (mut m, mut l) = (vec![0.0], vec![0.0]);
+        let mut x = 0.0;
+        loop {
+            x += 8.0 + uniform() * 8.0;
+            if x >= length_m {
+                break;
+            }
+            m.push(x);
+            l.push(1.0 + uniform() * 4.0);
+        }
+        m.push(length_m);
+        l.push(0.0);
+        Self::new(m, l)
+    }
+
+    /// The map cut to the features within `range_m` of `x`, in their order. Only those can
+    /// give an echo within `range_m` there (a static's two features lie on either side of the
+    /// robot, less than its distance apart), so its echoes within range, and their order, are
+    /// the whole map's, at a cost that does not grow with the route's length.
+    pub fn near(&self, x: f64, range_m: f64) -> Self {
+        let (positions, lengths) = self.features().filter(|(m, _)| (m - x).abs() <= range_m).unzip();
+        Self::new(positions, lengths)
     }
 
     fn features(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
@@ -121,6 +150,33 @@ mod tests {
         let mut s = map.static_echoes(6.5);
         s.sort_by(f64::total_cmp);
         assert!(close(&s, &[21.6, 23.8, 27.6]));
+    }
+
+    #[test]
+    fn cut_to_the_features_within_range_a_map_gives_every_echo_within_range_in_order() {
+        let map = PipeMap::new(vec![0.0, 11.0, 24.5, 38.0, 52.5, 64.0, 75.0], vec![0.0, 2.0, 3.5, 1.5, 5.0, 2.5, 0.0]);
+        for x in [0.5, 20.0, 40.0, 70.0] {
+            let within = |e: Vec<f64>| -> Vec<f64> { e.into_iter().filter(|&d| d <= 20.0).collect() };
+            assert_eq!(within(map.near(x, 20.0).expected(x, true)), within(map.expected(x, true)), "at {x}");
+            assert!(map.near(x, 20.0).positions_m.len() < map.positions_m.len());
+        }
+    }
+
+    #[test]
+    fn a_long_routes_laterals_lie_8_to_16_m_apart_and_are_1_to_5_m_long() {
+        // Uniform draws spread over [0, 1): each bound is met, none passed.
+        let mut k = 0u32;
+        let map = PipeMap::laterals_every_8_to_16_m(500.0, || {
+            k += 1;
+            (k * 37 % 100) as f64 / 100.0
+        });
+        let (m, l) = (&map.positions_m, &map.lateral_lengths_m);
+        assert_eq!((m[0], l[0], *m.last().unwrap(), *l.last().unwrap()), (0.0, 0.0, 500.0, 0.0));
+        for w in m[..m.len() - 1].windows(2) {
+            assert!((8.0..16.0).contains(&(w[1] - w[0])), "{w:?}");
+        }
+        assert!(l[1..l.len() - 1].iter().all(|v| (1.0..5.0).contains(v)));
+        assert!(m.len() > 500 / 16);
     }
 
     #[test]

@@ -171,14 +171,10 @@ pub fn simulate(map: &PipeMap, s: &CheckedMeasurements, seed: u64, trial: u64) -
     let noise = Normal::new(0.0, s.sigma_z_m).unwrap_or_else(|_| Normal::new(0.0, 0.0).expect("zero σ is valid"));
     let (mut echoes, mut sources, mut tp, mut fp, mut fneg) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for &x in &trajectory.positions_m {
-        // Only features within range can give an echo within range (a static's two lie on
-        // either side of the robot, less than its distance apart), so the map is cut to them
-        // first: the echoes, and their order, are those of the whole map, at a cost that does
-        // not grow with the route's length.
-        let near = |k: &usize| (map.positions_m[*k] - x).abs() <= range;
-        let (positions, lengths) = (0..map.positions_m.len()).filter(near).map(|k| (map.positions_m[k], map.lateral_lengths_m[k])).unzip();
-        // Each echo with the expected distance it came from.
-        let mut z: Vec<(f64, Option<f64>)> = PipeMap::new(positions, lengths)
+        // Each echo with the expected distance it came from (of the features within range:
+        // the same echoes, at a cost that does not grow with the route's length).
+        let mut z: Vec<(f64, Option<f64>)> = map
+            .near(x, range)
             .expected(x, s.with_static)
             .into_iter()
             .filter(|&d| d > 0.0 && d <= range)
