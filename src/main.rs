@@ -47,6 +47,8 @@ enum Command {
     Bench(commands::bench::Args),
     /// Combine the output folders of a sharded `bench` or `sweep` run.
     Merge(commands::merge::Args),
+    /// Compare two `bench` runs of the same surveys, survey by survey, with bootstrap intervals.
+    Compare(commands::compare::Args),
     /// Localize the robot along the pipe from a survey's echoes and odometry.
     Localize(commands::localize::Args),
 }
@@ -77,6 +79,7 @@ fn main() -> std::process::ExitCode {
         Command::Generate(a) => commands::generate::run(a),
         Command::Bench(a) => commands::bench::run(a),
         Command::Merge(a) => commands::merge::run(a),
+        Command::Compare(a) => commands::compare::run(a),
         Command::Localize(a) => commands::localize::run(a),
     };
     match result {

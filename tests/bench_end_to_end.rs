@@ -122,6 +122,51 @@ fn results_do_not_depend_on_threads_and_three_shards_merge_byte_identically() {
     std::fs::remove_dir_all(d).unwrap();
 }
 
+/// `compare`: a run against itself changes nothing; against a copy whose echo-slam rows with
+/// x₀ only are each 0.25 worse, exactly those blocks are worse by 0.25 with a resolved interval;
+/// bad input is refused by name.
+#[test]
+fn two_runs_of_the_same_surveys_compare_survey_by_survey() {
+    use evaluation::bench::BenchRow;
+    use evaluation::table::{from_csv, to_csv};
+    let d = tmp("compare");
+    let one = d.join("one");
+    ok(&small(&one, &[], "2"));
+    let same = ok(&echopipe(&["compare", &s(&one), &s(&one.join("bench.csv")), "--resamples", "200"], "2"));
+    let table: Vec<&str> = same.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| family")).collect();
+    assert!(!table.is_empty() && table.iter().all(|l| l.ends_with("| same |")), "{same}");
+    let rows: Vec<BenchRow> = from_csv(&String::from_utf8(read(&one.join("bench.csv"))).unwrap(), "bench.csv").unwrap();
+    let worse: Vec<BenchRow> = rows
+        .iter()
+        .map(|r| match (r.algorithm.as_str(), r.priors.as_str()) {
+            ("echo-slam", "x0") => BenchRow { error_rate: r.error_rate.map(|e| e + 0.25), ..r.clone() },
+            _ => r.clone(),
+        })
+        .collect();
+    let file = d.join("worse.csv");
+    std::fs::write(&file, to_csv(&worse).unwrap()).unwrap();
+    let text = ok(&echopipe(&["compare", &s(&one), &s(&file), "--algorithm", "echo-slam", "--resamples", "200"], "2"));
+    let line = |family: &str, priors: &str| {
+        text.lines().find(|l| l.starts_with(&format!("| {family} | {priors} |"))).unwrap_or_default().to_string()
+    };
+    assert!(line("main", "x0").contains("| +0.250 | [+0.250, +0.250] | 0 / 6 | worse |"), "{text}");
+    assert!(line("all", "x0").contains("| +0.250 |") && line("main", "ends").ends_with("| same |"), "{text}");
+    assert!(!text.contains("| odometry |"), "--algorithm keeps one algorithm: {text}");
+    // Refusals.
+    let missing = d.join("nowhere");
+    let e = err(&echopipe(&["compare", &s(&missing), &s(&one)], "2"));
+    assert!(e.contains("nowhere") && e.contains("bench output folder"), "{e}");
+    let e = err(&echopipe(&["compare", &s(&one), &s(&one), "--resamples", "0"], "2"));
+    assert!(e.contains("--resamples"), "{e}");
+    let e = err(&echopipe(&["compare", &s(&one), &s(&one), "--algorithm", "kalman"], "2"));
+    assert!(e.contains("kalman"), "{e}");
+    let sweep = d.join("sweep.csv");
+    std::fs::write(&sweep, "figure,case,algorithm\n7a,d,simple\n").unwrap();
+    let e = err(&echopipe(&["compare", &s(&one), &s(&sweep)], "2"));
+    assert!(e.contains("sweep.csv: row 1"), "{e}");
+    std::fs::remove_dir_all(d).unwrap();
+}
+
 /// The SLURM scripts, run by a stand-in `sbatch` that executes each array task and then the
 /// dependent merge, give the unsharded results.
 #[test]

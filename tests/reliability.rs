@@ -79,6 +79,7 @@ fn every_subcommand_survives_a_closed_stdout() {
         shard("1"),
         shard("2"),
         vec!["merge".into(), s(&bench.join("1")), s(&bench.join("2")), "--out".into(), s(&d.join("merged"))],
+        vec!["compare".into(), s(&bench.join("1")), s(&bench.join("1")), "--resamples".into(), "100".into()],
         vec!["study".into(), "sensor-position".into(), "--out".into(), s(&d.join("study"))],
         vec!["demo".into(), "--out".into(), s(&d.join("demo"))],
     ];

@@ -8,6 +8,8 @@
 //! * [`bench`]: the end-to-end benchmark: generated or given layouts are surveyed with real
 //!   acoustics, the front end detects echoes in the recordings, and every algorithm localizes
 //!   from them — the figures a user who tests the whole stack cares about;
+//! * [`compare`]: two benchmark runs of the same surveys compared survey by survey, with a
+//!   bootstrap interval on the change of each block's mean error rate;
 //! * [`floor`]: the known-assignment floor, the least-squares estimate with every echo's true
 //!   source, that the journal protocol's median errors are measured against;
 //! * [`study`]: the detection studies (precision and recall of the front end against sensing
@@ -23,6 +25,7 @@
 //! kept out of the result tables (see [`bench::TimingRow`]).
 
 pub mod bench;
+pub mod compare;
 pub mod floor;
 pub mod shard;
 pub mod study;
