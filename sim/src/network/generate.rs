@@ -205,7 +205,13 @@ impl CheckedGenerator {
             Family::Mixed => [Family::Main, Family::Route, Family::Defects][rng.random_range(0..3)],
             f => f,
         };
-        let name = format!("{}-s{seed}-{index:03}", family.name());
+        // A mixed layout is named for the family it drew and for the mixture: the route
+        // family's layout 0 of a seed and the mixture's are different layouts, and a name
+        // identifies a layout across runs (`echopipe compare` pairs surveys by it).
+        let name = match s.family {
+            Family::Mixed => format!("mixed-{}-s{seed}-{index:03}", family.name()),
+            _ => format!("{}-s{seed}-{index:03}", family.name()),
+        };
         let mut b = Builder::new(s, &mut rng);
         let summary = match family {
             Family::Route => b.route(),
@@ -559,6 +565,22 @@ mod tests {
 
     /// Every family, over many seeds, loads through the layout checks and gives a route between
     /// START and END whose map holds what the generator placed.
+    #[test]
+    fn a_layouts_name_is_unique_across_families_for_one_seed_and_index() {
+        let mut names = std::collections::BTreeMap::new();
+        for family in Family::ALL {
+            let g = GeneratorSettings { family, ..GeneratorSettings::default() }.check().unwrap();
+            for index in 0..10 {
+                let generated = g.generate(7, index);
+                if let Some(other) = names.insert(generated.layout.name.clone(), generated.text.clone()) {
+                    assert_eq!(other, generated.text, "two layouts named {}", generated.layout.name);
+                }
+            }
+        }
+        assert_eq!(names.len(), 40);
+        assert!(names.keys().filter(|n| n.starts_with("mixed-")).count() == 10);
+    }
+
     #[test]
     fn generated_layouts_load_and_their_maps_hold_what_was_placed() {
         let (mut bends, mut joints) = (0, 0);
