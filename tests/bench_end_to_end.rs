@@ -157,7 +157,7 @@ fn two_runs_of_the_same_surveys_compare_survey_by_survey() {
     let e = err(&echopipe(&["compare", &s(&missing), &s(&one)], "2"));
     assert!(e.contains("nowhere") && e.contains("bench output folder"), "{e}");
     let e = err(&echopipe(&["compare", &s(&one), &s(&one), "--resamples", "0"], "2"));
-    assert!(e.contains("--resamples"), "{e}");
+    assert!(e.contains("resamples: 0 is not between 1 and"), "{e}");
     let e = err(&echopipe(&["compare", &s(&one), &s(&one), "--algorithm", "kalman"], "2"));
     assert!(e.contains("kalman"), "{e}");
     let sweep = d.join("sweep.csv");

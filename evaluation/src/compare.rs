@@ -19,6 +19,10 @@ use std::collections::BTreeMap;
 /// Most bootstrap resamples a comparison takes (each costs one pass over a block).
 pub const MAX_RESAMPLES: usize = 1_000_000;
 
+/// Most random draws a comparison makes (resamples × surveys, each survey in its block and in
+/// the pooled one): some 10 s on one core.
+pub const MAX_DRAWS: u64 = 2_000_000_000;
+
 /// One block of paired surveys: a family, priors, σu and algorithm, or all families pooled.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CompareRow {
@@ -145,6 +149,13 @@ pub fn compare(
             |family: &str, sigma_u| Block { family: family.into(), priors: k.priors.clone(), sigma_u, algorithm: k.algorithm.clone() };
         blocks.entry(block(&k.family, Some(k.sigma_u))).or_default().push(pair);
         blocks.entry(block("all", None)).or_default().push(pair);
+    }
+    let draws = resamples as u64 * blocks.values().map(|p| p.len() as u64).sum::<u64>();
+    if draws > MAX_DRAWS {
+        return Err(format!(
+            "resamples: {resamples} over {} paired surveys is {draws} draws, more than {MAX_DRAWS}; take fewer",
+            a.len().min(b.len())
+        ));
     }
     if blocks.is_empty() {
         return Err(format!("{} and {}: no survey has an error rate in both (not runs of the same benchmark?)", baseline.1, candidate.1));
@@ -288,6 +299,8 @@ mod tests {
         assert!(e.contains("twice.csv: row 4 repeats layout main-1 seed 0"), "{e}");
         assert!(compare((&a, "a"), (&a, "a"), 0, 1).unwrap_err().contains("resamples: 0"));
         assert!(compare((&a, "a"), (&a, "a"), MAX_RESAMPLES + 1, 1).is_err());
+        let many: Vec<BenchRow> = (0..2000).map(|s| row("main", s, 0.2)).collect();
+        assert!(compare((&many, "a"), (&many, "a"), MAX_RESAMPLES, 1).unwrap_err().contains("draws, more than"));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! interval, and whether the interval resolves it.
 
 use evaluation::bench::BenchRow;
-use evaluation::compare::{MAX_RESAMPLES, compare, markdown};
+use evaluation::compare::{compare, markdown};
 use evaluation::table::from_csv;
 use std::path::{Path, PathBuf};
 
@@ -36,9 +36,6 @@ fn rows(path: &Path) -> anyhow::Result<(Vec<BenchRow>, String)> {
 
 /// Runs the command.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    if a.resamples == 0 || a.resamples > MAX_RESAMPLES {
-        anyhow::bail!("--resamples: {} is not between 1 and {MAX_RESAMPLES}", a.resamples);
-    }
     let (mut base, base_name) = rows(&a.baseline)?;
     let (mut cand, cand_name) = rows(&a.candidate)?;
     if let Some(alg) = &a.algorithm {
