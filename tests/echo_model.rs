@@ -10,6 +10,7 @@
 use localize::dataset::truth::{Arrival, ArrivalKind};
 use localize::slam::echo_slam::tracks::{Track, TrackKind};
 use sim::acoustics::synthesizer::Synthesizer;
+use sim::network::Route;
 use sim::network::generate::{Family, GeneratorSettings};
 use sim::scenario::Scenario;
 use std::path::Path;
@@ -27,8 +28,7 @@ const STRONG: f64 = 1e-2;
 
 /// Positions to compare at: the middle of each gap of at least 2 m between the route's
 /// scatterers (features, joints and bends), so that no reflector lies within a metre.
-fn quiet_positions(sc: &Scenario) -> Vec<f64> {
-    let route = sc.network.default_route().expect("the layout has a route");
+fn quiet_positions(sc: &Scenario, route: &Route) -> Vec<f64> {
     let map = route.map(&sc.network);
     let mut at: Vec<f64> = map.positions_m().into_iter().chain(map.minor_m.iter().copied()).collect();
     at.sort_by(f64::total_cmp);
@@ -58,9 +58,10 @@ fn scatterers(path: &[std::sync::Arc<str>]) -> Vec<&str> {
 fn check(name: &str, sc: &Scenario) -> (usize, usize) {
     let route = sc.network.default_route().expect("the layout has a route");
     let settings = sc.synthesis.clone().into_inner().check(name).expect("the layout's synthesis settings are valid");
+    let quiet = quiet_positions(sc, &route);
     let synth = Synthesizer::new(&sc.network, route, settings);
     let (mut points, mut statics) = (0, 0);
-    for x in quiet_positions(sc) {
+    for x in quiet {
         let here = synth.impulse_response(x).expect("a position on the route").arrivals;
         let next = synth.impulse_response(x + STEP_M).expect("a position on the route").arrivals;
         for a in here.iter().filter(|a| a.amplitude.abs() >= STRONG && a.distance_m > 0.0) {

@@ -152,9 +152,9 @@ pub fn compare(
     }
     let draws = resamples as u64 * blocks.values().map(|p| p.len() as u64).sum::<u64>();
     if draws > MAX_DRAWS {
+        let paired = a.keys().filter(|k| b.contains_key(*k)).count();
         return Err(format!(
-            "resamples: {resamples} over {} paired surveys is {draws} draws, more than {MAX_DRAWS}; take fewer",
-            a.len().min(b.len())
+            "resamples: {resamples} over {paired} paired surveys (each in its block and the pooled one) is {draws} draws, more than {MAX_DRAWS}; take fewer"
         ));
     }
     if blocks.is_empty() {
@@ -300,7 +300,8 @@ mod tests {
         assert!(compare((&a, "a"), (&a, "a"), 0, 1).unwrap_err().contains("resamples: 0"));
         assert!(compare((&a, "a"), (&a, "a"), MAX_RESAMPLES + 1, 1).is_err());
         let many: Vec<BenchRow> = (0..2000).map(|s| row("main", s, 0.2)).collect();
-        assert!(compare((&many, "a"), (&many, "a"), MAX_RESAMPLES, 1).unwrap_err().contains("draws, more than"));
+        let e = compare((&many, "a"), (&many, "a"), MAX_RESAMPLES, 1).unwrap_err();
+        assert!(e.contains("over 2000 paired surveys") && e.contains("draws, more than"), "{e}");
     }
 
     #[test]

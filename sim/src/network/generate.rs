@@ -563,8 +563,7 @@ mod tests {
         Network::from_layout(layout, &g.layout.name, Path::new(".")).unwrap_or_else(|e| panic!("{}: {e}\n{}", g.layout.name, g.text))
     }
 
-    /// Every family, over many seeds, loads through the layout checks and gives a route between
-    /// START and END whose map holds what the generator placed.
+    /// Ten layouts of each family from one seed: forty names, ten of them the mixture's.
     #[test]
     fn a_layouts_name_is_unique_across_families_for_one_seed_and_index() {
         let mut names = std::collections::BTreeMap::new();
@@ -581,6 +580,8 @@ mod tests {
         assert!(names.keys().filter(|n| n.starts_with("mixed-")).count() == 10);
     }
 
+    /// Every family, over many seeds, loads through the layout checks and gives a route between
+    /// START and END whose map holds what the generator placed.
     #[test]
     fn generated_layouts_load_and_their_maps_hold_what_was_placed() {
         let (mut bends, mut joints) = (0, 0);
