@@ -98,9 +98,19 @@ fn results_do_not_depend_on_threads_and_three_shards_merge_byte_identically() {
     // The rows: 6 surveys × 2 priors × 6 algorithms, with the documented columns.
     let csv = String::from_utf8(read(&merged.join("bench.csv"))).unwrap();
     let header = csv.lines().next().unwrap();
-    for col in ["error_rate", "within_1sigma", "within_2sigma", "feature_recall", "phantoms", "detection_precision", "error"] {
+    for col in [
+        "error_rate",
+        "expected_error_rate",
+        "within_1sigma",
+        "within_2sigma",
+        "feature_recall",
+        "phantoms",
+        "detection_precision",
+        "error",
+    ] {
         assert!(header.split(',').any(|c| c == col), "no column {col} in {header}");
     }
+    odometry_expects_the_error_rate_of_its_random_walk(&merged.join("bench.csv"));
     assert_eq!(csv.lines().count(), 1 + 6 * 2 * localize::slam::Algorithm::ALL.len());
     assert!(merged.join("layouts").read_dir().unwrap().count() == 3, "the generated layouts are kept");
 
@@ -120,6 +130,49 @@ fn results_do_not_depend_on_threads_and_three_shards_merge_byte_identically() {
         assert_eq!(read(&whole.join(f)), read(&sm.join(f)), "{f} differs after the sweep merge");
     }
     std::fs::remove_dir_all(d).unwrap();
+}
+
+/// P(|N(0, σ²)| > h) by Simpson's rule over [0, h] (0 for σ = 0).
+fn gaussian_tails_beyond(h: f64, sigma: f64) -> f64 {
+    if sigma == 0.0 {
+        return 0.0;
+    }
+    let n = 2000;
+    let dx = h / n as f64;
+    let f = |x: f64| (-0.5 * (x / sigma).powi(2)).exp() / (sigma * (2.0 * std::f64::consts::PI).sqrt());
+    let inner: f64 = (0..=n)
+        .map(|i| {
+            f(i as f64 * dx)
+                * if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                }
+        })
+        .sum();
+    1.0 - 2.0 * inner * dx / 3.0
+}
+
+/// Dead reckoning from a known start is a random walk: pose t's σ is σu·√t, so the error rate
+/// it expects of itself is the mean over its poses of P(|N(0, σu²t)| > 0.5 m), computed here
+/// by quadrature; every other row's expectation is a probability.
+fn odometry_expects_the_error_rate_of_its_random_walk(bench_csv: &Path) {
+    let rows: Vec<evaluation::bench::BenchRow> =
+        csv::Reader::from_path(bench_csv).expect("bench.csv opens").deserialize().collect::<Result<_, _>>().expect("bench.csv parses");
+    let mut checked = 0;
+    for r in &rows {
+        let expected = r.expected_error_rate.unwrap_or_else(|| panic!("no expected error rate in {r:?}"));
+        assert!((0.0..=1.0).contains(&expected), "{r:?}");
+        if r.algorithm == "odometry" {
+            let n = r.poses.expect("a row that ran has its pose count");
+            let walk = (0..n).map(|t| gaussian_tails_beyond(0.5, r.sigma_u_m * (t as f64).sqrt())).sum::<f64>() / n as f64;
+            assert!((expected - walk).abs() < 1e-6, "{expected} against {walk} for {r:?}");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 12, "6 surveys × 2 priors of odometry");
 }
 
 /// `compare`: a run against itself changes nothing; against a copy whose echo-slam rows with

@@ -96,9 +96,10 @@ fn every_table_has_its_documented_columns_and_the_values_of_its_json() {
     assert_eq!(rows.len(), poses.len());
     for (t, (row, p)) in rows.iter().zip(poses).enumerate() {
         assert_eq!((row[0].parse::<usize>().unwrap(), row[1].as_str()), (t, p["recording"].as_str().unwrap()));
-        for (col, key) in [(3, "x_m"), (4, "sigma_m"), (5, "true_x_m"), (6, "error_m")] {
+        for (col, key) in [(3, "x_m"), (4, "sigma_m"), (5, "off_probability"), (6, "true_x_m"), (7, "error_m")] {
             assert!(same(num(&row[col]), p[key].as_f64()), "pose {t} {key}: {row:?}");
         }
+        assert!((0.0..=1.0).contains(&p["off_probability"].as_f64().unwrap()), "pose {t}: {p}");
         let section = row[2].parse::<usize>().unwrap();
         assert!(result["sections"][section].as_array().unwrap().iter().any(|x| x.as_u64() == Some(t as u64)), "pose {t}");
     }

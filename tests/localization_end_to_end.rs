@@ -87,7 +87,7 @@ fn localize_command_writes_result_json_and_pictures() {
     for key in ["algorithm", "poses", "sections", "map", "metrics"] {
         assert!(r.get(key).is_some(), "result.json lacks {key}");
     }
-    for key in ["recording", "x_m", "sigma_m"] {
+    for key in ["recording", "x_m", "sigma_m", "off_probability"] {
         assert!(r["poses"][0].get(key).is_some(), "a pose lacks {key}");
     }
     for key in ["error_rate", "median_error_m", "mean_error_m", "max_error_m"] {

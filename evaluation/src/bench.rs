@@ -189,6 +189,10 @@ pub struct BenchRow {
     pub poses: Option<usize>,
     /// Share of poses off by more than 0.5 m.
     pub error_rate: Option<f64>,
+    /// The error rate the estimate expects of itself: the mean over its poses of their
+    /// probability to lie more than 0.5 m off (`localize::slam::Estimate::off_probability`).
+    #[serde(default)]
+    pub expected_error_rate: Option<f64>,
     /// Median |x̂ − x|, m.
     pub median_error_m: Option<f64>,
     /// Mean |x̂ − x|, m.
@@ -347,6 +351,7 @@ impl CheckedBench {
             algorithm: alg.name().into(),
             poses: None,
             error_rate: None,
+            expected_error_rate: None,
             median_error_m: None,
             mean_error_m: None,
             max_error_m: None,
@@ -434,6 +439,7 @@ impl CheckedBench {
                     Ok((est, model)) => {
                         let m = metrics(&est.x, &truth_x);
                         r.error_rate = Some(m.error_rate);
+                        r.expected_error_rate = Some(est.off_probability.iter().sum::<f64>() / est.off_probability.len().max(1) as f64);
                         r.median_error_m = Some(m.median_error_m);
                         r.mean_error_m = Some(m.mean_error_m);
                         r.max_error_m = Some(m.max_error_m);
@@ -597,6 +603,9 @@ pub struct CellStats {
     pub failures: usize,
     /// Mean, median and worst error rate over the rows that ran.
     pub error_rate: (Option<f64>, Option<f64>, Option<f64>),
+    /// Mean expected error rate (what the estimates claim of themselves; an honest claim
+    /// equals the mean error rate).
+    pub expected_error_rate: Option<f64>,
     /// Share of surveys with an error rate above the dead-reckoning baseline's.
     pub worse_than_odometry: Option<f64>,
     /// Mean shares of poses within 1σ and 2σ.
@@ -617,6 +626,7 @@ pub fn cell_stats(sel: &[&BenchRow]) -> CellStats {
         surveys: sel.len(),
         failures: sel.len() - ok.len(),
         error_rate: (mean(&er), median(&er), er.iter().copied().reduce(f64::max)),
+        expected_error_rate: mean(&col(|r| r.expected_error_rate)),
         worse_than_odometry: mean(&worse),
         within: (mean(&col(|r| r.within_1sigma)), mean(&col(|r| r.within_2sigma))),
         map: (mean(&col(|r| r.feature_recall)), mean(&col(|r| r.lateral_recall)), mean(&col(|r| r.phantoms.map(|p| p as f64)))),
@@ -640,7 +650,7 @@ pub fn summary(rows: &[BenchRow], header: &str) -> String {
         let in_block: Vec<&BenchRow> = rows.iter().filter(|r| b.holds(r)).collect();
         let _ = write!(
             out,
-            "\n## {}\n\n| family | algorithm | surveys | failed | mean error rate | median | worst | worse than odometry | median error (m) | within 1σ | within 2σ | feature recall | lateral recall | phantoms |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            "\n## {}\n\n| family | algorithm | surveys | failed | mean error rate | expected | median | worst | worse than odometry | median error (m) | within 1σ | within 2σ | feature recall | lateral recall | phantoms |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
             b.title()
         );
         for f in &families {
@@ -652,10 +662,11 @@ pub fn summary(rows: &[BenchRow], header: &str) -> String {
                 let c = cell_stats(&sel);
                 let _ = writeln!(
                     out,
-                    "| {f} | {a} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    "| {f} | {a} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                     c.surveys,
                     c.failures,
                     cell(c.error_rate.0),
+                    cell(c.expected_error_rate),
                     cell(c.error_rate.1),
                     cell(c.error_rate.2),
                     cell(c.worse_than_odometry),

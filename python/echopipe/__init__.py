@@ -194,12 +194,15 @@ def _float_samples(x, name: str, ndim: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Localization:
-    """Positions ``x_m`` and their standard deviations ``sigma_m`` (float64, one per pose), the
-    mapped ``features`` as (kind, x_m, l_m, probability), ``warnings``, and ``metrics``
-    (error_rate, median/mean/max error) when the survey's truth is known."""
+    """Positions ``x_m``, their standard deviations ``sigma_m`` and each one's probability
+    ``off_probability`` to lie more than 0.5 m off (float64, one per pose; its mean is the error
+    rate the estimate expects), the mapped ``features`` as (kind, x_m, l_m, probability),
+    ``warnings``, and ``metrics`` (error_rate, median/mean/max error) when the survey's truth is
+    known."""
 
     x_m: np.ndarray
     sigma_m: np.ndarray
+    off_probability: np.ndarray
     features: list
     warnings: list
     metrics: Optional[dict] = field(default=None)
@@ -237,8 +240,8 @@ def localize(survey: Survey, echoes: Optional[list] = None, algorithm: str = "ec
     if echoes is None:
         echoes = detect(survey)
     pairs = [(np.asarray(d, dtype=float).tolist(), np.asarray(a, dtype=float).tolist()) for d, a in echoes]
-    x, sigma, features, warnings, metrics = _native.localize(survey._native, pairs, algorithm, priors)
-    return Localization(x, sigma, features, warnings, metrics)
+    x, sigma, off, features, warnings, metrics = _native.localize(survey._native, pairs, algorithm, priors)
+    return Localization(x, sigma, off, features, warnings, metrics)
 
 
 def survey_row(network_toml: str, seed: int, algorithm: str = "echo-slam", priors: str = "start", **settings) -> dict:

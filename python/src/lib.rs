@@ -438,8 +438,8 @@ fn detect<'py>(py: Python<'py>, survey: &NativeSurvey, settings: Option<&Bound<'
     Ok(out)
 }
 
-/// Localizes as `echopipe localize`: (x, σ, features as (kind, x, l, probability) tuples,
-/// warnings, metrics or None).
+/// Localizes as `echopipe localize`: (x, σ, each pose's probability to lie more than 0.5 m
+/// off, features as (kind, x, l, probability) tuples, warnings, metrics or None).
 #[pyfunction(name = "localize")]
 #[pyo3(signature = (survey, echoes, algorithm = "echo-slam", priors = "start"))]
 #[allow(clippy::type_complexity)]
@@ -449,8 +449,14 @@ fn localize_survey<'py>(
     echoes: Vec<(Vec<f64>, Vec<f64>)>,
     algorithm: &str,
     priors: &str,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Vec<(String, f64, f64, f64)>, Vec<String>, Option<Bound<'py, PyDict>>)>
-{
+) -> PyResult<(
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Vec<(String, f64, f64, f64)>,
+    Vec<String>,
+    Option<Bound<'py, PyDict>>,
+)> {
     let algorithm = Algorithm::from_name(algorithm).ok_or_else(|| {
         let names: Vec<&str> = Algorithm::ALL.iter().map(|a| a.name()).collect();
         value_error(format!("algorithm must be one of {}, got {algorithm:?}", names.join(", ")))
@@ -502,7 +508,7 @@ fn localize_survey<'py>(
     };
     let features = est.features.iter().map(|f| (format!("{:?}", f.kind).to_lowercase(), f.x_m, f.l_m, f.probability)).collect();
     let warnings = est.warnings.iter().map(|w| w.to_string()).collect();
-    Ok((est.x.into_pyarray(py), est.sigma.into_pyarray(py), features, warnings, m))
+    Ok((est.x.into_pyarray(py), est.sigma.into_pyarray(py), est.off_probability.into_pyarray(py), features, warnings, m))
 }
 
 /// The paper's evaluation on the measurement-level simulator, as `echopipe sweep`: the rows of

@@ -60,6 +60,7 @@ def test_simulate_detect_localize_equal_the_command_line(lab_cli, tmp_path):
     cli_result = json.loads((lab_cli / "localize_echo-slam" / "result.json").read_text())
     assert result.x_m.tolist() == [p["x_m"] for p in cli_result["poses"]]
     assert result.sigma_m.tolist() == [p["sigma_m"] for p in cli_result["poses"]]
+    assert result.off_probability.tolist() == [p["off_probability"] for p in cli_result["poses"]]
     assert result.metrics == pytest.approx(cli_result["metrics"], rel=0, abs=0)
     assert echopipe.localize(survey).x_m.tolist() == result.x_m.tolist()   # echoes default to detect()
     # The truth: truth.json's positions, map and arrivals.

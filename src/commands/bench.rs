@@ -77,7 +77,7 @@ pub fn write_outputs(dir: &Path, manifest: &RunManifest, rows: &[BenchRow], timi
     write_bytes_atomic(&dir.join("timing.csv"), to_csv(timing).map_err(anyhow::Error::msg)?.as_bytes())?;
     let rows: Vec<BenchRow> = from_csv(&text, "bench.csv").map_err(anyhow::Error::msg)?;
     let header = format!(
-        "Settings: {}.\n\nError rate: share of poses off by more than 0.5 m. *Worse than odometry*: share of surveys whose error rate exceeds dead reckoning's (odometry-ends with both ends known). *Within kσ*: share of poses whose error is within k times the reported σ (an honest σ gives 0.68 and 0.95). Feature recall and phantoms follow the matching rule of `localize::slam::metrics::map_score`; lateral recall is the same rule over the true laterals of 1 m or more whose far end the front end detected (`localize::slam::metrics::lateral_recall`).",
+        "Settings: {}.\n\nError rate: share of poses off by more than 0.5 m. *Expected*: the error rate the estimates claim, the mean of each pose's probability to lie more than 0.5 m off (an honest claim equals the mean error rate). *Worse than odometry*: share of surveys whose error rate exceeds dead reckoning's (odometry-ends with both ends known). *Within kσ*: share of poses whose error is within k times the reported σ (an honest σ gives 0.68 and 0.95). Feature recall and phantoms follow the matching rule of `localize::slam::metrics::map_score`; lateral recall is the same rule over the true laterals of 1 m or more whose far end the front end detected (`localize::slam::metrics::lateral_recall`).",
         serde_json::Value::Object(manifest.settings.clone())
     );
     let sum = summary(&rows, &header);

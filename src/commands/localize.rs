@@ -46,6 +46,8 @@ struct PoseOut<'a> {
     recording: &'a str,
     x_m: f64,
     sigma_m: f64,
+    /// The probability that the pose lies more than 0.5 m from x_m.
+    off_probability: f64,
     /// The true position, when truth.json is there.
     #[serde(skip_serializing_if = "Option::is_none")]
     true_x_m: Option<f64>,
@@ -67,6 +69,7 @@ struct PoseRow<'a> {
     section: usize,
     x_m: f64,
     sigma_m: f64,
+    off_probability: f64,
     true_x_m: Option<f64>,
     error_m: Option<f64>,
 }
@@ -163,12 +166,13 @@ pub fn write_run(run: &Run, out: &Path, echo_source: &str) -> anyhow::Result<()>
             .survey
             .recordings
             .iter()
-            .zip(run.estimate.x.iter().zip(&run.estimate.sigma))
+            .zip(run.estimate.x.iter().zip(&run.estimate.sigma).zip(&run.estimate.off_probability))
             .enumerate()
-            .map(|(t, (r, (&x, &s)))| PoseOut {
+            .map(|(t, (r, ((&x, &s), &p)))| PoseOut {
                 recording: &r.file,
                 x_m: x,
                 sigma_m: s,
+                off_probability: p,
                 true_x_m: truth_at(t),
                 error_m: truth_at(t).map(|tx| (x - tx).abs()),
             })
@@ -187,13 +191,14 @@ pub fn write_run(run: &Run, out: &Path, echo_source: &str) -> anyhow::Result<()>
         section: section_of(t),
         x_m: p.x_m,
         sigma_m: p.sigma_m,
+        off_probability: p.off_probability,
         true_x_m: p.true_x_m,
         error_m: p.error_m,
     });
     let poses_csv = out.join("poses.csv");
     write_bytes_atomic(
         &poses_csv,
-        &csv_bytes(&poses_csv, &["pose", "recording", "section", "x_m", "sigma_m", "true_x_m", "error_m"], poses)?,
+        &csv_bytes(&poses_csv, &["pose", "recording", "section", "x_m", "sigma_m", "off_probability", "true_x_m", "error_m"], poses)?,
     )?;
     let rows = features.iter().map(|f| FeatureRow {
         kind: f.kind,
@@ -256,6 +261,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         run.estimate.x.len(),
         run.estimate.sections.len(),
         run.estimate.features.len()
+    );
+    let p = &run.estimate.off_probability;
+    crate::say!(
+        "expected error rate {:.3} (the mean over the poses of each one's chance to lie more than 0.5 m off)",
+        p.iter().sum::<f64>() / p.len().max(1) as f64
     );
     if let Some(m) = run.metrics {
         crate::say!(

@@ -59,6 +59,31 @@ pub fn within_sigmas(estimate: &[f64], sigma: &[f64], truth: &[f64], k: f64) -> 
     (0..n).filter(|&t| (estimate[t] - truth[t]).abs() <= k * sigma[t]).count() as f64 / n as f64
 }
 
+/// The probability that a pose lies more than [`ERROR_THRESHOLD_M`] from its estimate, the
+/// share of such poses being the error rate: the chance each pose counts against it. The pose's
+/// position is taken as a mixture of Gaussians, `components` (π_k, d_k) with weights π_k
+/// (summing to 1) centred d_k from the estimate, each with standard deviation `sigma`:
+/// P = Σ_k π_k·[Φ((−h − d_k)/σ) + Φ((d_k − h)/σ)], h the threshold, Φ the standard normal
+/// distribution function. One component at 0 is a Gaussian σ: P = erfc(h/(σ√2)), 0.05 at
+/// σ = h/1.96. With σ = 0 a component counts wholly when |d_k| > h.
+pub fn off_probability(components: &[(f64, f64)], sigma: f64) -> f64 {
+    let h = ERROR_THRESHOLD_M;
+    let phi = |z: f64| 0.5 * libm::erfc(-z / std::f64::consts::SQRT_2);
+    let p: f64 = components
+        .iter()
+        .map(|&(w, d)| {
+            if sigma > 0.0 {
+                w * (phi((-h - d) / sigma) + phi((d - h) / sigma))
+            } else if d.abs() > h {
+                w
+            } else {
+                0.0
+            }
+        })
+        .sum();
+    p.clamp(0.0, 1.0)
+}
+
 /// How far a mapped feature may lie from a true one and still match it, in x and in l, m.
 pub const MAP_MATCH_M: f64 = 0.5;
 
@@ -147,6 +172,41 @@ pub fn lateral_recall(mapped: &[(f64, f64)], truth: &TrueMap, heard: &[bool]) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// P(|X| > h) for X a mixture, by the trapezoid rule over ±12σ around each component.
+    fn off_by_quadrature(components: &[(f64, f64)], sigma: f64) -> f64 {
+        let density = |x: f64| -> f64 {
+            components
+                .iter()
+                .map(|&(w, d)| w * (-0.5 * ((x - d) / sigma).powi(2)).exp() / (sigma * (2.0 * std::f64::consts::PI).sqrt()))
+                .sum()
+        };
+        let (lo, hi) = (-30.0, 30.0);
+        let n = 600_000;
+        let dx = (hi - lo) / n as f64;
+        (0..=n).map(|i| lo + i as f64 * dx).filter(|x| x.abs() > ERROR_THRESHOLD_M).map(|x| density(x) * dx).sum()
+    }
+
+    #[test]
+    fn the_off_probability_of_a_gaussian_is_its_two_tails_beyond_the_threshold() {
+        // σ = h/1.96: the 95 % interval ends at the threshold.
+        assert!((off_probability(&[(1.0, 0.0)], ERROR_THRESHOLD_M / 1.959_964) - 0.05).abs() < 1e-6);
+        // One σ: 2·(1 − Φ(1)) = 0.3173.
+        assert!((off_probability(&[(1.0, 0.0)], ERROR_THRESHOLD_M) - 0.317_310_5).abs() < 1e-6);
+        assert_eq!(off_probability(&[(1.0, 0.0)], 0.0), 0.0);
+        assert_eq!(off_probability(&[(0.7, 0.0), (0.3, 2.0)], 0.0), 0.3);
+    }
+
+    #[test]
+    fn the_off_probability_of_a_mixture_equals_its_density_integrated_beyond_the_threshold() {
+        for (components, sigma) in
+            [(vec![(0.8, 0.0), (0.2, 2.2)], 0.3), (vec![(0.5, 0.0), (0.3, -0.6), (0.2, 0.45)], 0.12), (vec![(0.9, 0.0), (0.1, 1.1)], 0.8)]
+        {
+            let p = off_probability(&components, sigma);
+            let q = off_by_quadrature(&components, sigma);
+            assert!((p - q).abs() < 1e-4, "{components:?} σ {sigma}: {p} against {q}");
+        }
+    }
 
     #[test]
     fn calibration_and_map_score_by_hand() {

@@ -429,6 +429,11 @@ pub struct Estimate {
     pub x: Vec<f64>,
     /// Marginal standard deviations, m.
     pub sigma: Vec<f64>,
+    /// Per pose, the probability that it lies more than the error threshold (0.5 m) from x̂
+    /// (`metrics::off_probability`): its mean is the error rate the estimate expects of
+    /// itself. Echo-slam's is the mixture of its competing associations (see
+    /// `echo_slam::run`); the other algorithms' is their Gaussian σ's.
+    pub off_probability: Vec<f64>,
     /// Pipe sections (the paper's Advanced only).
     pub sections: Vec<Range<usize>>,
     /// The (x, l) probability map (the paper's Advanced only).
@@ -447,6 +452,7 @@ impl Estimate {
             algorithm,
             x: Vec::new(),
             sigma: Vec::new(),
+            off_probability: Vec::new(),
             sections: vec![Range { start: 0, end: n }],
             map: None,
             features: Vec::new(),
@@ -459,6 +465,11 @@ impl Estimate {
     pub fn maps(&self) -> bool {
         matches!(self.algorithm, Algorithm::EchoSlam | Algorithm::Advanced)
     }
+}
+
+/// Per pose, the chance of an error beyond the threshold under a Gaussian of each σ.
+fn gaussian_off_probability(sigma: &[f64]) -> Vec<f64> {
+    sigma.iter().map(|&s| metrics::off_probability(&[(1.0, 0.0)], s)).collect()
 }
 
 /// Settings of the paper's two algorithms (Advanced and Simple).
@@ -583,6 +594,7 @@ impl Localizer {
             est.x = vec![input.start_m];
             est.sigma = vec![PRIOR_SIGMA_M];
             est.warnings.push(Warning::SinglePose);
+            est.off_probability = gaussian_off_probability(&est.sigma);
             return Ok((est, None));
         }
         let s = &self.settings;
@@ -607,6 +619,9 @@ impl Localizer {
             Algorithm::Simple => simple::run(input, &s.paper, &mut est),
             Algorithm::Advanced => advanced::run(input, &s.paper, &mut est),
             Algorithm::EchoSlam => model = echo_slam::run(input, &s.echo_slam, &mut est),
+        }
+        if est.off_probability.len() != est.x.len() {
+            est.off_probability = gaussian_off_probability(&est.sigma);
         }
         Ok((est, model))
     }

@@ -42,7 +42,10 @@
 //! 3. **Uncertainty**: the marginal σ of each pose from the selected inverse of the joint
 //!    information matrix, widened by the spread of the competing hypotheses the searches kept
 //!    (weighted by their tempered likelihood: the mixture's variance; see
-//!    [`EchoSlamSettings::evidence_temperature`]). Warnings mark poses where
+//!    [`EchoSlamSettings::evidence_temperature`]). The same mixture, each component a Gaussian
+//!    of the joint solve's σ, gives each pose's probability of lying more than 0.5 m from the
+//!    estimate (`Estimate::off_probability`): a mixture is two-humped where the associations
+//!    disagree, which one σ cannot say. Warnings mark poses where
 //!    another association is nearly as likely, where the echoes move the robot far from its
 //!    odometry, and where strong echoes are left unexplained.
 //! 4. **Map** ([`interpret`]): the reflectors and laterals the point tracks reveal, with σ.
@@ -56,7 +59,7 @@ pub mod filter;
 pub mod interpret;
 pub mod tracks;
 
-use super::metrics::{ERROR_THRESHOLD_M, FAILED_SURVEY_ERROR_RATE};
+use super::metrics::{ERROR_THRESHOLD_M, FAILED_SURVEY_ERROR_RATE, off_probability};
 use super::{Constraints, Estimate, Input, Warning};
 
 /// Settings of echo-slam.
@@ -361,16 +364,21 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) -> Option<Mo
     // (the competing hypotheses' weight there), and their farthest placement.
     let mut p_off = vec![0.0_f64; n];
     let mut spread = vec![0.0_f64; n];
+    // Per pose, the mixture's components (weight, offset from the estimate): the best
+    // association's, and each competitor's.
+    let mut components: Vec<Vec<(f64, f64)>> = vec![vec![(1.0 / total, 0.0)]; n];
     for (h, w) in competing.iter().zip(&weights) {
         for t in 0..n {
             let d = h.x[t] - best.x[t];
             var[t] += w / total * d * d;
+            components[t].push((w / total, d));
             if d.abs() > ERROR_THRESHOLD_M {
                 p_off[t] += w / total;
                 spread[t] = spread[t].max(d.abs());
             }
         }
     }
+    est.off_probability = components.iter().zip(&solved.sigma).map(|(c, &sigma)| off_probability(c, sigma)).collect();
     for r in runs(&p_off, |v| v > s.ambiguity_warning_probability) {
         let m = spread[r.clone()].iter().copied().fold(0.0, f64::max);
         est.warnings.push(Warning::Ambiguous { poses: r, spread_m: m });
@@ -819,6 +827,9 @@ mod tests {
         for (t, (a, b)) in est.x.iter().zip(&x).enumerate() {
             assert!((a - b).abs() < 0.1, "pose {t}: {a:.2} vs {b:.2} (a shift of l = {l} would be the ghost)");
         }
+        // Right everywhere, and it says so: the ghost keeps a little weight past the junction,
+        // but no pose claims a chance of 5 % to be off.
+        assert!(est.off_probability.iter().all(|&p| p < 0.05), "{:?}", est.off_probability);
         assert!(
             est.features
                 .iter()
@@ -1031,6 +1042,10 @@ mod tests {
         let e = run(&Input::without_amplitudes(vec![Vec::new(); x.len()], u.clone(), 0.1, 0.5, x[0], None, 40.0));
         assert_eq!(e.x.len(), x.len());
         assert!(e.warnings.contains(&Warning::NoEchoConstraint), "{:?}", e.warnings);
+        // Its claim is dead reckoning's: pose t's σ is σu√t, and from t = 1 on (σ = 0.5 m, one
+        // threshold) at least 2·(1 − Φ(1)) = 0.32 of being off.
+        assert_eq!(e.off_probability.len(), x.len());
+        assert!(e.off_probability[0] < 1e-9 && e.off_probability[1..].iter().all(|&p| p > 0.317), "{:?}", e.off_probability);
         // All clutter: a result of the right length with finite σ.
         let junk: Vec<Vec<f64>> = (0..x.len()).map(|t| (0..15).map(|k| ((t * 37 + k * 23) % 97) as f64 * 0.41 + 0.5).collect()).collect();
         let e = run(&Input::without_amplitudes(junk, u.clone(), 0.1, 0.5, x[0], None, 40.0));
