@@ -52,7 +52,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     for alg in Algorithm::ALL {
         let run = run_on(&data, &echoes, alg, true)?;
         write_run(&run, &a.out.join(format!("localize_{}", alg.name())), "detected")?;
-        table.push((alg, run.metrics.ok_or_else(|| anyhow::anyhow!("{}: the demo survey has no truth.json", data.display()))?));
+        let p = &run.estimate.off_probability;
+        let expected = p.iter().sum::<f64>() / p.len().max(1) as f64;
+        table.push((alg, expected, run.metrics.ok_or_else(|| anyhow::anyhow!("{}: the demo survey has no truth.json", data.display()))?));
     }
     let detected: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();
     crate::say!("EchoPipe demo on {} ({}), route {} of {:.1} m", net.name, net.source, route.label(net), route.length_m);
@@ -64,11 +66,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     crate::say!("| detection precision | {:.3} |", score.precision());
     crate::say!("| detection recall (first/second order) | {:.3} |", score.recall());
     crate::say!();
-    crate::say!("| algorithm | error rate | median error (m) | max error (m) |");
-    crate::say!("|---|---|---|---|");
-    for (alg, m) in &table {
-        crate::say!("| {} | {:.3} | {:.3} | {:.3} |", alg.name(), m.error_rate, m.median_error_m, m.max_error_m);
+    crate::say!("| algorithm | error rate | expected | median error (m) | max error (m) |");
+    crate::say!("|---|---|---|---|---|");
+    for (alg, expected, m) in &table {
+        crate::say!("| {} | {:.3} | {expected:.3} | {:.3} | {:.3} |", alg.name(), m.error_rate, m.median_error_m, m.max_error_m);
     }
+    crate::say!();
+    crate::say!("Expected: the error rate each estimate claims, the mean of its poses' chance to lie more than 0.5 m off.");
     crate::say!();
     crate::say!(
         "wrote {}: network.svg/.png, ir.svg/.png, ir_stack.svg/.png, localize_*/ (result.json, poses.csv, features.csv, trajectory.svg, map.svg/.png), survey/",

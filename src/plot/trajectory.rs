@@ -9,16 +9,21 @@ use std::path::Path;
 /// Position against pose index: the estimate with its reported ±2σ band, dead reckoning and
 /// truth; the estimate's points coloured by pipe section (alternating), and the route's ends
 /// (0 and `route_length_m`) as dashed lines, so an estimate past the end of the pipe shows.
+/// Below it, each pose's probability of lying more than 0.5 m off, whose mean (the error rate
+/// the estimate expects) is in the caption: where the estimate doubts itself, without a truth
+/// to compare.
 pub fn draw(est: &Estimate, dead_reckoning: &[f64], truth: Option<&[f64]>, route_length_m: f64, path: &Path) -> anyhow::Result<()> {
     let n = est.x.len();
     let band = est.x.iter().zip(&est.sigma).flat_map(|(&x, &s)| [x - 2.0 * s, x + 2.0 * s]);
     let all = band.chain(dead_reckoning.iter().copied()).chain(truth.unwrap_or(&[]).iter().copied()).chain([0.0, route_length_m]);
     let (lo, hi) = all.filter(|v| v.is_finite()).fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
     let pad = 0.05 * (hi - lo).max(1.0);
-    crate::draw_to!(path, (1000, 550), |root| {
+    let expected = est.off_probability.iter().sum::<f64>() / est.off_probability.len().max(1) as f64;
+    crate::draw_to!(path, (1000, 700), |root| {
         root.fill(&WHITE).map_err(super::pe)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(format!("Localization: {}", est.algorithm.name()), ("sans-serif", 20))
+        let (top, bottom) = root.split_vertically(550);
+        let mut chart = ChartBuilder::on(&top)
+            .caption(format!("Localization: {} (expected error rate {expected:.3})", est.algorithm.name()), ("sans-serif", 20))
             .margin(15)
             .x_label_area_size(35)
             .y_label_area_size(55)
@@ -62,6 +67,24 @@ pub fn draw(est: &Estimate, dead_reckoning: &[f64], truth: Option<&[f64]>, route
             }
         }
         super::legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+        let mut doubt = ChartBuilder::on(&bottom)
+            .margin_left(15)
+            .margin_right(15)
+            .margin_bottom(10)
+            .x_label_area_size(30)
+            .y_label_area_size(55)
+            .build_cartesian_2d(-0.5..(n as f64 - 0.5), 0.0..1.0)
+            .map_err(super::pe)?;
+        doubt.configure_mesh().x_desc("pose").y_desc("P(off > 0.5 m)").y_labels(3).draw().map_err(super::pe)?;
+        let bar = super::colour(1).mix(0.7);
+        doubt
+            .draw_series(
+                est.off_probability
+                    .iter()
+                    .enumerate()
+                    .map(|(t, &p)| Rectangle::new([(t as f64 - 0.4, 0.0), (t as f64 + 0.4, p)], bar.filled())),
+            )
+            .map_err(super::pe)?;
     })
 }
 
