@@ -173,7 +173,7 @@ pub fn lateral_recall(mapped: &[(f64, f64)], truth: &TrueMap, heard: &[bool]) ->
 mod tests {
     use super::*;
 
-    /// P(|X| > h) for X a mixture, by the trapezoid rule over ±12σ around each component.
+    /// P(|X| > h) for X a mixture, by a Riemann sum of its density on a 0.1 mm grid over ±30 m.
     fn off_by_quadrature(components: &[(f64, f64)], sigma: f64) -> f64 {
         let density = |x: f64| -> f64 {
             components
