@@ -247,12 +247,20 @@ def localize(survey: Survey, echoes: Optional[list] = None, algorithm: str = "ec
 def survey_row(network_toml: str, seed: int, algorithm: str = "echo-slam", priors: str = "start", **settings) -> dict:
     """Simulates, detects and localizes one survey of the layout ``network_toml`` (TOML text):
     one plain row (seed, poses, error_rate, median_error_m, mean_error_m, max_error_m,
-    within_2sigma) — the unit of work :mod:`echopipe.dask` sends to a worker."""
+    within_2sigma, and expected_error_rate: the error rate the estimate claims, the mean of its
+    poses' chance to lie more than 0.5 m off) — the unit of work :mod:`echopipe.dask` sends to
+    a worker."""
     net = Network.from_toml(network_toml)
     survey = simulate(net, seed=seed, **settings)
     result = localize(survey, detect(survey), algorithm=algorithm, priors=priors)
     error = np.abs(result.x_m - survey.true_x_m)
-    return {"seed": seed, "poses": len(result.x_m), **result.metrics, "within_2sigma": float(np.mean(error <= 2 * result.sigma_m))}
+    return {
+        "seed": seed,
+        "poses": len(result.x_m),
+        **result.metrics,
+        "within_2sigma": float(np.mean(error <= 2 * result.sigma_m)),
+        "expected_error_rate": float(np.mean(result.off_probability)),
+    }
 
 
 def survey_rows(network, seeds, algorithm: str = "echo-slam", priors: str = "start", **settings):

@@ -218,6 +218,7 @@ def test_the_dask_path_on_a_local_cluster_equals_the_serial_run():
         parallel = echopipe.dask.survey_rows(client, LAB, seeds=[1, 2, 3, 4], sigma_u_m=0.5)
     assert parallel.equals(serial), (parallel, serial)
     assert list(serial.seed) == [1, 2, 3, 4] and (serial.poses > 10).all()
+    assert serial.expected_error_rate.between(0, 1).all()
 
 
 def test_sweep_returns_the_command_lines_sweep_csv(tmp_path):
