@@ -608,6 +608,8 @@ pub struct CellStats {
     pub expected_error_rate: Option<f64>,
     /// Share of surveys with an error rate above the dead-reckoning baseline's.
     pub worse_than_odometry: Option<f64>,
+    /// How many of those carry no warning (the "never unflagged").
+    pub worse_unflagged: usize,
     /// Mean shares of poses within 1σ and 2σ.
     pub within: (Option<f64>, Option<f64>),
     /// Mean feature recall, lateral recall and phantoms per survey.
@@ -620,7 +622,8 @@ pub struct CellStats {
 pub fn cell_stats(sel: &[&BenchRow]) -> CellStats {
     let ok: Vec<&&BenchRow> = sel.iter().filter(|r| r.error.is_empty()).collect();
     let er: Vec<f64> = ok.iter().filter_map(|r| r.error_rate).collect();
-    let worse: Vec<f64> = ok.iter().filter_map(|r| Some(if r.error_rate? > r.baseline_error_rate? + 1e-12 { 1.0 } else { 0.0 })).collect();
+    let is_worse = |r: &BenchRow| r.error_rate.zip(r.baseline_error_rate).map(|(e, b)| e > b + 1e-12);
+    let worse: Vec<f64> = ok.iter().filter_map(|r| is_worse(r).map(|w| if w { 1.0 } else { 0.0 })).collect();
     let col = |f: fn(&BenchRow) -> Option<f64>| -> Vec<f64> { ok.iter().filter_map(|r| f(r)).collect() };
     CellStats {
         surveys: sel.len(),
@@ -628,6 +631,7 @@ pub fn cell_stats(sel: &[&BenchRow]) -> CellStats {
         error_rate: (mean(&er), median(&er), er.iter().copied().reduce(f64::max)),
         expected_error_rate: mean(&col(|r| r.expected_error_rate)),
         worse_than_odometry: mean(&worse),
+        worse_unflagged: ok.iter().filter(|r| is_worse(r) == Some(true) && r.warnings == 0).count(),
         within: (mean(&col(|r| r.within_1sigma)), mean(&col(|r| r.within_2sigma))),
         map: (mean(&col(|r| r.feature_recall)), mean(&col(|r| r.lateral_recall)), mean(&col(|r| r.phantoms.map(|p| p as f64)))),
         median_error_m: median(&col(|r| r.median_error_m)),
@@ -650,7 +654,7 @@ pub fn summary(rows: &[BenchRow], header: &str) -> String {
         let in_block: Vec<&BenchRow> = rows.iter().filter(|r| b.holds(r)).collect();
         let _ = write!(
             out,
-            "\n## {}\n\n| family | algorithm | surveys | failed | mean error rate | expected | median | worst | worse than odometry | median error (m) | within 1σ | within 2σ | feature recall | lateral recall | phantoms |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            "\n## {}\n\n| family | algorithm | surveys | failed | mean error rate | expected | median | worst | worse than odometry (unflagged) | median error (m) | within 1σ | within 2σ | feature recall | lateral recall | phantoms |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
             b.title()
         );
         for f in &families {
@@ -669,7 +673,7 @@ pub fn summary(rows: &[BenchRow], header: &str) -> String {
                     cell(c.expected_error_rate),
                     cell(c.error_rate.1),
                     cell(c.error_rate.2),
-                    cell(c.worse_than_odometry),
+                    format!("{} ({})", cell(c.worse_than_odometry), c.worse_unflagged),
                     cell(c.median_error_m),
                     cell(c.within.0),
                     cell(c.within.1),
@@ -788,6 +792,25 @@ mod tests {
         assert!(text.contains("| main | 4 | 2 | 1 | 1 |"), "{text}");
         // A run where every survey passes has no such table.
         assert!(!summary(&rows[4..], "test").contains("by cause"));
+    }
+
+    #[test]
+    fn surveys_worse_than_odometry_are_counted_with_those_that_carry_no_warning() {
+        let r = |error_rate: f64, baseline: f64, warnings: usize| BenchRow {
+            family: "main".into(),
+            priors: "x0".into(),
+            sigma_u_m: 0.5,
+            algorithm: Algorithm::EchoSlam.name().into(),
+            error_rate: Some(error_rate),
+            baseline_error_rate: Some(baseline),
+            warnings,
+            ..BenchRow::default()
+        };
+        // Worse and warned, worse and silent, as good as odometry and silent, better.
+        let rows = [r(0.6, 0.4, 2), r(0.5, 0.3, 0), r(0.3, 0.3, 0), r(0.0, 0.5, 1)];
+        let c = cell_stats(&rows.iter().collect::<Vec<_>>());
+        assert_eq!((c.worse_than_odometry, c.worse_unflagged), (Some(0.5), 1));
+        assert!(summary(&rows, "test").contains("| 0.500 (1) |"), "{}", summary(&rows, "test"));
     }
 
     #[test]
