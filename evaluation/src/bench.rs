@@ -666,14 +666,15 @@ pub fn summary(rows: &[BenchRow], header: &str) -> String {
                 let c = cell_stats(&sel);
                 let _ = writeln!(
                     out,
-                    "| {f} | {a} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    "| {f} | {a} | {} | {} | {} | {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} | {} |",
                     c.surveys,
                     c.failures,
                     cell(c.error_rate.0),
                     cell(c.expected_error_rate),
                     cell(c.error_rate.1),
                     cell(c.error_rate.2),
-                    format!("{} ({})", cell(c.worse_than_odometry), c.worse_unflagged),
+                    cell(c.worse_than_odometry),
+                    c.worse_unflagged,
                     cell(c.median_error_m),
                     cell(c.within.0),
                     cell(c.within.1),
