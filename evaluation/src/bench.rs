@@ -439,7 +439,7 @@ impl CheckedBench {
                     Ok((est, model)) => {
                         let m = metrics(&est.x, &truth_x);
                         r.error_rate = Some(m.error_rate);
-                        r.expected_error_rate = Some(est.off_probability.iter().sum::<f64>() / est.off_probability.len().max(1) as f64);
+                        r.expected_error_rate = Some(est.expected_error_rate());
                         r.median_error_m = Some(m.median_error_m);
                         r.mean_error_m = Some(m.mean_error_m);
                         r.max_error_m = Some(m.max_error_m);

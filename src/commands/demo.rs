@@ -52,9 +52,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     for alg in Algorithm::ALL {
         let run = run_on(&data, &echoes, alg, true)?;
         write_run(&run, &a.out.join(format!("localize_{}", alg.name())), "detected")?;
-        let p = &run.estimate.off_probability;
-        let expected = p.iter().sum::<f64>() / p.len().max(1) as f64;
-        table.push((alg, expected, run.metrics.ok_or_else(|| anyhow::anyhow!("{}: the demo survey has no truth.json", data.display()))?));
+        table.push((
+            alg,
+            run.estimate.expected_error_rate(),
+            run.metrics.ok_or_else(|| anyhow::anyhow!("{}: the demo survey has no truth.json", data.display()))?,
+        ));
     }
     let detected: usize = echoes.recordings.iter().map(|r| r.distances_m.len()).sum();
     crate::say!("EchoPipe demo on {} ({}), route {} of {:.1} m", net.name, net.source, route.label(net), route.length_m);

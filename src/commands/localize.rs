@@ -262,10 +262,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         run.estimate.sections.len(),
         run.estimate.features.len()
     );
-    let p = &run.estimate.off_probability;
     crate::say!(
         "expected error rate {:.3} (the mean over the poses of each one's chance to lie more than 0.5 m off)",
-        p.iter().sum::<f64>() / p.len().max(1) as f64
+        run.estimate.expected_error_rate()
     );
     if let Some(m) = run.metrics {
         crate::say!(

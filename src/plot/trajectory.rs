@@ -18,7 +18,7 @@ pub fn draw(est: &Estimate, dead_reckoning: &[f64], truth: Option<&[f64]>, route
     let all = band.chain(dead_reckoning.iter().copied()).chain(truth.unwrap_or(&[]).iter().copied()).chain([0.0, route_length_m]);
     let (lo, hi) = all.filter(|v| v.is_finite()).fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
     let pad = 0.05 * (hi - lo).max(1.0);
-    let expected = est.off_probability.iter().sum::<f64>() / est.off_probability.len().max(1) as f64;
+    let expected = est.expected_error_rate();
     crate::draw_to!(path, (1000, 700), |root| {
         root.fill(&WHITE).map_err(super::pe)?;
         let (top, bottom) = root.split_vertically(550);

@@ -461,6 +461,12 @@ impl Estimate {
         }
     }
 
+    /// The error rate the estimate expects of itself: the mean over its poses of
+    /// [`Estimate::off_probability`] (0 without poses).
+    pub fn expected_error_rate(&self) -> f64 {
+        self.off_probability.iter().sum::<f64>() / self.off_probability.len().max(1) as f64
+    }
+
     /// Whether the algorithm makes a map (its features are then worth scoring).
     pub fn maps(&self) -> bool {
         matches!(self.algorithm, Algorithm::EchoSlam | Algorithm::Advanced)
