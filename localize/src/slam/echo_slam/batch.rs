@@ -420,9 +420,81 @@ pub fn solve(input: &Input, h: &Hypothesis, sigma_z: f64, s: &EchoSlamSettings) 
     })
 }
 
+/// The log-likelihood of the known end given a hypothesis's association, nats: the joint
+/// solve of its poses and tracks from the start alone predicts the last pose as N(x̂, σ²)
+/// (the problem is linear, so this is the exact conditional), and the end is scored by that
+/// density. A forward pass cannot weigh the end itself: its tracks are placed in the
+/// lineage's own frame, which drifts with the odometry, so forcing the last pose onto the end
+/// misplaces every echo there and penalises a right association for the drift the joint
+/// solve removes. `None` without a known end or when the graph is singular.
+pub fn end_evidence(input: &Input, h: &Hypothesis, sigma_z: f64, s: &EchoSlamSettings) -> Option<f64> {
+    let end = input.end_m?;
+    let open = Input { end_m: None, ..input.clone() };
+    let n = open.echoes.len();
+    let (mut sides, _) = collect(h, &open);
+    let mut p = positions(&sides, &h.x, &open);
+    let mut thinned = 0;
+    let g = within_budget(&open, &mut sides, &h.x, &mut p, sigma_z, s, MAX_COST_PER_VARIABLE, &mut thinned);
+    let sol = solve_robust(&g, GncSettings { threshold: s.gate_sigmas, ..GncSettings::default() }, true)?;
+    let (mean, sigma) = (sol.solution.x[n - 1], sol.solution.sigma[n - 1].hypot(crate::slam::PRIOR_SIGMA_M));
+    let z = (end - mean) / sigma;
+    Some(-0.5 * z * z - sigma.ln() - 0.5 * (2.0 * std::f64::consts::PI).ln())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::slam::echo_slam::filter::Assignment;
+
+    /// A survey of `n` poses 2 m apart from 0.5 m whose odometry over-reads every step by
+    /// `bias` m, hearing a reflector at 30 m ahead at every pose (noise-free), the end known
+    /// at its true position; with `heard` false no echo is assigned.
+    fn drifting(n: usize, bias: f64, heard: bool) -> (Input, Hypothesis) {
+        let x: Vec<f64> = (0..n).map(|t| 0.5 + 2.0 * t as f64).collect();
+        let echoes: Vec<Vec<f64>> = x.iter().map(|v| vec![30.0 - v]).collect();
+        let odometry = vec![2.0 + bias; n - 1];
+        let input = Input::without_amplitudes(echoes, odometry.clone(), 0.02, 0.5, 0.5, Some(x[n - 1]), 75.0);
+        let assignments = (0..n)
+            .map(|_| if heard { vec![Assignment { echo: 0, track: 1, kind: TrackKind::Point, side: 1.0 }] } else { Vec::new() })
+            .collect();
+        let dead_reckoned = std::iter::once(0.5).chain(odometry.iter().scan(0.5, |p, u| {
+            *p += u;
+            Some(*p)
+        }));
+        (input, Hypothesis { x: dead_reckoned.collect(), assignments, confirmed: vec![1], score: 0.0 })
+    }
+
+    #[test]
+    fn with_no_echo_the_end_is_scored_by_dead_reckoning() {
+        // No association: the last pose is x0 + Σu with variance (T − 1)σu², and the end's
+        // evidence is that Gaussian's log-density at the end.
+        let (input, h) = drifting(6, 0.1, false);
+        let s = EchoSlamSettings::default();
+        let got = end_evidence(&input, &h, 0.02, &s).expect("solvable");
+        let (mean, sigma) = (0.5 + 5.0 * 2.1, 0.5 * 5f64.sqrt());
+        let z = (10.5 - mean) / sigma;
+        let want = -0.5 * z * z - sigma.ln() - 0.5 * (2.0 * std::f64::consts::PI).ln();
+        assert!((got - want).abs() < 1e-6, "{got} against {want}");
+    }
+
+    #[test]
+    fn the_echoes_not_the_drifting_odometry_place_the_end() {
+        // The odometry over-reads by 0.2 m a step (1 m at the end); the reflector's echoes
+        // give each step exactly. Their joint solve predicts the true end within a few σz,
+        // so the true end is far likelier under the association than under dead reckoning,
+        // and than an end where the odometry puts it.
+        let (input, heard) = drifting(6, 0.2, true);
+        let (_, deaf) = drifting(6, 0.2, false);
+        let s = EchoSlamSettings::default();
+        let with_echoes = end_evidence(&input, &heard, 0.02, &s).expect("solvable");
+        let without = end_evidence(&input, &deaf, 0.02, &s).expect("solvable");
+        assert!(with_echoes > without + 2.0, "{with_echoes} against {without}");
+        let odometry_end = Input { end_m: Some(10.5 + 1.0), ..input.clone() };
+        let at_odometry = end_evidence(&odometry_end, &heard, 0.02, &s).expect("solvable");
+        assert!(with_echoes > at_odometry + 100.0, "{with_echoes} against {at_odometry}");
+        // No end, no evidence.
+        assert_eq!(end_evidence(&Input { end_m: None, ..input }, &heard, 0.02, &s), None);
+    }
 
     /// A robot standing still for 100 recordings, hearing 30 reflectors, the k-th from the
     /// first 3(k + 1) poses: every reflector row spans the poses, so the cost grows with the

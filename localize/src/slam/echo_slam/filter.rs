@@ -897,10 +897,12 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
         for (h, live) in beam.iter().enumerate() {
             let x_pred = live.x + input.odometry[t - 1];
             let preds: Vec<Pred> = live.tracks.iter().map(|tr| pred(tr, x_pred, s, &e)).collect();
+            // With the end known, the last pose is also tried at the end itself, beside the
+            // modes of its window: which of them fits is decided after the pass, by the end's
+            // evidence under each association's joint solve (`batch::end_evidence`).
             if let (true, Some(end)) = (last, input.end_m) {
                 let st = refine(live, end, 0.0, x_pred, sigma_u, &e, &preds, range, s, true, search.lenient);
                 children.push((live.score + st.score, h, st));
-                continue;
             }
             let (centre, spread) = match search.around {
                 Around::Odometry => (x_pred, sigma_u),

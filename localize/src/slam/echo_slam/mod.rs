@@ -34,7 +34,10 @@
 //!    existence; [`tracks::Track::miss`]), at the rate of ending the first solution shows.
 //!    The candidates are the passes around the odometry and around the first solution and,
 //!    with both ends known, one that drives the survey backwards from its end (the forward
-//!    passes meet the end only at the last pose); the likeliest wins.
+//!    passes meet the end only at the last pose); the likeliest wins. With the end known,
+//!    each hypothesis's score adds the end's log-density under the joint solve of its
+//!    association from the start alone ([`batch::end_evidence`]), not the pass's own fit
+//!    of the last pose: the pass places tracks in its lineage's frame, which drifts.
 //! 2. **Joint solve** ([`batch`]): the best hypothesis' poses and point tracks as one sparse
 //!    linear least-squares problem, one factor per echo, solved robustly (GNC-TLS), then every
 //!    echo re-assigned to the solved map and solved again; the echo noise is estimated from how
@@ -608,6 +611,15 @@ fn pass(
     }
     if explains_too_little(&hyps, input, s) {
         hyps.extend(filter::run(input, sigma_z, filter::Search { lenient: true, ..strict }, s));
+        hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
+    }
+    // The known end is weighed by the joint solve of each association, which moves the map
+    // with the poses; the pass alone would judge it against tracks frozen in the lineage's
+    // drifting frame.
+    if input.end_m.is_some() {
+        for h in hyps.iter_mut() {
+            h.score += batch::end_evidence(input, h, sigma_z, s).unwrap_or(f64::NEG_INFINITY);
+        }
         hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
     }
     hyps
