@@ -32,9 +32,10 @@
 //!    track's (a reflector's echo keeps its strength from pose to pose; see
 //!    [`filter`]), and a confirmed track that is missed becomes likelier to be gone (its
 //!    existence; [`tracks::Track::miss`]), at the rate of ending the first solution shows.
-//!    The candidates are the passes around the odometry and around the first solution and,
-//!    with both ends known, one that drives the survey backwards from its end (the forward
-//!    passes meet the end only at the last pose); the likeliest wins. With the end known,
+//!    The candidates are the passes around the odometry and around the first solution and
+//!    one that drives the survey backwards, from the known end or from the first solution's
+//!    (it meets first what the forward passes meet last, and they meet the end only at the
+//!    last pose); the likeliest wins. With the end known,
 //!    each hypothesis's score adds the end's log-density under the joint solve of its
 //!    association from the start alone ([`batch::end_evidence`]), not the pass's own fit
 //!    of the last pose: the pass places tracks in its lineage's frame, which drifts.
@@ -291,10 +292,10 @@ fn fit(input: &Input, s: &EchoSlamSettings) -> Option<Fitted> {
     Some(Fitted { params: Parameters { sigma_z: first.sigma_z_m, settings, shown }, first })
 }
 
-/// The candidates under the fitted parameters, best first: a pass around the odometry and one
-/// around the first solution, and with both ends known the trajectory a pass finds driving the
-/// survey backwards from its known end, traced forwards; the most likely wins (the likelihood,
-/// not the search, decides between them). They are independent, so they run side by side.
+/// The candidates under the fitted parameters, best first: a pass around the odometry, one
+/// around the first solution, and the trajectory a pass finds driving the survey backwards,
+/// traced forwards; the most likely wins (the likelihood, not the search, decides between
+/// them). They are independent, so they run side by side.
 fn candidates(input: &Input, f: &Fitted) -> Vec<filter::Hypothesis> {
     let (sigma_z, shown, s) = (f.params.sigma_z, Some(f.params.shown), &f.params.settings);
     let guided = filter::Around::Guided { reference: &f.first.x, sigma_m: GUIDE_SIGMA_M };
@@ -305,7 +306,7 @@ fn candidates(input: &Input, f: &Fitted) -> Vec<filter::Hypothesis> {
                 || positions_only_but_best(pass(input, sigma_z, guided, shown, s)),
             )
         },
-        || from_the_end(input, &f.params),
+        || from_the_end(input, &f.params, f.first.x[f.first.x.len() - 1]),
     );
     hyps.extend(guided);
     hyps.extend(backwards);
@@ -313,18 +314,25 @@ fn candidates(input: &Input, f: &Fitted) -> Vec<filter::Hypothesis> {
     hyps
 }
 
-/// With both ends known, the best trajectory of a pass over the survey driven backwards (poses
-/// in reverse order at −x, so that the pass starts from the known end: forwards, the end enters
-/// only at the last pose, after the beam has chosen), scored as every candidate is: by a pass
-/// forwards that follows it ([`Parameters::follow`]). `None` with the end unknown. Backwards,
-/// no reflector is known at the start: the end pose is known, the manhole beyond it is not.
-fn from_the_end(input: &Input, params: &Parameters) -> Option<filter::Hypothesis> {
-    let end = input.end_m?;
+/// The best trajectory of a pass over the survey driven backwards (poses in reverse order at
+/// −x), scored as every candidate is: by a pass forwards that follows it
+/// ([`Parameters::follow`]). Backwards, the pass meets first the echoes the forward passes
+/// meet last, so a wrong early choice of theirs (the first step taken to an image of the start
+/// reflector, a rigid shift at the first junction) is one it would make, if at all, at its own
+/// end, with its map built; and with both ends known the end enters forwards only at the last
+/// pose, after the beam has chosen. With the end known the backward pass starts there and
+/// ends at the known start; with the end unknown it starts from `first_end`, the first
+/// solution's last pose, and knows no end: only its steps matter, for the follower traces
+/// them from the known start. No reflector is known at its start: the manhole beyond the end
+/// pose is not given.
+fn from_the_end(input: &Input, params: &Parameters, first_end: f64) -> Option<filter::Hypothesis> {
+    let end = input.end_m.unwrap_or(first_end);
     let mut reversed = input.clone();
     reversed.echoes.reverse();
     reversed.amplitudes.reverse();
     reversed.odometry.reverse();
-    (reversed.start_m, reversed.end_m, reversed.start_reflector_m) = (-end, Some(-input.start_m), None);
+    let known_start = input.end_m.map(|_| -input.start_m);
+    (reversed.start_m, reversed.end_m, reversed.start_reflector_m) = (-end, known_start, None);
     let back = pass(&reversed, params.sigma_z, filter::Around::Odometry, Some(params.shown), &params.settings).into_iter().next()?;
     let reference: Vec<f64> = back.x.iter().rev().map(|v| -v).collect();
     params.follow(input, &reference)
@@ -821,15 +829,19 @@ mod tests {
         let (x, input) = lateral_input(17.0, 2.2, [0.3, -0.25, 0.1, -0.4], true);
         let input = sorted(&input);
         let f = fit(&input, &EchoSlamSettings::default()).unwrap();
-        let back = from_the_end(&input, &f.params).unwrap();
+        let back = from_the_end(&input, &f.params, f.first.x[f.first.x.len() - 1]).unwrap();
         for (t, (a, b)) in back.x.iter().zip(&x).enumerate() {
             assert!((a - b).abs() < 0.1, "pose {t}: {a:.2} vs {b:.2}");
         }
         let forward = pass(&input, f.params.sigma_z, filter::Around::Odometry, Some(f.params.shown), &f.params.settings).remove(0);
         assert!((back.score - forward.score).abs() < 1.0, "{} vs {}", back.score, forward.score);
-        // With the end unknown there is nowhere to start backwards from.
+        // With the end unknown the pass starts backwards from a guess of it, here 1.5 m off:
+        // only its steps matter, and they give back the true trajectory.
         let open = Input { end_m: None, ..input };
-        assert!(from_the_end(&open, &f.params).is_none());
+        let guessed = from_the_end(&open, &f.params, x[x.len() - 1] + 1.5).unwrap();
+        for (t, (a, b)) in guessed.x.iter().zip(&x).enumerate() {
+            assert!((a - b).abs() < 0.1, "end unknown, pose {t}: {a:.2} vs {b:.2}");
+        }
     }
 
     #[test]
