@@ -364,6 +364,13 @@ pub enum Warning {
         /// How many tracks.
         tracks: usize,
     },
+    /// The estimate expects more of its poses to lie beyond the error threshold (0.5 m) than
+    /// the share at which a survey counts as failed
+    /// ([`metrics::FAILED_SURVEY_ERROR_RATE`]): by its own account it is unreliable.
+    Unreliable {
+        /// The mean over the poses of each one's probability to lie beyond the threshold.
+        expected_error_rate: f64,
+    },
     /// Poses whose echoes the model explains poorly: strong echoes left unexplained, or
     /// residuals far beyond their σ.
     Unexplained {
@@ -400,6 +407,13 @@ impl fmt::Display for Warning {
                     "{poses} pose(s) have more than {MAX_ECHOES_PER_POSE} echoes; only the strongest {MAX_ECHOES_PER_POSE} of each were used"
                 )
             }
+            Warning::Unreliable { expected_error_rate } => write!(
+                f,
+                "the estimate expects {:.0} % of its poses to lie more than {} m off (a survey with more than {:.0} % off counts as failed): treat it as unreliable",
+                100.0 * expected_error_rate,
+                metrics::ERROR_THRESHOLD_M,
+                100.0 * metrics::FAILED_SURVEY_ERROR_RATE
+            ),
             Warning::Unexplained { poses, unexplained_share } => write!(
                 f,
                 "poses {}–{}: {:.0} % of the strong echoes are not explained by the map; the estimate there is unreliable",
@@ -629,6 +643,10 @@ impl Localizer {
         if est.off_probability.len() != est.x.len() {
             est.off_probability = gaussian_off_probability(&est.sigma);
         }
+        let expected_error_rate = est.expected_error_rate();
+        if expected_error_rate > metrics::FAILED_SURVEY_ERROR_RATE {
+            est.warnings.push(Warning::Unreliable { expected_error_rate });
+        }
         Ok((est, model))
     }
 
@@ -665,6 +683,23 @@ mod tests {
 
     fn input(echoes: Vec<Vec<f64>>, u: Vec<f64>, start: f64) -> Input {
         Input::without_amplitudes(echoes, u, ECHO_RESOLUTION_M, 0.5, start, None, 75.0)
+    }
+
+    /// An estimate that expects more of its poses off than the failed share says so, with the
+    /// rate it expects; one that expects less does not.
+    #[test]
+    fn an_estimate_that_expects_to_fail_says_so() {
+        let (x, u) = drive();
+        let echoes = vec![Vec::new(); x.len()];
+        let drifting = Localizer::default().localize(&input(echoes.clone(), u.clone(), x[0]), Algorithm::Odometry, None).unwrap();
+        let claim = drifting.expected_error_rate();
+        // σu = 0.5 m over 28 steps: most poses have σ above 0.5 m.
+        assert!(claim > 0.5, "{claim}");
+        assert!(drifting.warnings.contains(&Warning::Unreliable { expected_error_rate: claim }), "{:?}", drifting.warnings);
+        let steady = Input { sigma_u_m: 0.01, ..input(echoes, u, x[0]) };
+        let sure = Localizer::default().localize(&steady, Algorithm::Odometry, None).unwrap();
+        assert!(sure.expected_error_rate() < metrics::FAILED_SURVEY_ERROR_RATE);
+        assert!(!sure.warnings.iter().any(|w| matches!(w, Warning::Unreliable { .. })), "{:?}", sure.warnings);
     }
 
     /// Noise-free measurements give the true trajectory and map, with both echo algorithms.
