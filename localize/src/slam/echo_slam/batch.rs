@@ -423,7 +423,8 @@ pub fn solve(input: &Input, h: &Hypothesis, sigma_z: f64, s: &EchoSlamSettings) 
 /// The log-likelihood of the known end given a hypothesis's association, nats: the joint
 /// solve of its poses and tracks from the start alone predicts the last pose as N(x̂, σ²)
 /// (the problem is linear, so over the echoes the robust solve keeps this is the exact
-/// conditional), and the end is scored by that density, its normalisation (−ln σ) included. A forward pass cannot weigh the end itself: its tracks are placed in the
+/// conditional), and the end is scored by that density, its normalisation (−ln σ)
+/// included. A forward pass cannot weigh the end itself: its tracks are placed in the
 /// lineage's own frame, which drifts with the odometry, so forcing the last pose onto the end
 /// misplaces every echo there and penalises a right association for the drift the joint
 /// solve removes. `None` without a known end or when the graph is singular.

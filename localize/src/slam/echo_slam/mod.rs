@@ -622,8 +622,8 @@ fn pass(
         hyps.sort_by(|a, b| b.score.total_cmp(&a.score));
     }
     // The known end is weighed by the joint solve of each association, which moves the map
-    // with the poses; the pass alone would judge it against tracks frozen in the lineage's
-    // drifting frame.
+    // with the poses; the pass alone would judge it against tracks it placed in the
+    // lineage's drifting frame.
     if input.end_m.is_some() {
         for h in hyps.iter_mut() {
             h.score += batch::end_evidence(input, h, sigma_z, s).unwrap_or(f64::NEG_INFINITY);
