@@ -316,7 +316,7 @@ mod tests {
     }
 
     #[test]
-    fn known_impulses_come_back_within_five_centimetres() {
+    fn known_impulses_come_back_within_a_millimetre() {
         let fs = 16000.0;
         let c = 343.0;
         let x = chirp(fs);
@@ -329,7 +329,7 @@ mod tests {
         let truth: Vec<f64> = taps[1..].iter().map(|&(d, _)| c * d as f64 / fs / 2.0).collect();
         assert_eq!(p.echoes.distances_m.len(), truth.len(), "{:?}", p.echoes.distances_m);
         for (d, t) in p.echoes.distances_m.iter().zip(&truth) {
-            assert!((d - t).abs() < 0.05, "{d} vs {t}");
+            assert!((d - t).abs() < 1e-3, "{d} vs {t}");
         }
         // Amplitudes are relative to the strongest echo.
         assert!((p.echoes.amplitudes[0] - 1.0).abs() < 1e-9);
