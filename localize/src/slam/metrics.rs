@@ -67,7 +67,11 @@ pub fn within_sigmas(estimate: &[f64], sigma: &[f64], truth: &[f64], k: f64) -> 
 /// distribution function. One component at 0 is a Gaussian σ: P = erfc(h/(σ√2)), 0.05 at
 /// σ = h/1.96. With σ = 0 a component counts wholly when |d_k| > h.
 pub fn off_probability(components: &[(f64, f64)], sigma: f64) -> f64 {
-    let h = ERROR_THRESHOLD_M;
+    outside(components, sigma, ERROR_THRESHOLD_M)
+}
+
+/// The mixture's mass farther than `h` from the estimate (see [`off_probability`]).
+fn outside(components: &[(f64, f64)], sigma: f64, h: f64) -> f64 {
     let phi = |z: f64| 0.5 * libm::erfc(-z / std::f64::consts::SQRT_2);
     let p: f64 = components
         .iter()
@@ -82,6 +86,32 @@ pub fn off_probability(components: &[(f64, f64)], sigma: f64) -> f64 {
         })
         .sum();
     p.clamp(0.0, 1.0)
+}
+
+/// The σ to report for a pose whose position is the mixture of [`off_probability`]: half the
+/// half-width of the interval around the estimate that holds 95.45 % of the mixture, the
+/// share a Gaussian holds within 2σ. One component at 0 gives `sigma` itself.
+///
+/// Why not the mixture's standard deviation: a competitor of small weight far away (a lateral
+/// length off) dominates it, so that an estimate right to a few centimetres reports a σ of
+/// a metre and nearly every error falls within 1σ. The interval reads the mixture as the user
+/// reads σ, x̂ ± 2σ; the mass outside it is the same 4.55 % as a Gaussian's, wherever it lies.
+pub fn mixture_sigma(components: &[(f64, f64)], sigma: f64) -> f64 {
+    const OUTSIDE_2_SIGMA: f64 = 0.045_500_263_896_358_4;
+    if components.iter().all(|&(w, d)| w <= 0.0 || d == 0.0) {
+        return sigma;
+    }
+    let (mut lo, mut hi) = (0.0, components.iter().map(|c| c.1.abs()).fold(0.0, f64::max) + 4.0 * sigma);
+    // Bisection on the half-width: the mass outside falls monotonically as it widens.
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if outside(components, sigma, mid) > OUTSIDE_2_SIGMA {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * hi
 }
 
 /// How far a mapped feature may lie from a true one and still match it, in x and in l, m.
@@ -175,6 +205,11 @@ mod tests {
 
     /// P(|X| > h) for X a mixture, by a Riemann sum of its density on a 0.1 mm grid over ±30 m.
     fn off_by_quadrature(components: &[(f64, f64)], sigma: f64) -> f64 {
+        off_by_quadrature_at(components, sigma, ERROR_THRESHOLD_M)
+    }
+
+    /// The mixture's mass farther than `h` from 0, by the rectangle rule.
+    fn off_by_quadrature_at(components: &[(f64, f64)], sigma: f64, h: f64) -> f64 {
         let density = |x: f64| -> f64 {
             components
                 .iter()
@@ -184,7 +219,7 @@ mod tests {
         let (lo, hi) = (-30.0, 30.0);
         let n = 600_000;
         let dx = (hi - lo) / n as f64;
-        (0..=n).map(|i| lo + i as f64 * dx).filter(|x| x.abs() > ERROR_THRESHOLD_M).map(|x| density(x) * dx).sum()
+        (0..=n).map(|i| lo + i as f64 * dx).filter(|x| x.abs() > h).map(|x| density(x) * dx).sum()
     }
 
     #[test]
@@ -206,6 +241,25 @@ mod tests {
             let q = off_by_quadrature(&components, sigma);
             assert!((p - q).abs() < 1e-4, "{components:?} σ {sigma}: {p} against {q}");
         }
+    }
+
+    #[test]
+    fn a_mixture_sigma_reads_the_mixture_s_95_percent_interval() {
+        // One Gaussian: its own σ.
+        assert!((mixture_sigma(&[(1.0, 0.0)], 0.07) - 0.07).abs() < 1e-9);
+        // Its 2σ interval holds 95.45 % of the mixture, by quadrature.
+        let mix = [(0.7, 0.0), (0.2, 1.3), (0.1, -2.0)];
+        let s = mixture_sigma(&mix, 0.1);
+        let inside = 1.0 - off_by_quadrature_at(&mix, 0.1, 2.0 * s);
+        assert!((inside - 0.9545).abs() < 1e-3, "{inside}");
+        // A far competitor lighter than 4.55 % widens it by a fifth (its 3 % leave 1.55 % to
+        // the main component's tails, beyond 2.42σ), where the mixture's standard deviation
+        // doubles (√(1 + 0.03·10²) σ); a heavier one takes the interval out to it.
+        let light = mixture_sigma(&[(0.97, 0.0), (0.03, 1.0)], 0.1);
+        assert!((light - 0.1 * 2.42 / 2.0).abs() < 0.002, "{light}");
+        assert!(mixture_sigma(&[(0.8, 0.0), (0.2, 1.0)], 0.1) > 0.5);
+        // σ = 0: the interval reaches the farthest component it needs.
+        assert!((mixture_sigma(&[(0.5, 0.0), (0.5, 0.8)], 0.0) - 0.4).abs() < 1e-9);
     }
 
     #[test]

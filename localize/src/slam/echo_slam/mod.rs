@@ -44,14 +44,16 @@
 //!    echo re-assigned to the solved map and solved again; the echo noise is estimated from how
 //!    the echoes of tracks heard at neighbouring poses move against each other.
 //! 3. **Uncertainty**: the marginal σ of each pose from the selected inverse of the joint
-//!    information matrix, widened by the spread of the competing hypotheses the searches kept
-//!    (weighted by their tempered likelihood: the mixture's variance; see
-//!    [`EchoSlamSettings::evidence_temperature`]). The same mixture, each component a Gaussian
-//!    of the joint solve's σ, gives each pose's probability of lying more than 0.5 m from the
-//!    estimate (`Estimate::off_probability`): a mixture is two-humped where the associations
-//!    disagree, which one σ cannot say. Warnings mark poses where
-//!    another association is nearly as likely, where the echoes move the robot far from its
-//!    odometry, and where strong echoes are left unexplained.
+//!    information matrix; the competing hypotheses the searches kept make the position a
+//!    mixture (each weighted by its tempered likelihood, see
+//!    [`EchoSlamSettings::evidence_temperature`]; each component a Gaussian of the joint
+//!    solve's σ). The reported σ is half the half-width of the interval around the estimate
+//!    that holds 95.45 % of the mixture ([`mixture_sigma`]); the mixture also gives each
+//!    pose's probability of lying more than 0.5 m from the estimate
+//!    (`Estimate::off_probability`): a mixture is two-humped where the associations disagree,
+//!    which one σ cannot say. Warnings mark poses where another association is nearly as
+//!    likely, where the echoes move the robot far from its odometry, and where strong echoes
+//!    are left unexplained.
 //! 4. **Map** ([`interpret`]): the reflectors and laterals the point tracks reveal, with σ.
 //!
 //! Its settings are the same for echoes detected in recordings and for the measurement
@@ -63,7 +65,7 @@ pub mod filter;
 pub mod interpret;
 pub mod tracks;
 
-use super::metrics::{ERROR_THRESHOLD_M, FAILED_SURVEY_ERROR_RATE, off_probability};
+use super::metrics::{ERROR_THRESHOLD_M, FAILED_SURVEY_ERROR_RATE, mixture_sigma, off_probability};
 use super::{Constraints, Estimate, Input, Warning};
 
 /// Settings of echo-slam.
@@ -142,8 +144,9 @@ pub struct EchoSlamSettings {
     /// The echoes of one pose are not independent evidence: images, detour copies and statics
     /// repeat the same few reflectors, so the likelihood overstates how much better one
     /// association is than another. The weights of the competing hypotheses that widen σ use
-    /// the log-likelihood difference divided by this (default 10, chosen on the tuning set so that the
-    /// share of pose errors within 2σ comes near 0.95; it changes σ, never the estimate).
+    /// the log-likelihood difference divided by this (default 10, chosen on the tuning set so
+    /// that the share of pose errors within 2σ came near 0.95; it changes σ and the expected
+    /// error rate, never the estimate).
     pub evidence_temperature: f64,
     /// Poses with a larger probability than this of lying farther than the error threshold
     /// (0.5 m) from the estimate are warned of as ambiguous (default 0.3).
@@ -364,9 +367,8 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) -> Option<Mo
         return Some(model);
     };
     let n = input.echoes.len();
-    let mut var: Vec<f64> = solved.sigma.iter().map(|v| v * v).collect();
-    // The competing hypotheses' spread widens σ, each weighted by its tempered likelihood
-    // relative to the best (the mixture's variance).
+    // The competing hypotheses make each pose's position a mixture, each weighted by its
+    // tempered likelihood relative to the best; σ is read from the mixture's 95 % interval.
     let tau = s.evidence_temperature;
     let competing: Vec<&filter::Hypothesis> = hyps[1..].iter().filter(|h| (best.score - h.score) / tau <= s.ambiguity_nats).collect();
     let weights: Vec<f64> = competing.iter().map(|h| ((h.score - best.score) / tau).exp()).collect();
@@ -381,7 +383,6 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) -> Option<Mo
     for (h, w) in competing.iter().zip(&weights) {
         for t in 0..n {
             let d = h.x[t] - best.x[t];
-            var[t] += w / total * d * d;
             components[t].push((w / total, d));
             if d.abs() > ERROR_THRESHOLD_M {
                 p_off[t] += w / total;
@@ -390,6 +391,7 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) -> Option<Mo
         }
     }
     est.off_probability = components.iter().zip(&solved.sigma).map(|(c, &sigma)| off_probability(c, sigma)).collect();
+    est.sigma = components.iter().zip(&solved.sigma).map(|(c, &sigma)| mixture_sigma(c, sigma)).collect();
     for r in runs(&p_off, |v| v > s.ambiguity_warning_probability) {
         let m = spread[r.clone()].iter().copied().fold(0.0, f64::max);
         est.warnings.push(Warning::Ambiguous { poses: r, spread_m: m });
@@ -412,7 +414,6 @@ pub fn run(input: &Input, s: &EchoSlamSettings, est: &mut Estimate) -> Option<Mo
         est.warnings.push(Warning::MapThinned { tracks: solved.thinned });
     }
     est.features = interpret::features(&solved, s.map_min_hits, s.map_tolerance_m);
-    est.sigma = var.iter().map(|v| v.sqrt()).collect();
     est.x = solved.x;
     est.constraints = Constraints { used: solved.used, rejected: solved.rejected };
     Some(model)
