@@ -194,7 +194,9 @@ def _float_samples(x, name: str, ndim: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Localization:
-    """Positions ``x_m``, their standard deviations ``sigma_m`` and each one's probability
+    """Positions ``x_m``, their σ ``sigma_m`` (echo-slam's: half the half-width of the interval
+    around ``x_m`` that holds 95.45 % of the pose's mixture of competing associations, so that
+    ``x_m`` ± 2σ holds what a Gaussian's would) and each one's probability
     ``off_probability`` to lie more than 0.5 m off (float64, one per pose; its mean is the error
     rate the estimate expects), the mapped ``features`` as (kind, x_m, l_m, probability),
     ``warnings``, and ``metrics`` (error_rate, median/mean/max error) when the survey's truth is
