@@ -3,10 +3,11 @@
 //! The low-pass is a centred Hann-weighted moving average of about `length` samples (default
 //! 50 at 16 kHz, the paper's filter length; 51 taps, see [`rms_envelope`]), so the envelope
 //! is not delayed. A plain (box) average of that length is wider than an echo pulse of a
-//! 400–1200 Hz band (about 20 samples) and turns each echo into a flat plateau with a ripple on top, which peak detection would read
-//! as two echoes at its edges; the Hann weights make one rounded peak at the echo. The square
-//! root returns the envelope to amplitude units, so that the detection threshold is a share
-//! of the echo amplitude. A Hilbert envelope |h + jℋ{h}| is offered as an option.
+//! 400–1200 Hz band (about 20 samples) and turns each echo into a flat plateau with a ripple
+//! on top, which peak detection would read as two echoes at its edges; the Hann weights make
+//! one rounded peak at the echo. The square root returns the envelope to amplitude units, so
+//! that the detection threshold is a share of the echo amplitude. A Hilbert envelope
+//! |h + jℋ{h}| is offered as an option.
 
 /// RMS envelope: √(Hann-weighted average of h² over about `length` samples, centred).
 ///

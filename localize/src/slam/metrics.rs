@@ -94,7 +94,7 @@ fn outside(components: &[(f64, f64)], sigma: f64, h: f64) -> f64 {
 ///
 /// Why not the mixture's standard deviation: a competitor of small weight far away (a lateral
 /// length off) dominates it, so that an estimate right to a few centimetres reports a σ of
-/// a metre and nearly every error falls within 1σ. The interval reads the mixture as the user
+/// half a metre and nearly every error falls within 1σ. The interval reads the mixture as the user
 /// reads σ, x̂ ± 2σ; the mass outside it is the same 4.55 % as a Gaussian's, wherever it lies.
 pub fn mixture_sigma(components: &[(f64, f64)], sigma: f64) -> f64 {
     const OUTSIDE_2_SIGMA: f64 = 0.045_500_263_896_358_4;
