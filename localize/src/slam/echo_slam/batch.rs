@@ -351,11 +351,17 @@ fn noise(input: &Input, sides: &[Side], statics: &[Static], sigma_z: f64) -> f64
     1.4826 * *median
 }
 
+/// The robust solve's settings: its truncation at the association gate, so that an echo the
+/// gate would not assign is the one the loss drops. [`solve`] and [`end_evidence`] share them.
+fn robust(s: &EchoSlamSettings) -> GncSettings {
+    GncSettings { threshold: s.gate_sigmas, ..GncSettings::default() }
+}
+
 /// Solves a hypothesis jointly (see the module docs), starting from echo noise `sigma_z`;
 /// None if the graph is singular.
 pub fn solve(input: &Input, h: &Hypothesis, sigma_z: f64, s: &EchoSlamSettings) -> Option<Solved> {
     let n = input.echoes.len();
-    let gnc = GncSettings { threshold: s.gate_sigmas, ..GncSettings::default() };
+    let gnc = robust(s);
     let (mut sides, mut statics) = collect(h, input);
     let mut x = h.x.clone();
     let mut p = positions(&sides, &x, input);
@@ -436,7 +442,7 @@ pub fn end_evidence(input: &Input, h: &Hypothesis, sigma_z: f64, s: &EchoSlamSet
     let mut p = positions(&sides, &h.x, &open);
     let mut thinned = 0;
     let g = within_budget(&open, &mut sides, &h.x, &mut p, sigma_z, s, MAX_COST_PER_VARIABLE, &mut thinned);
-    let sol = solve_robust(&g, GncSettings { threshold: s.gate_sigmas, ..GncSettings::default() }, true)?;
+    let sol = solve_robust(&g, robust(s), true)?;
     let (mean, sigma) = (sol.solution.x[n - 1], sol.solution.sigma[n - 1].hypot(crate::slam::PRIOR_SIGMA_M));
     let z = (end - mean) / sigma;
     Some(-0.5 * z * z - sigma.ln() - 0.5 * (2.0 * std::f64::consts::PI).ln())
