@@ -39,15 +39,6 @@
 //! was heard at the last pose leaves a mirror, which takes its echo at once (see [`mirrors`]).
 //! A crossed manhole, nearly opaque, replaces the whole acoustic world instead: a crossing is
 //! scored as a mixture over the reflector being opaque or transparent ([`opacity_mixture`]).
-//!
-//! A junction's own echo is often weaker than its lateral's far end (R = −1/3 against
-//! (2/3)² = 0.44 for an equal T) and is lost near the robot under the direct sound's tail, so
-//! a lineage may cross a junction no track holds. Its far end still shows it: the far end's
-//! echo, |x − m| + l, stops shrinking and grows again, a V that turns at the junction. A step
-//! with no tracked reflector to cross also tries, for each far-end candidate unheard where its
-//! point predicts, each free echo on the V's other branch as the crossing of a junction there
-//! ([`unheard_junctions`]); the crossing is kept when the far end's vanishing, the detour
-//! copies' and the mirrors' echoes pay for the prior of an unheard junction in the step.
 
 use super::EchoSlamSettings;
 use super::detection::Detection;
@@ -111,17 +102,14 @@ struct Step {
     score: f64,
 }
 
-/// A mirror a step creates: of track `far` (an index in the hypothesis' tracks) in the crossed
-/// reflector, heard at once at echo `echo` when its likelihood ratio there beats a miss.
+/// A mirror a step creates: of track `far` in the crossed reflector `near` (indices in the
+/// hypothesis' tracks), heard at once at echo `echo` when its likelihood ratio there beats a
+/// miss.
 #[derive(Debug, Clone, Copy)]
 struct MirrorBirth {
     far: usize,
-    /// The crossed reflector's position and its variance, m and m².
-    near_m: f64,
-    near_variance_m2: f64,
+    near: usize,
     echo: Option<usize>,
-    /// The log-likelihood ratio its echo adds, nats.
-    gain: f64,
 }
 
 /// The pose's echoes and what scoring them needs.
@@ -429,22 +417,8 @@ struct Crossing {
     direction: f64,
     /// Its position, m.
     at_m: f64,
-    /// The variance of that position, m².
-    variance_m2: f64,
-    /// Its index in the hypothesis' tracks; `None` for a junction no track holds, inferred
-    /// from its lateral's far end ([`unheard_junctions`]).
-    track: Option<usize>,
-    /// For a junction no track holds, its lateral, which decides what may vanish.
-    lateral: Option<Lateral>,
-}
-
-/// The lateral of a junction inferred from its far end.
-#[derive(Debug, Clone, Copy)]
-struct Lateral {
-    /// Length l, m.
-    length_m: f64,
-    /// Variance of l, m².
-    variance_m2: f64,
+    /// Its index in the hypothesis' tracks.
+    track: usize,
 }
 
 /// The reflector the robot crossed first moving from `from` to `to`: of the point tracks of
@@ -463,96 +437,23 @@ fn crossed(live: &Live, from: f64, to: f64, s: &EchoSlamSettings) -> Option<Cros
             (c.confirmed() || c.hits >= 2) && c.kind == TrackKind::Point && c.value > lo && c.value < hi && c.last_distance_m <= approach
         })
         .min_by(|a, b| (a.1.value - from).abs().total_cmp(&(b.1.value - from).abs()))?;
-    Some(Crossing { direction: (to - from).signum(), at_m: c.value, variance_m2: c.info.recip(), track: Some(track), lateral: None })
-}
-
-/// A junction no track holds, placed by its lateral's far end `far` (an index in the
-/// hypothesis' tracks) and that far end's echo `echo` heard from its other side.
-struct UnheardJunction {
-    crossing: Crossing,
-    far: usize,
-    echo: usize,
-}
-
-/// The junctions the robot may have crossed moving from `live.x` to `x` that no track holds:
-/// one per confirmed point `p` ahead at the last pose, heard there and unheard now, and each
-/// free echo (none of `pairs`) where `p`'s echo would lie had it been a lateral's far end and
-/// the robot crossed its junction. A far end is heard at |x − m| + l, not at |p − x|: the V
-/// its echoes draw turns at the junction m = p ∓ l, heard or not. A T junction of equal pipes
-/// reflects R = −1/3 while its far end returns (2/3)² = 0.44 of the pulse, so near the robot,
-/// under the tail of the direct sound, the junction is often the one lost; the robot still
-/// crosses it, the copies the lateral added to what lies beyond still vanish, and the far end
-/// still jumps behind. With an echo ξ on the V's far branch, m = (x + p − dir·ξ)/2 (dir the
-/// direction of motion), which must lie within the step, with l = dir·(p − m) in
-/// (0, `max_lateral_m`]; its variance is the far end's and the echo's, halved twice.
-fn unheard_junctions(live: &Live, x: f64, e: &Echoes, pairs: &[(usize, usize, f64)], s: &EchoSlamSettings) -> Vec<UnheardJunction> {
-    let from = live.x;
-    let dir = (x - from).signum();
-    if x == from {
-        return Vec::new();
-    }
-    let (mut used, mut heard) = (vec![false; e.d.len()], vec![false; live.tracks.len()]);
-    for p in pairs {
-        (heard[p.0], used[p.1]) = (true, true);
-    }
-    let mut out = Vec::new();
-    for (k, tr) in live.tracks.iter().enumerate() {
-        let p = tr.value;
-        if heard[k] || !tr.confirmed() || tr.kind != TrackKind::Point || tr.misses_in_row > 0 || (p - x) * dir <= 0.0 {
-            continue;
-        }
-        // ξ runs from |p − x| (junction at x) to |p − x| + 2|x − from| (junction at from).
-        let near = (p - x).abs();
-        for i in within(e.d, near, near + 2.0 * (x - from).abs()).filter(|&i| !used[i]) {
-            let m = 0.5 * (x + p - dir * e.d[i]);
-            let l = dir * (p - m);
-            if (m - from) * dir > 0.0 && l > 0.0 && l <= s.max_lateral_m {
-                let variance_m2 = 0.25 * (tr.info.recip() + e.sigma_z * e.sigma_z);
-                let lateral = Lateral { length_m: l, variance_m2: tr.info.recip() + variance_m2 };
-                let crossing = Crossing { direction: dir, at_m: m, variance_m2, track: None, lateral: Some(lateral) };
-                out.push(UnheardJunction { crossing, far: k, echo: i });
-            }
-        }
-    }
-    out
+    Some(Crossing { direction: (to - from).signum(), at_m: c.value, track })
 }
 
 /// Whether point track `t` may have vanished because the robot crossed a reflector: it lies
 /// beyond the reflector, in the direction of motion. An echo's path that detours through a
 /// lateral exists only while its junction lies between the robot and the far feature, so
 /// crossing the junction removes such copies, and the lateral's far end jumps to the other
-/// side (its [`Track::mirror`]); nothing else may make a point vanish. Past a tracked reflector
-/// every point beyond it may be such a copy. Past a junction inferred from its far end
-/// ([`unheard_junctions`]), whose lateral l is known, only the far end (at m + l, beyond the
-/// junction) and the copies of `tracks` beyond it (at p + l and p + 2l, p a point) may: the
-/// direct echoes of what lies beyond stay, and a step that needs no tracked reflector to
-/// cross must not retire them for free.
-fn may_vanish(t: &Track, crossing: Option<Crossing>, tracks: &[Track]) -> bool {
-    let Some(c) = crossing else { return false };
-    let beyond = |v: f64| (v - c.at_m) * c.direction > 1e-9;
-    if t.kind != TrackKind::Point || !beyond(t.value) {
-        return false;
-    }
-    let Some(lat) = c.lateral else { return true };
-    let near = |v: f64, var: f64| (t.value - v).abs() <= GATE_SIGMAS_COPY * (t.info.recip() + var).sqrt();
-    let step = c.direction * lat.length_m;
-    near(c.at_m + step, 4.0 * c.variance_m2)
-        || tracks.iter().any(|u| {
-            u.kind == TrackKind::Point
-                && u.id != t.id
-                && beyond(u.value)
-                && (1..=2).any(|n| near(u.value + n as f64 * step, u.info.recip() + (n * n) as f64 * lat.variance_m2))
-        })
+/// side (its [`Track::mirror`]); nothing else may make a point vanish.
+fn may_vanish(t: &Track, crossing: Option<Crossing>) -> bool {
+    crossing.is_some_and(|c| t.kind == TrackKind::Point && (t.value - c.at_m) * c.direction > 1e-9)
 }
-
-/// How many σ from a point's position a detour copy of another may lie ([`may_vanish`]).
-const GATE_SIGMAS_COPY: f64 = 3.0;
 
 /// Whether track `k` of `live` belongs to the world a crossing may replace: confirmed, and
 /// not the crossed reflector. Tentative tracks are young enough to be of the new one (the
 /// crossed reflector's far face, heard from the pose before, is one).
 fn old_world(live: &Live, k: usize, crossing: Option<Crossing>) -> bool {
-    crossing.is_some_and(|c| c.track != Some(k) && live.tracks[k].confirmed())
+    crossing.is_some_and(|c| k != c.track && live.tracks[k].confirmed())
 }
 
 /// A priori probability that a crossed reflector is opaque: junctions and manholes alike.
@@ -606,7 +507,7 @@ fn step_score(
     for p in pairs {
         assigned[p.0] = true;
     }
-    let silent = |k: usize, t: &Track| !assigned[k] && in_range(t.predict(x).0, range_m) && !may_vanish(t, cross, &live.tracks);
+    let silent = |k: usize, t: &Track| !assigned[k] && in_range(t.predict(x).0, range_m) && !may_vanish(t, cross);
     // With a crossing, every confirmed track but the crossed reflector's belongs to the world
     // it may have replaced: its terms enter the opacity mixture.
     let replaceable = |k: usize| old_world(live, k, cross);
@@ -630,9 +531,7 @@ fn step_score(
         }
     }
     match cross {
-        Some(Crossing { track: Some(_), .. }) => (score + opacity_mixture(world), opaque(world)),
-        // A reflector too weak to be heard is no manhole: the old world stays.
-        Some(_) => (score + world, false),
+        Some(_) => (score + opacity_mixture(world), opaque(world)),
         None => (score, false),
     }
 }
@@ -671,35 +570,18 @@ fn refine(
             pairs = assign(live, x, e, preds, range_m, s, 0.0, lenient);
         }
     }
-    let mut crossing = crossed(live, live.x, x, s);
+    let crossing = crossed(live, live.x, x, s);
     let (score, opaque) = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, crossing);
     // Past an opaque reflector the echoes the old world's tracks took are births or clutter,
     // and there is no lateral to leave mirrors.
-    let (mut mirrors, mirror_gain) = match crossing {
+    let (mirrors, mirror_gain) = match crossing {
         Some(c) if opaque => {
             pairs.retain(|p| !old_world(live, p.0, Some(c)));
             (Vec::new(), 0.0)
         }
-        _ => self::mirrors(live, x, crossing, e, &pairs, range_m, s),
+        _ => mirrors(live, x, crossing, e, &pairs, range_m, s),
     };
-    let mut score = score + mirror_gain;
-    if crossing.is_none() {
-        // Or the robot crossed a junction no track holds, which its lateral's far end shows.
-        for u in unheard_junctions(live, x, e, &pairs, s) {
-            let c = u.crossing;
-            let (with, _) = step_score(live, x, x_pred, sigma_pred, &pairs, preds, range_m, Some(c));
-            let (m, gain) = self::mirrors(live, x, Some(c), e, &pairs, range_m, s);
-            // The far end's own echo placed the junction: its term is the echo's density under
-            // a junction anywhere, ρ·q/2 per metre of ξ (ξ = x + p − 2m), against clutter's,
-            // not its mirror's fit.
-            let own: f64 = m.iter().filter(|b| b.far == u.far && b.echo == Some(u.echo)).map(|b| b.gain).sum();
-            let placed = (s.unheard_junctions_per_m * preds[u.far].q / (2.0 * e.lambda)).ln();
-            let total = with + gain - own + placed;
-            if total > score {
-                (score, crossing, mirrors) = (total, Some(c), m);
-            }
-        }
-    }
+    let score = score + mirror_gain;
     let assignments = pairs
         .iter()
         .map(|&(k, i, _)| {
@@ -737,12 +619,12 @@ fn mirrors(
             && tr.misses_in_row == 0
             && (tr.value - c.at_m).abs() <= s.max_lateral_m
             && tr.predict(x).0 <= range_m
-            && may_vanish(tr, Some(c), &live.tracks)
+            && may_vanish(tr, Some(c))
             && !heard[k];
         if !eligible {
             continue;
         }
-        let m = Track::mirror(0, 0, 0, tr, c.at_m, c.variance_m2, s.reflector_width_sigma_m, s.mirror_existence);
+        let m = Track::mirror(0, 0, 0, tr, &live.tracks[c.track], s.reflector_width_sigma_m, s.mirror_existence);
         let (mu, _) = m.predict(x);
         if !in_range(mu, range_m) {
             continue;
@@ -753,13 +635,11 @@ fn mirrors(
             .filter(|&i| !used[i])
             .map(|i| (i, p.ln_peak(p.sigma, e.lambda) - 0.5 * ((e.d[i] - mu) / p.sigma).powi(2) - p.ln_miss))
             .max_by(|a, b| a.1.total_cmp(&b.1));
-        let mut g_k = 0.0;
         if let Some((i, g)) = best {
             used[i] = true;
-            g_k = g.max(0.0);
-            gain += g_k;
+            gain += g.max(0.0);
         }
-        out.push(MirrorBirth { far: k, near_m: c.at_m, near_variance_m2: c.variance_m2, echo: best.map(|b| b.0), gain: g_k });
+        out.push(MirrorBirth { far: k, near: c.track, echo: best.map(|b| b.0) });
     }
     (out, gain)
 }
@@ -866,7 +746,7 @@ fn advance(
             // A point the crossing may have removed goes, even when the robot now lies so close
             // to it that its echo would be blanked; heard at the last pose, it leaves its
             // mirror.
-            if mu <= range_m && may_vanish(&tr, cross, &live.tracks) {
+            if mu <= range_m && may_vanish(&tr, cross) {
                 continue;
             }
             if in_range(mu, range_m) {
@@ -887,8 +767,7 @@ fn advance(
             ids.group,
             t,
             &live.tracks[mb.far],
-            mb.near_m,
-            mb.near_variance_m2,
+            &live.tracks[mb.near],
             s.reflector_width_sigma_m,
             s.mirror_existence,
         );
@@ -1246,7 +1125,7 @@ mod tests {
             let ones = vec![1.0; d.len()];
             let e = Echoes { d, a: &ones, ln_clutter_amplitude: &[], lambda: 0.2, sigma_z: 0.02, detection: None };
             let step = refine(&live, 6.0, 0.0, 6.0, 0.5, &e, &preds, 30.0, &s, true, false);
-            assert!(step.crossing.is_some_and(|c| c.track == Some(1)), "the manhole is crossed");
+            assert!(step.crossing.is_some_and(|c| c.track == 1), "the manhole is crossed");
             let mut ids = Ids { track: 10, group: 10 };
             let out = advance(&live, &step, 1, &e, 30.0, 40.0, 0.02, &s, &mut ids);
             (out.tracks.iter().any(|t| t.id == 1), step)
@@ -1263,56 +1142,6 @@ mod tests {
         // The start heard through it as well: transparent, and the start stays.
         let (kept, _) = after(&[1.0, 6.1]);
         assert!(kept);
-    }
-
-    #[test]
-    fn a_junction_nobody_heard_is_crossed_where_its_lateral_far_end_turns() {
-        // A junction at 10 that no track holds, its 2 m lateral's far end heard ahead at the
-        // virtual point 12, two manholes ahead at 20 and 25 and the detour copies the lateral
-        // adds to them at 22 and 27, all heard from 7, 8 and 9. The robot steps from 9 to 11.
-        let tracks = vec![
-            heard_from(1, 12.0, [7.0, 8.0, 9.0]),
-            heard_from(2, 20.0, [7.0, 8.0, 9.0]),
-            heard_from(3, 22.0, [7.0, 8.0, 9.0]),
-            heard_from(4, 25.0, [7.0, 8.0, 9.0]),
-            heard_from(5, 27.0, [7.0, 8.0, 9.0]),
-        ];
-        let live = Live { node: 0, x: 9.0, tracks, score: 0.0 };
-        // At 11 the far end is heard from past the junction, at |11 − 10| + 2 = 3, the manholes
-        // directly and the copies not at all: they vanished with the crossing.
-        let d = [3.0, 9.0, 14.0];
-        let ones = [1.0; 3];
-        let e = Echoes { d: &d, a: &ones, ln_clutter_amplitude: &[], lambda: 0.05, sigma_z: 0.02, detection: None };
-        let preds: Vec<Pred> = live.tracks.iter().map(|t| pred(t, 11.0, &EchoSlamSettings::default(), &e)).collect();
-        let step_with = |rho: f64| {
-            let s = EchoSlamSettings { unheard_junctions_per_m: rho, ..EchoSlamSettings::default() };
-            refine(&live, 11.0, 0.0, 11.0, 0.5, &e, &preds, 30.0, &s, true, false)
-        };
-        let (crossed, plain) = (step_with(0.02), step_with(1e-12));
-        assert!(plain.crossing.is_none());
-        let c = crossed.crossing.expect("the junction is crossed");
-        assert!(c.track.is_none() && (c.at_m - 10.0).abs() < 1e-9, "{c:?}");
-        // The far end and the two copies are not missed; the far end's echo enters as a
-        // junction anywhere on the route, ρ·q/2 per metre of echo distance, against clutter.
-        let placed = (0.02 * preds[0].q / (2.0 * e.lambda)).ln();
-        let saved = -(preds[0].ln_miss + preds[2].ln_miss + preds[4].ln_miss);
-        assert!((crossed.score - plain.score - (saved + placed)).abs() < 1e-9, "{} {}", crossed.score - plain.score, saved + placed);
-        // The copies and the far end go, the far end's mirror at 2·10 − 12 = 8 takes its echo,
-        // and the manholes stay.
-        let mut ids = Ids { track: 10, group: 10 };
-        let s = EchoSlamSettings::default();
-        let out = advance(&live, &crossed, 1, &e, 30.0, 40.0, 0.02, &s, &mut ids);
-        let ids_kept: Vec<u32> = out.tracks.iter().filter(|t| t.confirmed()).map(|t| t.id).collect();
-        assert_eq!(ids_kept, vec![2, 4, 10], "{:?}", out.tracks);
-        assert!((out.tracks.iter().find(|t| t.id == 10).unwrap().value - 8.0).abs() < 0.05);
-        // A manhole unheard at the crossing is missed as before: a direct echo does not vanish.
-        let d = [3.0, 9.0];
-        let e = Echoes { d: &d, a: &ones[..2], ..e };
-        let s = EchoSlamSettings::default();
-        let step = refine(&live, 11.0, 0.0, 11.0, 0.5, &e, &preds, 30.0, &s, true, false);
-        assert!(step.crossing.is_some_and(|c| c.track.is_none()));
-        let out = advance(&live, &step, 1, &e, 30.0, 40.0, 0.02, &s, &mut ids);
-        assert!(out.tracks.iter().any(|t| t.id == 4 && t.misses_in_row == 1));
     }
 
     #[test]

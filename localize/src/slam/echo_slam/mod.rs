@@ -98,11 +98,6 @@ pub struct EchoSlamSettings {
     pub mirror_existence: f64,
     /// Longest lateral whose far end the crossing of its junction explains, m (default 10).
     pub max_lateral_m: f64,
-    /// Prior density of junctions no track holds, per metre of route (default 0.02): how
-    /// readily the pass takes a far end's echo turning back as the crossing of a junction it
-    /// never heard (see [`filter`]). A prior, set before any measurement and not tuned: a
-    /// quarter of the generated layouts' mean density of laterals (three in 32 m).
-    pub unheard_junctions_per_m: f64,
     /// Spread of a track's echo log-amplitudes about their mean, nats (default 0.5: echoes of
     /// one reflector keep their amplitude to within a few tens of per cent from pose to pose;
     /// see [`filter`]'s amplitude ratio).
@@ -179,7 +174,6 @@ impl Default for EchoSlamSettings {
             bootstrap_share: 1.0 / 3.0,
             mirror_existence: 0.5,
             max_lateral_m: 10.0,
-            unheard_junctions_per_m: 0.02,
             amplitude_sigma: 0.5,
             amplitude_outlier: 0.1,
             detection_probability: 0.8,
@@ -225,7 +219,6 @@ impl EchoSlamSettings {
         pos(self.map_tolerance_m, "map_tolerance_m")?;
         pos(self.crossing_approach_m, "crossing_approach_m")?;
         pos(self.max_lateral_m, "max_lateral_m")?;
-        pos(self.unheard_junctions_per_m, "unheard_junctions_per_m")?;
         pos(self.start_reflector_sigma_m, "start_reflector_sigma_m")?;
         pos(self.reflector_width_sigma_m, "reflector_width_sigma_m")?;
         for (v, name) in [

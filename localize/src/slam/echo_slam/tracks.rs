@@ -137,9 +137,9 @@ impl Track {
         }
     }
 
-    /// The mirror of point track `far` in the reflector at `near_m` (variance `near_var`, m²),
-    /// born when the robot, at pose `t`, crosses it (from the side `far` lay beyond): a
-    /// tentative point at 2m − p of its own `group`.
+    /// The mirror of point track `far` in reflector `near`, born when the robot, at pose `t`,
+    /// crosses `near` (position m, seen from the side `far` lay beyond): a tentative point at
+    /// 2m − p of its own `group`.
     ///
     /// A point p beyond a junction at m may be the far end of the junction's lateral, of
     /// length l = |p − m|. Once the robot crosses m, that echo's path runs back to m and into
@@ -148,21 +148,20 @@ impl Track {
     /// a trajectory shifted on by l explains it (and the junction's own echo) with the tracks
     /// it already has — the lateral-ghost shift. The mirror has no static sibling (its
     /// position differs from any static's prediction), so its first echo confirms it.
-    #[allow(clippy::too_many_arguments)]
-    pub fn mirror(id: u32, group: u32, t: usize, far: &Track, near_m: f64, near_var: f64, width_sigma_m: f64, existence: f64) -> Self {
+    pub fn mirror(id: u32, group: u32, t: usize, far: &Track, near: &Track, width_sigma_m: f64, existence: f64) -> Self {
         // The mirror doubles the crossed reflector's error; its width hides where the wave
         // turns into the lateral.
-        let variance = far.info.recip() + 4.0 * near_var + width_sigma_m * width_sigma_m;
+        let variance = far.info.recip() + 4.0 * near.info.recip() + width_sigma_m * width_sigma_m;
         Track {
             id,
             kind: TrackKind::Point,
-            value: 2.0 * near_m - far.value,
+            value: 2.0 * near.value - far.value,
             info: variance.recip(),
             n_obs: 0,
             predicted: 0,
             hits: 0,
             misses_in_row: 0,
-            born: (t, near_m),
+            born: (t, near.value),
             group: Some(group),
             log_amplitude: far.log_amplitude,
             amplitude_samples: 0,
@@ -298,7 +297,7 @@ mod tests {
         // at 9, with the junction's error doubled and the width added.
         let near = Track::known(1, 11.0, 0.05);
         let far = Track::known(2, 13.0, 0.1);
-        let m = Track::mirror(3, 7, 4, &far, near.value, near.info.recip(), 0.3, 0.5);
+        let m = Track::mirror(3, 7, 4, &far, &near, 0.3, 0.5);
         assert!((m.value - 9.0).abs() < 1e-12);
         assert!((m.sigma().powi(2) - (0.01 + 4.0 * 0.0025 + 0.09)).abs() < 1e-12);
         assert_eq!((m.predict(12.0), m.group, m.confirmed()), ((3.0, -1.0), Some(7), false));
