@@ -9,6 +9,22 @@
 //! has a narrow envelope: each factor joins a pose to the poses and landmarks within sensing
 //! range of it. Cost and memory then grow linearly with the length of the survey.
 
+/// Σ aₖbₖ over four interleaved partial sums: independent chains of additions that the
+/// processor runs side by side (a single running sum waits on each addition in turn; the
+/// factorisation spends most of its time here). The rounding differs from a sequential sum
+/// by the usual few ulps, the same on every run and thread count.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    let mut acc = [0.0; 4];
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
 /// A symmetric matrix by its lower envelope: row i holds columns `first[i]..=i`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Envelope {
@@ -68,7 +84,7 @@ impl Envelope {
             for j in fi..=i {
                 let fj = self.first[j].max(fi);
                 let (ri, rj) = (l.start[i] + fj - fi, l.start[j] + fj - self.first[j]);
-                let dot: f64 = l.values[ri..ri + (j - fj)].iter().zip(&l.values[rj..rj + (j - fj)]).map(|(a, b)| a * b).sum();
+                let dot = dot(&l.values[ri..ri + (j - fj)], &l.values[rj..rj + (j - fj)]);
                 let s = self.values[self.start[i] + j - fi] - dot;
                 if i == j {
                     if !(s > 0.0 && s.is_finite()) {
@@ -91,7 +107,7 @@ impl Envelope {
         for i in 0..n {
             let fi = self.first[i];
             let row = &self.values[self.start[i]..self.start[i + 1]];
-            let s: f64 = row[..i - fi].iter().zip(&y[fi..i]).map(|(a, b)| a * b).sum();
+            let s = dot(&row[..i - fi], &y[fi..i]);
             y[i] = (y[i] - s) / row[i - fi];
         }
         for i in (0..n).rev() {

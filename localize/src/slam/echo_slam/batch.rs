@@ -255,10 +255,16 @@ fn reassociate(
     let mut out: Vec<Side> = sides.iter().map(|s| Side { obs: Vec::new(), ..s.clone() }).collect();
     let mut stat: Vec<Static> = statics.iter().map(|(c, _)| (*c, Vec::new())).collect();
     let n_sides = sides.len();
-    // The poses each static was heard between (its echoes are in pose order): it takes echoes
-    // there only (none when it was never heard).
-    let spans: Vec<Option<std::ops::RangeInclusive<usize>>> =
-        statics.iter().map(|(_, heard)| heard.first().zip(heard.last()).map(|(a, b)| a.0..=b.0)).collect();
+    // Per pose, the statics heard at it or at poses on both sides of it (a static's echoes
+    // are in pose order): a static takes echoes there only (none when it was never heard).
+    let mut heard_at: Vec<Vec<usize>> = vec![Vec::new(); input.echoes.len()];
+    for (j, (_, heard)) in statics.iter().enumerate() {
+        if let (Some(a), Some(b)) = (heard.first(), heard.last()) {
+            for poses in &mut heard_at[a.0..=b.0] {
+                poses.push(j);
+            }
+        }
+    }
     // The sides by position, so that each pose looks only at those within reach of its echoes.
     let mut by_position: Vec<usize> = (0..n_sides).collect();
     by_position.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
@@ -270,8 +276,8 @@ fn reassociate(
         // (|residual|, side or static, echo)
         let mut cands: Vec<(f64, usize, usize)> = Vec::new();
         let near_sides = by_position[near].iter().map(|&k| (k, sides[k].side * (p[k] - x[t])));
-        let heard_statics = stat.iter().enumerate().filter(|(j, _)| spans[*j].as_ref().is_some_and(|r| r.contains(&t)));
-        for (k, mu) in near_sides.chain(heard_statics.map(|(j, s)| (n_sides + j, s.0))) {
+        let heard_statics = heard_at[t].iter().map(|&j| (n_sides + j, stat[j].0));
+        for (k, mu) in near_sides.chain(heard_statics) {
             if mu <= 0.0 {
                 continue;
             }

@@ -44,6 +44,7 @@ use super::EchoSlamSettings;
 use super::detection::Detection;
 use super::tracks::{Track, TrackKind};
 use crate::slam::Input;
+use rayon::prelude::*;
 
 /// One echo assigned to a track.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -267,8 +268,11 @@ fn grid_scores(
     let step = if grid.len() > 1 { grid[1] - grid[0] } else { 1.0 };
     let (lo, hi) = (grid[0], grid[grid.len() - 1]);
     let mut s: Vec<f64> = grid.iter().map(|&x| odometry_prior(x, x_pred, sigma_pred)).collect();
+    // Per grid point, the product of the tracks' gain factors 1 + a·e^{−z²/2}: one logarithm
+    // per point at the end instead of one per track (Σ ln = ln Π).
+    let mut factor = vec![1.0; grid.len()];
     // Per tentative group: the gain of its static member (the same at every x), and the grid
-    // stretch its point members touch with their best gain there.
+    // stretch its point members touch with their best a·e^{−z²/2} there.
     let mut groups: std::collections::BTreeMap<u32, (f64, usize, Vec<f64>)> = std::collections::BTreeMap::new();
     let mut best: Vec<f64> = Vec::new();
     for (t, p) in live.tracks.iter().zip(preds) {
@@ -303,28 +307,38 @@ fn grid_scores(
         if k0 >= k1 {
             continue;
         }
-        // Per grid point, the best bump's gain (0 where none reaches or out of range): the
-        // largest a_i·e^{−z²/2} first, one logarithm per point (ln(1 + ·) is increasing).
+        // Per grid point, the largest a_i·e^{−z²/2} (0 where none reaches or out of range): the
+        // best bump's gain, for ln(1 + ·) is increasing.
         best.clear();
         best.resize(k1 - k0, 0.0);
         for &(c, ac) in &centres {
             let lo_k = (((c - reach - lo) / step).floor().max(k0 as f64)) as usize;
             let hi_k = ((((c + reach - lo) / step).ceil()) as usize + 1).min(k1);
-            for k in lo_k..hi_k {
-                let d = (grid[k] - c).abs();
-                if d <= reach && in_range((v - grid[k]).abs(), range_m) {
-                    let slot = &mut best[k - k0];
-                    *slot = slot.max(ac * (-0.5 * (d / sigma).powi(2)).exp());
-                }
+            if lo_k >= hi_k {
+                continue;
             }
-        }
-        for g in best.iter_mut() {
-            *g = g.ln_1p();
+            // e^{−z²/2} along the grid by its ratio recurrence: with d_k = grid[k] − c on the
+            // uniform step h, g_{k+1} = g_k·r_k and r_{k+1} = r_k·e^{−h²/σ²}, three
+            // exponentials per bump instead of one per grid point (the products drift from
+            // the direct values by a few ulps over a bump's points).
+            let d0 = grid[lo_k] - c;
+            let mut g = (-0.5 * (d0 / sigma).powi(2)).exp();
+            let mut r = (-(2.0 * d0 * step + step * step) / (2.0 * sigma * sigma)).exp();
+            let r_step = (-(step / sigma).powi(2)).exp();
+            for k in lo_k..hi_k {
+                let slot = &mut best[k - k0];
+                // A bump no higher than the slot's best cannot raise it (e^{−z²/2} ≤ 1).
+                if ac > *slot && (grid[k] - c).abs() <= reach && in_range((v - grid[k]).abs(), range_m) {
+                    *slot = slot.max(ac * g);
+                }
+                g *= r;
+                r *= r_step;
+            }
         }
         match t.group {
             None => {
                 for (k, g) in best.iter().enumerate() {
-                    s[k0 + k] += g;
+                    multiply(&mut factor[k0 + k], &mut s[k0 + k], 1.0 + g);
                 }
             }
             Some(g) => {
@@ -350,12 +364,32 @@ fn grid_scores(
             }
         }
     }
+    // A group adds ln(1 + a·e^{−z²/2}) of its best point member less its static's gain, where
+    // positive: the factor (1 + a·e^{−z²/2})·e^{−g}, where above 1.
     for (g_static, start, vals) in groups.values() {
+        let miss = (-g_static).exp();
         for (k, v) in vals.iter().enumerate() {
-            s[start + k] += (v - g_static).max(0.0);
+            let ratio = (1.0 + v) * miss;
+            if ratio > 1.0 {
+                multiply(&mut factor[start + k], &mut s[start + k], ratio);
+            }
         }
     }
+    for (sk, f) in s.iter_mut().zip(&factor) {
+        *sk += f.ln();
+    }
     s
+}
+
+/// Multiplies a grid point's running product of gain factors by `ratio` (≥ 1), moving it
+/// into the point's score `s` as a logarithm once it passes 1e200, far below overflow
+/// whatever the next factor.
+fn multiply(factor: &mut f64, s: &mut f64, ratio: f64) {
+    *factor *= ratio;
+    if *factor > 1e200 {
+        *s += factor.ln();
+        *factor = 1.0;
+    }
 }
 
 /// Assigns the echoes to tracks at robot position `x`, one to one, greedily by likelihood
@@ -381,8 +415,12 @@ fn assign(
         if !in_range(mu, range_m + gate * sigma) {
             continue;
         }
+        let near = within(e.d, mu - gate * sigma, mu + gate * sigma);
+        if near.is_empty() {
+            continue;
+        }
         let ln_peak = p.ln_peak(sigma, e.lambda);
-        for i in within(e.d, mu - gate * sigma, mu + gate * sigma) {
+        for i in near {
             let z = (e.d[i] - mu) / sigma;
             let gain = ln_peak - 0.5 * z * z - p.ln_miss + amplitude_gain(t, x, e, i, s);
             if gain > 0.0 || (lenient && !t.confirmed()) {
@@ -893,8 +931,10 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
     for t in 1..n {
         let e = echoes_at(t);
         let last = t + 1 == n;
-        let mut children: Vec<(f64, usize, Step)> = Vec::new();
-        for (h, live) in beam.iter().enumerate() {
+        // Each hypothesis' children depend on it alone: they are searched side by side and
+        // gathered in beam order, so the result does not depend on the thread count.
+        let search_children = |(h, live): (usize, &Live)| -> Vec<(f64, usize, Step)> {
+            let mut children: Vec<(f64, usize, Step)> = Vec::new();
             let x_pred = live.x + input.odometry[t - 1];
             let preds: Vec<Pred> = live.tracks.iter().map(|tr| pred(tr, x_pred, s, &e)).collect();
             // With the end known, the last pose is also tried at the end itself, beside the
@@ -917,7 +957,10 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
                 let st = refine(live, x0, step, x_pred, sigma_u, &e, &preds, range, s, false, search.lenient);
                 children.push((live.score + st.score, h, st));
             }
-        }
+            children
+        };
+        let mut children: Vec<(f64, usize, Step)> =
+            beam.par_iter().enumerate().map(search_children).collect::<Vec<_>>().into_iter().flatten().collect();
         children.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.x.total_cmp(&b.2.x)));
         let mut next: Vec<Live> = Vec::new();
         // A child far behind the best of the pose does not carry on, however few are left: see

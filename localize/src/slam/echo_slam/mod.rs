@@ -756,6 +756,30 @@ mod tests {
         (x, input)
     }
 
+    /// The beam's hypotheses are searched side by side: one thread and two give the same
+    /// estimate to the bit, on a survey with clutter enough to keep several hypotheses.
+    #[test]
+    fn the_estimate_does_not_depend_on_the_thread_count() {
+        let (_, mut input) = lateral_input(12.0, 2.2, [0.3, -0.2, 0.1, -0.4], false);
+        let mut seed = 11_u64;
+        for z in &mut input.echoes {
+            for _ in 0..3 {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                z.push(0.5 + (seed >> 33) as f64 / (1u64 << 31) as f64 * 39.0);
+            }
+            z.sort_by(f64::total_cmp);
+        }
+        input.amplitudes = input.echoes.iter().map(|z| vec![1.0; z.len()]).collect();
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
+            pool.install(|| run(&input))
+        };
+        let (one, two) = (on(1), on(2));
+        assert_eq!(one.x, two.x);
+        assert_eq!(one.sigma, two.sigma);
+        assert_eq!(one.off_probability, two.off_probability);
+    }
+
     /// [`lateral_input`] with x₀ only: the true positions and echo-slam's estimate.
     fn lateral_survey(m: f64, l: f64, odometry_error: [f64; 4]) -> (Vec<f64>, Estimate) {
         let (x, input) = lateral_input(m, l, odometry_error, false);
