@@ -1,6 +1,7 @@
 //! End to end: simulated lab survey → WAVs → front-end → precision and recall; bad inputs.
 
-use localize::dataset::truth::Truth;
+use localize::dataset::echoes::Echoes;
+use localize::dataset::truth::{ArrivalKind, Truth};
 use localize::files::{read_json, write_wav_f32};
 use localize::scoring::{ScoreSettings, score_dataset};
 use localize::sensing::{CheckedFrontEnd, detect, load_survey};
@@ -51,6 +52,41 @@ fn lab_at_20_db_detects_first_and_second_order_echoes_with_precision_and_recall_
         assert!(s.recall() >= 0.95, "seed {seed}: recall {} ({s:?})", s.recall());
         std::fs::remove_dir_all(dir).unwrap();
     }
+}
+
+/// The wall's viscothermal dispersion delays an echo by some 4·10⁻⁴ of its path in a 150 mm
+/// pipe (Kirchhoff): ranged at c, `long_pipe`'s first-order echoes beyond 25 m read a
+/// centimetre or two long against their labels (c × the geometric delay); with the bore the
+/// simulator writes into survey.toml, the front end takes it out.
+#[test]
+fn the_bore_takes_the_dispersion_out_of_far_echoes() {
+    let net = Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/networks/long_pipe.toml")).unwrap();
+    let dir = tmp("dispersion");
+    let route = net.network.default_route().unwrap();
+    let survey = SurveySettings { seed: 5, ..net.survey.clone() };
+    write_dataset(&net.network, route, net.synthesis.clone(), &survey, &dir, WriteOptions::default(), &|_| {}).unwrap();
+    let mut loaded = load_survey(&dir).unwrap();
+    assert_eq!(loaded.survey.pipe_diameter_m, Some(0.15));
+    let truth: Truth = read_json(&dir.join("truth.json")).unwrap();
+    // The median of detected − labelled distance over the far first-order echoes.
+    let far_bias = |echoes: &Echoes| -> f64 {
+        let mut d: Vec<f64> = Vec::new();
+        for (rec, pose) in echoes.recordings.iter().zip(&truth.poses) {
+            for a in pose.arrivals.iter().filter(|a| a.kind == ArrivalKind::FirstOrder && a.distance_m > 25.0) {
+                let near = rec.distances_m.iter().map(|x| x - a.distance_m).min_by(|p, q| p.abs().total_cmp(&q.abs()));
+                d.extend(near.filter(|v| v.abs() < 0.05));
+            }
+        }
+        assert!(d.len() >= 20, "{} far echoes matched", d.len());
+        d.sort_by(f64::total_cmp);
+        d[d.len() / 2]
+    };
+    let corrected = far_bias(&detect(&loaded, CheckedFrontEnd::default()).unwrap().0);
+    loaded.survey.pipe_diameter_m = None;
+    let at_c = far_bias(&detect(&loaded, CheckedFrontEnd::default()).unwrap().0);
+    assert!(at_c > 0.008, "ranged at c, far echoes read {at_c:.4} m long");
+    assert!(corrected.abs() < 0.005, "with the bore, far echoes read {corrected:.4} m off");
+    std::fs::remove_dir_all(dir).unwrap();
 }
 
 /// The exact solver's surveys (every order of reflection) detect the labelled echoes as well

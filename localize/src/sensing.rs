@@ -10,6 +10,7 @@
 use crate::dataset::echoes::{Echoes, RecordingEchoes};
 use crate::dataset::survey::Survey;
 use crate::dsp::deconvolution::Deconvolver;
+use crate::dsp::dispersion::Dispersion;
 use crate::dsp::envelope::{hilbert_envelope, rms_envelope};
 use crate::dsp::peaks::find_peaks;
 use crate::error::{LocalizeError, Result};
@@ -157,6 +158,8 @@ pub struct FrontEnd {
     c: f64,
     max_range_m: f64,
     recording_len: usize,
+    /// The pipe's dispersion, removed from every range when the bore is known.
+    dispersion: Option<Dispersion>,
 }
 
 impl FrontEnd {
@@ -182,7 +185,15 @@ impl FrontEnd {
         }
         let max_range_m = settings.max_range_m.unwrap_or(route_length_m + RANGE_MARGIN_M);
         let deconv = Deconvolver::new(chirp, recording_len, sample_rate_hz, settings.lambda, settings.band_hz, settings.band_order);
-        Ok(Self { settings, deconv, sample_rate_hz, c, max_range_m, recording_len })
+        Ok(Self { settings, deconv, sample_rate_hz, c, max_range_m, recording_len, dispersion: None })
+    }
+
+    /// The same front end ranging echoes in a pipe of internal diameter `diameter_m`: each
+    /// range is corrected for the wall's viscothermal dispersion over the band it keeps
+    /// ([`Dispersion`]); with `None`, ranges are at c.
+    pub fn with_pipe(self, diameter_m: Option<f64>) -> Self {
+        let dispersion = diameter_m.map(|d| Dispersion::new(d, self.settings.band_hz, self.c));
+        Self { dispersion, ..self }
     }
 
     fn samples_of(&self, xi_m: f64) -> usize {
@@ -223,7 +234,8 @@ impl FrontEnd {
         };
         let threshold = (self.settings.threshold * strongest).max(self.settings.noise_factor * median);
         for p in find_peaks(&env, start, env.len(), threshold, sep, self.settings.prominence, env_len) {
-            let xi = self.c * p.position / self.sample_rate_hz / 2.0;
+            let at_c = self.c * p.position / self.sample_rate_hz / 2.0;
+            let xi = self.dispersion.as_ref().map_or(at_c, |d| d.range(at_c));
             if xi <= self.max_range_m {
                 echoes.distances_m.push(xi);
                 echoes.amplitudes.push(p.height);
@@ -284,7 +296,8 @@ pub fn detect(loaded: &LoadedSurvey, settings: CheckedFrontEnd) -> Result<(Echoe
             format!("the chirp ({} samples) is longer than the recordings ({len} samples)", loaded.chirp.len()),
         ));
     }
-    let fe = FrontEnd::new(settings, &loaded.chirp, len, s.sample_rate_hz as f64, s.speed_of_sound_mps, s.route_length_m)?;
+    let fe = FrontEnd::new(settings, &loaded.chirp, len, s.sample_rate_hz as f64, s.speed_of_sound_mps, s.route_length_m)?
+        .with_pipe(s.pipe_diameter_m);
     let processed: Vec<Processed> = loaded.recordings.par_iter().map(|(f, x)| fe.process(f, x)).collect();
     let echoes = Echoes { speed_of_sound_mps: s.speed_of_sound_mps, recordings: processed.iter().map(|p| p.echoes.clone()).collect() };
     Ok((echoes, processed))

@@ -376,6 +376,7 @@ fn survey_from_arrays(
         end_position_m,
         route_length_m,
         sensing_range_m: None,
+        pipe_diameter_m: None,
         seed: None,
         chirp: None,
         measurement_level: false,

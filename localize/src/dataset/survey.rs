@@ -80,6 +80,12 @@ pub struct Survey {
     /// measurement simulator's range); otherwise the localizer takes it from the echoes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensing_range_m: Option<f64>,
+    /// Internal diameter of the pipe the robot drives, m, when known: the front end then
+    /// removes the wall's viscothermal dispersion from every echo distance
+    /// (`dsp::dispersion`). A simulated survey gives the route's (the length-weighted
+    /// harmonic mean where its pipes differ).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pipe_diameter_m: Option<f64>,
     /// Seed of a simulated dataset.
     #[serde(default)]
     pub seed: Option<u64>,
@@ -123,6 +129,9 @@ impl Survey {
         pos(self.route_length_m, "route_length_m")?;
         if let Some(r) = self.sensing_range_m {
             pos(r, "sensing_range_m")?;
+        }
+        if let Some(d) = self.pipe_diameter_m {
+            pos(d, "pipe_diameter_m")?;
         }
         nonneg(self.start_position_m, "start_position_m")?;
         if let Some(e) = self.end_position_m {
@@ -183,6 +192,7 @@ mod tests {
             end_position_m: Some(27.1),
             route_length_m: 27.6,
             sensing_range_m: None,
+            pipe_diameter_m: Some(0.15),
             seed: Some(3),
             chirp: Some(ChirpInfo { kind: "linear".into(), start_hz: 100.0, end_hz: 2000.0, duration_s: 1.0 }),
             measurement_level: false,
@@ -194,5 +204,7 @@ mod tests {
         let back: Survey = toml::from_str(&s.to_toml()).unwrap();
         assert_eq!(back, s);
         assert_eq!(back.odometry(), vec![2.03]);
+        let bad = Survey { pipe_diameter_m: Some(-0.1), ..s };
+        assert!(bad.check().unwrap_err().contains("`pipe_diameter_m`"));
     }
 }

@@ -2,6 +2,7 @@
 
 pub mod bandpass;
 pub mod deconvolution;
+pub mod dispersion;
 pub mod envelope;
 pub mod peaks;
 pub mod spectral_filter;

@@ -82,6 +82,7 @@ fn survey_manifest(s: &SurveySettings, c: f64, route: &Route, traj: &Trajectory)
         end_position_m: Some(traj.positions_m[traj.positions_m.len() - 1]),
         route_length_m: route.length_m,
         sensing_range_m: None,
+        pipe_diameter_m: None,
         seed: Some(s.seed),
         chirp: Some(ChirpInfo {
             kind: format!("{:?}", s.chirp.kind).to_lowercase(),
@@ -92,6 +93,15 @@ fn survey_manifest(s: &SurveySettings, c: f64, route: &Route, traj: &Trajectory)
         measurement_level: false,
         recordings,
     }
+}
+
+/// The route's bore for the front end's dispersion correction: the length-weighted harmonic
+/// mean of its pipes' diameters (the excess delay per metre goes as 1/diameter, so this is
+/// the diameter of a uniform route that delays an echo along it as much). None for a route
+/// without length.
+fn route_bore(net: &Network, route: &Route) -> Option<f64> {
+    let per_diameter: f64 = route.legs.iter().map(|l| l.length_m / net.graph[l.pipe].diameter_m).sum();
+    (per_diameter > 0.0).then(|| route.length_m / per_diameter)
 }
 
 /// A simulated survey held in memory: exactly the samples, manifest and truth that
@@ -300,7 +310,8 @@ fn simulate_checked(
     let map = route.map(net);
     let run = PoseRun::new(net, route.clone(), synthesis, s)?;
     let traj = &run.trajectory;
-    let manifest = survey_manifest(s, net.medium.speed_of_sound_mps, &route, traj);
+    let mut manifest = survey_manifest(s, net.medium.speed_of_sound_mps, &route, traj);
+    manifest.pipe_diameter_m = route_bore(net, &route);
     let done = std::sync::atomic::AtomicUsize::new(0);
     let results = run.map(|_, ir, rec| {
         progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
