@@ -132,6 +132,12 @@ class Survey:
         return self._native.sample_rate_hz
 
     @property
+    def pipe_diameter_m(self) -> Optional[float]:
+        """Bore of the robot's pipe in m, when the survey gives it (detection then removes
+        the wall's dispersion from echo distances)."""
+        return self._native.pipe_diameter_m
+
+    @property
     def recordings(self) -> np.ndarray:
         return self._native.recordings
 
@@ -165,17 +171,20 @@ class Survey:
     @staticmethod
     def from_arrays(recordings, chirp, sample_rate_hz: int, odometry_m, route_length_m: float, sigma_u_m: float,
                     sigma_z_m: Optional[float] = None, start_position_m: float = 0.0, end_position_m: Optional[float] = None,
-                    speed_of_sound_mps: Optional[float] = None) -> "Survey":
+                    speed_of_sound_mps: Optional[float] = None, pipe_diameter_m: Optional[float] = None) -> "Survey":
         """A survey of recordings you made: ``recordings`` a float array (poses × samples, full
         scale ±1), ``chirp`` the emitted signal at the same rate, ``odometry_m`` the step before
         each recording (0 for the first). Integer audio is refused (scale it to ±1 first).
-        ``sigma_z_m`` and ``speed_of_sound_mps`` default to the library's (0.1 m, 343 m/s)."""
+        ``sigma_z_m`` and ``speed_of_sound_mps`` default to the library's (0.1 m, 343 m/s).
+        ``pipe_diameter_m``, the bore of the pipe, lets detection take the wall's dispersion out
+        of the echo distances (as survey.toml's field does); without it they are ranged at c."""
         recordings = _float_samples(recordings, "recordings", 2)
         chirp = _float_samples(chirp, "chirp", 1)
         native = _native.survey_from_arrays(recordings, chirp, int(sample_rate_hz), [float(v) for v in np.asarray(odometry_m).ravel()],
                                             float(route_length_m), float(sigma_u_m), None if sigma_z_m is None else float(sigma_z_m),
                                             float(start_position_m), None if end_position_m is None else float(end_position_m),
-                                            None if speed_of_sound_mps is None else float(speed_of_sound_mps))
+                                            None if speed_of_sound_mps is None else float(speed_of_sound_mps),
+                                            None if pipe_diameter_m is None else float(pipe_diameter_m))
         return Survey(native)
 
 

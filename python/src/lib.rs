@@ -218,6 +218,11 @@ impl NativeSurvey {
     }
 
     #[getter]
+    fn pipe_diameter_m(&self) -> Option<f64> {
+        self.loaded.survey.pipe_diameter_m
+    }
+
+    #[getter]
     fn recordings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let n = self.loaded.recordings.iter().map(|r| r.1.len()).max().unwrap_or(0);
         let rows: Vec<Vec<f64>> = self
@@ -333,7 +338,7 @@ fn load_survey(py: Python<'_>, dir: PathBuf) -> PyResult<NativeSurvey> {
 /// A survey of recordings a user made: `recordings` (poses × samples, full scale ±1), the
 /// emitted `chirp`, and what the robot knows. Checked as survey.toml is.
 #[pyfunction]
-#[pyo3(signature = (recordings, chirp, sample_rate_hz, odometry_m, route_length_m, sigma_u_m, sigma_z_m = None, start_position_m = 0.0, end_position_m = None, speed_of_sound_mps = None))]
+#[pyo3(signature = (recordings, chirp, sample_rate_hz, odometry_m, route_length_m, sigma_u_m, sigma_z_m = None, start_position_m = 0.0, end_position_m = None, speed_of_sound_mps = None, pipe_diameter_m = None))]
 #[allow(clippy::too_many_arguments)]
 fn survey_from_arrays(
     recordings: numpy::PyReadonlyArray2<'_, f64>,
@@ -346,6 +351,7 @@ fn survey_from_arrays(
     start_position_m: f64,
     end_position_m: Option<f64>,
     speed_of_sound_mps: Option<f64>,
+    pipe_diameter_m: Option<f64>,
 ) -> PyResult<NativeSurvey> {
     // Unset, the library's defaults: the survey's σz, the paper's speed of sound.
     let sigma_z_m = sigma_z_m.unwrap_or(sim::robot::settings::SurveySettings::default().sigma_z_m);
@@ -376,7 +382,7 @@ fn survey_from_arrays(
         end_position_m,
         route_length_m,
         sensing_range_m: None,
-        pipe_diameter_m: None,
+        pipe_diameter_m,
         seed: None,
         chirp: None,
         measurement_level: false,

@@ -181,8 +181,9 @@ def test_a_survey_from_arrays_localizes_like_the_simulated_one():
     net = echopipe.Network.from_file(LAB)
     sim = echopipe.simulate(net, seed=2)
     mine = echopipe.Survey.from_arrays(sim.recordings, sim.chirp, sim.sample_rate_hz, sim.odometry_m, net.route_length_m,
-                                       sigma_u_m=0.5, start_position_m=0.5)
+                                       sigma_u_m=0.5, start_position_m=0.5, pipe_diameter_m=sim.pipe_diameter_m)
     assert mine.recording_names == sim.recording_names
+    assert sim.pipe_diameter_m is not None and mine.pipe_diameter_m == sim.pipe_diameter_m
     a, b = echopipe.detect(sim), echopipe.detect(mine)
     assert all(np.array_equal(x[0], y[0]) for x, y in zip(a, b))
     assert echopipe.localize(mine, b).x_m.tolist() == echopipe.localize(sim, a).x_m.tolist()
