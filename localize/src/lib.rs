@@ -18,6 +18,7 @@ pub mod error;
 pub mod files;
 pub mod limits;
 pub mod measurement_model;
+pub mod numeric;
 pub mod pose_graph;
 pub mod scoring;
 pub mod sections;

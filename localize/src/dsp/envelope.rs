@@ -9,6 +9,8 @@
 //! that the detection threshold is a share of the echo amplitude. A Hilbert envelope
 //! |h + jℋ{h}| is offered as an option.
 
+use crate::numeric::dot;
+
 /// RMS envelope: √(Hann-weighted average of h² over about `length` samples, centred).
 ///
 /// The window has the odd length 2⌊length/2⌋ + 1, symmetric about its middle tap, so that
@@ -31,21 +33,6 @@ pub fn rms_envelope(h: &[f64], length: usize) -> Vec<f64> {
             (dot(&w[k0..k1], &sq[first..first + k1 - k0]) / norm).sqrt()
         })
         .collect()
-}
-
-/// Σ aᵢbᵢ of two equal-length slices, in four interleaved partial sums (which the compiler
-/// turns into SIMD lanes; a single running sum cannot be reordered and runs at one
-/// multiply-add per cycle).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    let mut acc = [0.0; 4];
-    for (x, y) in ca.zip(cb) {
-        for l in 0..4 {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// Hilbert envelope |h + jℋ{h}| via the analytic signal.

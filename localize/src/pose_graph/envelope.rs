@@ -9,21 +9,7 @@
 //! has a narrow envelope: each factor joins a pose to the poses and landmarks within sensing
 //! range of it. Cost and memory then grow linearly with the length of the survey.
 
-/// Σ aₖbₖ over four interleaved partial sums: independent chains of additions that the
-/// processor runs side by side (a single running sum waits on each addition in turn; the
-/// factorisation spends most of its time here). The rounding differs from a sequential sum
-/// by the usual few ulps, the same on every run and thread count.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    let mut acc = [0.0; 4];
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
-}
+use crate::numeric::dot;
 
 /// A symmetric matrix by its lower envelope: row i holds columns `first[i]..=i`.
 #[derive(Debug, Clone, PartialEq)]

@@ -959,8 +959,7 @@ pub fn run(input: &Input, sigma_z: f64, search: Search, s: &EchoSlamSettings) ->
             }
             children
         };
-        let mut children: Vec<(f64, usize, Step)> =
-            beam.par_iter().enumerate().map(search_children).collect::<Vec<_>>().into_iter().flatten().collect();
+        let mut children: Vec<(f64, usize, Step)> = beam.par_iter().enumerate().flat_map_iter(search_children).collect();
         children.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.x.total_cmp(&b.2.x)));
         let mut next: Vec<Live> = Vec::new();
         // A child far behind the best of the pose does not carry on, however few are left: see
